@@ -1,0 +1,10 @@
+//! froth: render caches of mixing liquids, bubbles and foam.
+//!
+//! Data flows one way: `scene` -> `stages::simulate` (using `sph`) -> cache
+//! files (`formats`) -> later stages. `main.rs` only parses arguments.
+
+pub mod formats;
+pub mod scene;
+pub mod sph;
+pub mod stages;
+pub mod validate;

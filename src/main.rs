@@ -1,0 +1,111 @@
+//! The `froth` command line: parse arguments, call the library, print errors.
+
+use clap::{Parser, Subcommand};
+use froth::stages::{self, simulate::SimulateOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "froth", version, about = "Render caches of mixing liquids, bubbles and foam")]
+struct Cli {
+    /// Worker threads (default: all cores). Output does not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(clap::Args, Clone)]
+struct SceneArgs {
+    /// The scene file (TOML).
+    scene: PathBuf,
+    /// Apply the scene's `[variant.NAME]` overrides.
+    #[arg(long)]
+    variant: Option<String>,
+    /// Override a scene value: `--set solver.spacing=0.01`, `--set fluid.water.viscosity=0.002`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Print the resolved scene, particle counts, time-step limits and memory estimate.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+    /// Run the SPH simulation and write the particle cache.
+    Simulate {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Output folder (default: out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Frame range A-B (default: 1 to scene.frames).
+        #[arg(long)]
+        frames: Option<String>,
+        /// Redo frames that are already up to date.
+        #[arg(long)]
+        force: bool,
+        /// A fixed dt above a stability limit is an error instead of being sub-stepped.
+        #[arg(long)]
+        strict: bool,
+    },
+    /// Run validation cases at several resolutions and write a report.
+    Validate {
+        /// Cases: dambreak, hydrostatic, momentum (default: all).
+        cases: Vec<String>,
+        /// Report folder.
+        #[arg(long, default_value = "out/validate")]
+        report: PathBuf,
+        /// Only the coarsest resolutions (seconds instead of minutes).
+        #[arg(long)]
+        quick: bool,
+    },
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global()?;
+    }
+    match cli.cmd {
+        Cmd::Check { scene } => {
+            let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
+            print!("{}", stages::check::check_report(&loaded)?);
+        }
+        Cmd::Simulate { scene, out, frames, force, strict } => {
+            let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
+            let last = loaded.scene.scene.frames;
+            let frames = frames.map(|f| stages::frames::parse_range(&f, last)).transpose().map_err(anyhow::Error::msg)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.scene.name));
+            let opts = SimulateOptions { out: out.clone(), frames, force, strict, quiet: false };
+            let s = stages::simulate::simulate(&loaded, &opts)?;
+            if s.frames_written > 0 {
+                eprintln!(
+                    "simulate: wrote {} frames to {} ({} steps, {} particles, {} removed, {:.1} s)",
+                    s.frames_written,
+                    out.display(),
+                    s.steps,
+                    s.particles,
+                    s.removed,
+                    s.seconds
+                );
+            }
+        }
+        Cmd::Validate { cases, report, quick } => {
+            froth::validate::run(&cases, &report, quick)?;
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

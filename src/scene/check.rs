@@ -1,0 +1,140 @@
+//! Impossible values: each check names the key and where its value came from.
+
+use super::load::Loaded;
+use super::schema::*;
+use super::SceneError;
+
+fn err(l: &Loaded, path: &str, message: String) -> SceneError {
+    SceneError::Invalid { at: l.origin(path), message: format!("{path}: {message}") }
+}
+
+fn is_identifier(s: &str) -> bool {
+    let mut c = s.chars();
+    matches!(c.next(), Some(ch) if ch.is_ascii_alphabetic() || ch == '_')
+        && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+}
+
+fn finite3(v: &[f64; 3]) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+pub fn check(l: &Loaded) -> Result<(), SceneError> {
+    let s = &l.scene;
+    let positive = |path: &str, v: f64| -> Result<(), SceneError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(err(l, path, format!("must be a positive number, got {v}")))
+        }
+    };
+    if s.scene.name.is_empty() || s.scene.name.contains(['/', '\\']) {
+        return Err(err(l, "scene.name", format!("`{}` is not usable as a folder name", s.scene.name)));
+    }
+    positive("scene.fps", s.scene.fps)?;
+    if s.scene.frames < 1 {
+        return Err(err(l, "scene.frames", "must be at least 1 (frame 1 is the initial state)".into()));
+    }
+    if !finite3(&s.scene.gravity) {
+        return Err(err(l, "scene.gravity", "must be finite".into()));
+    }
+    let sv = &s.solver;
+    positive("solver.spacing", sv.spacing)?;
+    if !(1.2..=5.0).contains(&sv.support) {
+        return Err(err(l, "solver.support", format!("{} spacings is outside the usable range 1.2 to 5", sv.support)));
+    }
+    if let Some(dt) = sv.dt {
+        positive("solver.dt", dt)?;
+    }
+    if !(sv.cfl > 0.0 && sv.cfl <= 1.0) {
+        return Err(err(l, "solver.cfl", format!("must be in (0, 1], got {}", sv.cfl)));
+    }
+    if !(sv.artificial_viscosity >= 0.0 && sv.artificial_viscosity.is_finite()) {
+        return Err(err(l, "solver.artificial_viscosity", "must be >= 0".into()));
+    }
+    if let Some(v) = sv.expected_speed {
+        positive("solver.expected_speed", v)?;
+    }
+    if sv.max_steps_per_frame == 0 {
+        return Err(err(l, "solver.max_steps_per_frame", "must be at least 1".into()));
+    }
+    if let Some(b) = &sv.bounds {
+        for a in 0..3 {
+            if !(b.min[a].is_finite() && b.max[a].is_finite() && b.max[a] - b.min[a] >= sv.spacing) {
+                return Err(err(l, "solver.bounds", format!("axis {a}: max must exceed min by at least the spacing")));
+            }
+        }
+    }
+    if s.fluids.is_empty() {
+        return Err(SceneError::Invalid { at: l.file.clone(), message: "the scene has no [[fluid]]".into() });
+    }
+    if s.fluids.len() > 255 {
+        return Err(SceneError::Invalid { at: l.file.clone(), message: "at most 255 fluids".into() });
+    }
+    let mut names = std::collections::BTreeSet::new();
+    for (i, f) in s.fluids.iter().enumerate() {
+        let p = format!("fluid.{}", if f.name.is_empty() { i.to_string() } else { f.name.clone() });
+        if !is_identifier(&f.name) {
+            return Err(err(l, &format!("{p}.name"), format!("`{}` is not an identifier (letters, digits, _)", f.name)));
+        }
+        if !names.insert(f.name.clone()) {
+            return Err(err(l, &format!("{p}.name"), format!("a second fluid named `{}`", f.name)));
+        }
+        positive(&format!("{p}.density"), f.density)?;
+        if !(f.viscosity >= 0.0 && f.viscosity.is_finite()) {
+            return Err(err(l, &format!("{p}.viscosity"), format!("must be >= 0 Pa s, got {}", f.viscosity)));
+        }
+        if let Some(c) = f.speed_of_sound {
+            positive(&format!("{p}.speed_of_sound"), c)?;
+        }
+        if !(1..=15).contains(&f.gamma) {
+            return Err(err(l, &format!("{p}.gamma"), format!("must be 1 to 15, got {}", f.gamma)));
+        }
+        match (f.eos, f.stiffness) {
+            (EosKind::Linear, None) => {
+                return Err(err(l, &format!("{p}.stiffness"), "the linear EOS needs `stiffness` (the paper's k)".into()))
+            }
+            (_, Some(k)) => positive(&format!("{p}.stiffness"), k)?,
+            _ => {}
+        }
+        if !finite3(&f.velocity) {
+            return Err(err(l, &format!("{p}.velocity"), "must be finite".into()));
+        }
+        if f.boxes.is_empty() && f.spheres.is_empty() {
+            return Err(err(l, &p, "has no initial volume ([[fluid.box]] or [[fluid.sphere]])".into()));
+        }
+        for (k, b) in f.boxes.iter().enumerate() {
+            for a in 0..3 {
+                let ext = b.max[a] - b.min[a];
+                if !(ext.is_finite() && ext >= sv.spacing) {
+                    return Err(err(
+                        l,
+                        &format!("{p}.box"),
+                        format!("box {} axis {a} is {ext} m across, less than the spacing {} m", k + 1, sv.spacing),
+                    ));
+                }
+            }
+        }
+        for (k, sp) in f.spheres.iter().enumerate() {
+            if !(sp.radius.is_finite() && 2.0 * sp.radius >= sv.spacing && finite3(&sp.center)) {
+                return Err(err(
+                    l,
+                    &format!("{p}.sphere"),
+                    format!("sphere {} radius {} m is smaller than half the spacing", k + 1, sp.radius),
+                ));
+            }
+        }
+    }
+    let mut snames = std::collections::BTreeSet::new();
+    for (i, so) in s.solids.iter().enumerate() {
+        let p = format!("solid.{}", if so.name.is_empty() { i.to_string() } else { so.name.clone() });
+        if !is_identifier(&so.name) || !snames.insert(so.name.clone()) {
+            return Err(err(l, &format!("{p}.name"), format!("`{}` must be a unique identifier", so.name)));
+        }
+        for a in 0..3 {
+            if !(so.min[a].is_finite() && so.max[a].is_finite() && so.max[a] > so.min[a]) {
+                return Err(err(l, &p, format!("axis {a}: max must be greater than min")));
+            }
+        }
+    }
+    Ok(())
+}

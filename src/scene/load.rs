@@ -1,0 +1,291 @@
+//! Loading a scene: TOML text -> file table -> variant -> `--set` overrides
+//! -> typed `Scene` -> checks. Every error names the file, the line (where
+//! the value came from the file), the key path and, for a typo, the nearest
+//! valid key.
+//!
+//! Array tables (`[[fluid]]`, `[[solid]]`) are addressed by their `name` in
+//! paths: `fluid.water.viscosity`.
+
+use super::schema::Scene;
+use super::SceneError;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Where each key of the file stands: dotted path -> 1-based line.
+#[derive(Debug, Default, Clone)]
+pub struct KeyLines {
+    lines: BTreeMap<String, usize>,
+}
+
+impl KeyLines {
+    pub fn line(&self, path: &str) -> Option<usize> {
+        // The deepest known prefix of the path.
+        let mut p = path;
+        loop {
+            if let Some(l) = self.lines.get(p) {
+                return Some(*l);
+            }
+            match p.rfind('.') {
+                Some(i) => p = &p[..i],
+                None => return None,
+            }
+        }
+    }
+}
+
+/// A loaded scene with what is needed to report errors against its source.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    pub scene: Scene,
+    pub file: String,
+    pub key_lines: KeyLines,
+    /// Paths set by the variant or `--set`, with their origin.
+    pub overridden: BTreeMap<String, String>,
+}
+
+impl Loaded {
+    /// Describe where a key's value came from: `file:line` or the override.
+    pub fn origin(&self, path: &str) -> String {
+        for (p, o) in self.overridden.iter().rev() {
+            if path == p || path.starts_with(&format!("{p}.")) {
+                return o.clone();
+            }
+        }
+        match self.key_lines.line(path) {
+            Some(l) => format!("{}:{}", self.file, l),
+            None => self.file.clone(),
+        }
+    }
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+fn collect_lines(text: &str, doc: &toml_edit::ImDocument<&str>) -> KeyLines {
+    fn walk(text: &str, prefix: &str, table: &dyn toml_edit::TableLike, out: &mut BTreeMap<String, usize>) {
+        for (k, item) in table.iter() {
+            let path = if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+            let span = table.key(k).and_then(|key| key.span()).or_else(|| item.span());
+            if let Some(s) = span {
+                out.entry(path.clone()).or_insert(line_of(text, s.start));
+            }
+            match item {
+                toml_edit::Item::Table(t) => walk(text, &path, t, out),
+                toml_edit::Item::Value(toml_edit::Value::InlineTable(t)) => walk(text, &path, t, out),
+                toml_edit::Item::ArrayOfTables(arr) => {
+                    for (i, t) in arr.iter().enumerate() {
+                        let name = t
+                            .get("name")
+                            .and_then(|n| n.as_str())
+                            .map(str::to_string)
+                            .unwrap_or_else(|| i.to_string());
+                        let p = format!("{path}.{name}");
+                        if let Some(s) = t.span() {
+                            out.entry(p.clone()).or_insert(line_of(text, s.start));
+                        }
+                        walk(text, &p, t, out);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(text, "", doc.as_table(), &mut out);
+    KeyLines { lines: out }
+}
+
+/// Edit distance, for "did you mean".
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// The nearest of `candidates` to `word`, if it is near enough to be a typo.
+pub fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let best = candidates.iter().min_by_key(|c| levenshtein(word, c))?;
+    let d = levenshtein(word, best);
+    (d <= 2.max(word.len() / 3)).then_some(*best)
+}
+
+/// Turn serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown
+/// variant") into a message with a suggestion.
+fn explain(message: &str) -> String {
+    let ticks: Vec<&str> = message.split('`').skip(1).step_by(2).collect();
+    let first_line = message.lines().next().unwrap_or(message).trim().to_string();
+    if (message.starts_with("unknown field") || message.starts_with("unknown variant")) && !ticks.is_empty() {
+        let what = if message.starts_with("unknown field") { "key" } else { "value" };
+        let valid = &ticks[1..];
+        let mut m = format!("unknown {what} `{}`", ticks[0]);
+        match nearest(ticks[0], valid) {
+            Some(n) => m.push_str(&format!("; did you mean `{n}`?")),
+            None if !valid.is_empty() => m.push_str(&format!("; valid: {}", valid.join(", "))),
+            None => {}
+        }
+        m
+    } else {
+        first_line
+    }
+}
+
+fn parse_value(raw: &str) -> toml::Value {
+    let doc = format!("v = {raw}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.to_string()),
+    }
+}
+
+/// Set `value` at a dotted `path`, descending into arrays of tables by
+/// element name (or index). Returns an error message if the path is unusable.
+fn set_path(table: &mut toml::Table, path: &[&str], value: toml::Value) -> Result<(), String> {
+    let (head, rest) = path.split_first().ok_or("empty key path")?;
+    if rest.is_empty() {
+        table.insert(head.to_string(), value);
+        return Ok(());
+    }
+    let entry = table
+        .entry(head.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    match entry {
+        toml::Value::Table(t) => set_path(t, rest, value),
+        toml::Value::Array(arr) => {
+            let (sel, rest2) = rest.split_first().ok_or("missing element name")?;
+            let names: Vec<String> = arr
+                .iter()
+                .filter_map(|v| v.get("name").and_then(|n| n.as_str()).map(str::to_string))
+                .collect();
+            let idx = arr
+                .iter()
+                .position(|v| v.get("name").and_then(|n| n.as_str()) == Some(sel))
+                .or_else(|| sel.parse::<usize>().ok().filter(|&i| i < arr.len()));
+            let Some(i) = idx else {
+                let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+                let hint = nearest(sel, &refs).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+                return Err(format!("no `{head}` named `{sel}`{hint} (have: {})", names.join(", ")));
+            };
+            if rest2.is_empty() {
+                arr[i] = value;
+                return Ok(());
+            }
+            match &mut arr[i] {
+                toml::Value::Table(t) => set_path(t, rest2, value),
+                _ => Err(format!("`{head}.{sel}` is not a table")),
+            }
+        }
+        _ => Err(format!("`{head}` is a value, not a table")),
+    }
+}
+
+/// Merge an override table (from a variant) into `base`, flattening it to
+/// dotted paths so arrays of tables are addressed by name.
+fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in t {
+        let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(inner) => flatten(&p, inner, out),
+            _ => out.push((p, v.clone())),
+        }
+    }
+}
+
+/// Load a scene file, apply `variant` then each `--set key.path=value`.
+pub fn load(path: &Path, variant: Option<&str>, sets: &[String]) -> Result<Loaded, SceneError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read { file: file.clone(), source: e })?;
+    let at = |offset: Option<usize>| offset.map(|o| format!("{file}:{}", line_of(&text, o))).unwrap_or(file.clone());
+
+    let doc = toml_edit::ImDocument::parse(text.as_str()).map_err(|e| SceneError::Invalid {
+        at: at(e.span().map(|s| s.start)),
+        message: format!("TOML syntax: {}", e.message().trim()),
+    })?;
+    let key_lines = collect_lines(&text, &doc);
+
+    // Typed pass over the file alone, so errors carry the file's spans.
+    let file_scene: Scene = toml::from_str(&text).map_err(|e| SceneError::Invalid {
+        at: at(e.span().map(|s| s.start)),
+        message: explain(e.message()),
+    })?;
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| SceneError::Invalid {
+        at: file.clone(),
+        message: e.message().to_string(),
+    })?;
+    table.remove("variant");
+
+    let mut overrides: Vec<(String, toml::Value, String)> = Vec::new();
+    if let Some(name) = variant {
+        let Some(toml::Value::Table(v)) = file_scene.variant.get(name) else {
+            let names: Vec<&str> = file_scene.variant.keys().map(String::as_str).collect();
+            let hint = nearest(name, &names).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+            return Err(SceneError::Invalid {
+                at: file.clone(),
+                message: format!(
+                    "no variant `{name}`{hint} (the file has: {})",
+                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                ),
+            });
+        };
+        let mut flat = Vec::new();
+        flatten("", v, &mut flat);
+        let line = key_lines.line(&format!("variant.{name}")).map(|l| format!(":{l}")).unwrap_or_default();
+        for (p, val) in flat {
+            overrides.push((p, val, format!("variant `{name}` ({file}{line})")));
+        }
+    }
+    for s in sets {
+        let Some((k, v)) = s.split_once('=') else {
+            return Err(SceneError::Invalid {
+                at: format!("--set {s}"),
+                message: "expected key.path=value".into(),
+            });
+        };
+        overrides.push((k.trim().to_string(), parse_value(v.trim()), format!("--set {s}")));
+    }
+
+    let mut overridden = BTreeMap::new();
+    let mut scene = file_scene;
+    for (p, val, origin) in overrides {
+        let parts: Vec<&str> = p.split('.').collect();
+        set_path(&mut table, &parts, val).map_err(|m| SceneError::Invalid { at: origin.clone(), message: m })?;
+        scene = toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| SceneError::Invalid {
+                at: origin.clone(),
+                message: format!("{}: {}", p, explain(e.message())),
+            })?;
+        overridden.insert(p, origin);
+    }
+    scene.variant = toml::Table::new();
+    let loaded = Loaded { scene, file, key_lines, overridden };
+    super::check::check(&loaded)?;
+    Ok(loaded)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_finds_typos() {
+        assert_eq!(nearest("spacng", &["spacing", "support", "kernel"]), Some("spacing"));
+        assert_eq!(nearest("zzzzzz", &["spacing", "support"]), None);
+    }
+
+    #[test]
+    fn parse_value_types() {
+        assert_eq!(parse_value("0.5"), toml::Value::Float(0.5));
+        assert_eq!(parse_value("3"), toml::Value::Integer(3));
+        assert_eq!(parse_value("wendland"), toml::Value::String("wendland".into()));
+        assert_eq!(parse_value("\"a b\""), toml::Value::String("a b".into()));
+    }
+}

@@ -1,0 +1,55 @@
+//! Scene description: the TOML schema, loading with variants and `--set`
+//! overrides, checks with file/line/key errors, and the settings hash that
+//! ties every cache file to the scene it was made from.
+
+mod check;
+mod load;
+mod schema;
+
+pub use load::{load, nearest, Loaded};
+pub use schema::*;
+
+use sha2::{Digest, Sha256};
+
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{file}: cannot read the scene: {source}")]
+    Read { file: String, source: std::io::Error },
+    #[error("{at}: {message}")]
+    Invalid { at: String, message: String },
+}
+
+impl Scene {
+    /// Hash of every setting the simulation depends on (not `scene.frames`
+    /// or `scene.name`, so extending a shot keeps its cache). Hex SHA-256.
+    pub fn sim_hash(&self) -> String {
+        #[derive(serde::Serialize)]
+        struct Key<'a> {
+            fps: f64,
+            gravity: [f64; 3],
+            solver: &'a Solver,
+            fluid: &'a [Fluid],
+            solid: &'a [Solid],
+        }
+        let key = Key {
+            fps: self.scene.fps,
+            gravity: self.scene.gravity,
+            solver: &self.solver,
+            fluid: &self.fluids,
+            solid: &self.solids,
+        };
+        let text = toml::to_string(&key).expect("scene settings serialize to TOML");
+        let digest = Sha256::digest(text.as_bytes());
+        digest.iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Time of frame `f`: `(f - 1) / fps`.
+    pub fn frame_time(&self, f: u32) -> f64 {
+        (f as f64 - 1.0) / self.scene.fps
+    }
+
+    /// The resolved scene as TOML, as `froth check` prints it.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}

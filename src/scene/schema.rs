@@ -1,0 +1,229 @@
+//! The scene schema: one TOML file, SI units, y up, drives every stage.
+//!
+//! Every struct denies unknown fields, so a typo is an error; `load.rs` turns
+//! serde's message into one that names the file, the line and the nearest
+//! valid key. Defaults live here, next to the fields they belong to, and the
+//! README's scene reference documents each key.
+
+use serde::{Deserialize, Serialize};
+
+/// A whole scene as resolved from the file, its variant and `--set` overrides.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    pub scene: SceneSection,
+    #[serde(default)]
+    pub solver: Solver,
+    #[serde(default, rename = "fluid")]
+    pub fluids: Vec<Fluid>,
+    #[serde(default, rename = "solid")]
+    pub solids: Vec<Solid>,
+    /// Named override tables, applied by `--variant NAME`; kept raw here and
+    /// emptied once applied.
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub variant: toml::Table,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSection {
+    /// Scene name; the default output folder is `out/<name>`.
+    pub name: String,
+    /// Frames per second; frame `f` is time `(f - 1) / fps`.
+    #[serde(default = "default_fps")]
+    pub fps: f64,
+    /// Last frame (frame 1 is the initial state).
+    pub frames: u32,
+    /// Gravity in m/s^2.
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+}
+
+fn default_fps() -> f64 {
+    25.0
+}
+fn default_gravity() -> [f64; 3] {
+    [0.0, -9.81, 0.0]
+}
+
+/// SPH kernel family.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum KernelKind {
+    /// Monaghan's cubic B-spline for density and every gradient.
+    Cubic,
+    /// Wendland C2 for density and every gradient.
+    Wendland,
+    /// The LLSPH paper's choice (Müller et al. 2003): poly6 density, spiky
+    /// pressure gradient, viscosity-kernel Laplacian for viscosity.
+    Paper,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Solver {
+    /// Particle spacing in m.
+    #[serde(default = "default_spacing")]
+    pub spacing: f64,
+    #[serde(default = "default_kernel")]
+    pub kernel: KernelKind,
+    /// Kernel support radius as a multiple of `spacing`.
+    #[serde(default = "default_support")]
+    pub support: f64,
+    /// Fixed time step in s; absent means adaptive from `cfl`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Courant number of the adaptive step, `dt = cfl h / (c + v_max)`.
+    #[serde(default = "default_cfl")]
+    pub cfl: f64,
+    /// Monaghan artificial viscosity alpha (0 switches it off).
+    #[serde(default = "default_alpha")]
+    pub artificial_viscosity: f64,
+    /// Expected top speed in m/s, which sets the default speed of sound
+    /// (10x); absent means `sqrt(2 g H)` over the fluid's initial height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expected_speed: Option<f64>,
+    /// Optional domain bounds; particles that leave them are removed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<Bounds>,
+    /// Upper bound on solver steps in one frame (a guard against a scene
+    /// that would run for ever).
+    #[serde(default = "default_max_steps")]
+    pub max_steps_per_frame: u64,
+}
+
+fn default_spacing() -> f64 {
+    0.01
+}
+fn default_kernel() -> KernelKind {
+    KernelKind::Cubic
+}
+fn default_support() -> f64 {
+    2.0
+}
+fn default_cfl() -> f64 {
+    0.4
+}
+fn default_alpha() -> f64 {
+    0.02
+}
+fn default_max_steps() -> u64 {
+    1_000_000
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Solver {
+            spacing: default_spacing(),
+            kernel: default_kernel(),
+            support: default_support(),
+            dt: None,
+            cfl: default_cfl(),
+            artificial_viscosity: default_alpha(),
+            expected_speed: None,
+            bounds: None,
+            max_steps_per_frame: default_max_steps(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+/// Equation of state.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum EosKind {
+    /// `p = B ((rho / rho0)^gamma - 1)`, `B = rho0 c^2 / gamma`.
+    Tait,
+    /// The LLSPH paper's `p = k (rho - rho0)`.
+    Linear,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    pub name: String,
+    /// Rest density in kg/m^3.
+    pub density: f64,
+    /// Dynamic viscosity in Pa s.
+    #[serde(default = "default_viscosity")]
+    pub viscosity: f64,
+    #[serde(default = "default_eos")]
+    pub eos: EosKind,
+    /// Tait speed of sound in m/s; absent means 10x the expected top speed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_of_sound: Option<f64>,
+    /// Tait exponent.
+    #[serde(default = "default_gamma")]
+    pub gamma: u32,
+    /// Linear EOS stiffness `k` (m^2/s^2, `p = k (rho - rho0)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// Initial velocity of every volume of this fluid, m/s.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub velocity: [f64; 3],
+    #[serde(default, rename = "box", skip_serializing_if = "Vec::is_empty")]
+    pub boxes: Vec<BoxVolume>,
+    #[serde(default, rename = "sphere", skip_serializing_if = "Vec::is_empty")]
+    pub spheres: Vec<SphereVolume>,
+}
+
+fn is_zero3(v: &[f64; 3]) -> bool {
+    v.iter().all(|&c| c == 0.0)
+}
+fn default_viscosity() -> f64 {
+    1e-3
+}
+fn default_eos() -> EosKind {
+    EosKind::Tait
+}
+fn default_gamma() -> u32 {
+    7
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoxVolume {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    /// Velocity of this volume, overriding the fluid's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SphereVolume {
+    pub center: [f64; 3],
+    pub radius: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 3]>,
+}
+
+/// Solid shape kinds. Each is sampled with boundary particles through its
+/// signed distance (see `sph::boundary`), so a new shape adds a variant and
+/// a distance function, nothing else.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeKind {
+    Box,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Solid {
+    pub name: String,
+    #[serde(default = "default_shape")]
+    pub shape: ShapeKind,
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+fn default_shape() -> ShapeKind {
+    ShapeKind::Box
+}

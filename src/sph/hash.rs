@@ -1,0 +1,188 @@
+//! Unbounded neighbour search by spatial hashing (Teschner et al. 2003, as
+//! used by Liu et al. 2011 §4.3, eq. 9).
+//!
+//! Cells of the support radius `s`; cell `(i, j, k) = floor(x / s)`;
+//! `hash = ((i p1) xor (j p2) xor (k p3)) mod n` with `n` about twice the
+//! particle count. Particles are counting-sorted into buckets (stable, so
+//! the order inside a bucket is particle order); a query visits the distinct
+//! buckets of the 27 cells around a point and keeps particles within `s`.
+//! No bounding box exists anywhere, so fluid may spread without limit.
+//!
+//! Neighbour lists are stored per fixed-size chunk of particles, so they are
+//! built in parallel with each chunk's buffer reused from step to step, and
+//! their order depends only on the particle order, never on threads.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+const P1: i64 = 73_856_093;
+const P2: i64 = 19_349_663;
+const P3: i64 = 83_492_791;
+
+/// Particles per neighbour-list chunk (the unit of parallel work).
+pub const CHUNK: usize = 256;
+
+#[inline(always)]
+fn cell_of(x: &Vector3<f64>, inv: f64) -> [i64; 3] {
+    // `as` saturates, so a particle thrown to 1e300 still gets a cell.
+    [(x.x * inv).floor() as i64, (x.y * inv).floor() as i64, (x.z * inv).floor() as i64]
+}
+
+#[inline(always)]
+fn hash(c: [i64; 3], n: usize) -> usize {
+    let h = (c[0].wrapping_mul(P1)) ^ (c[1].wrapping_mul(P2)) ^ (c[2].wrapping_mul(P3));
+    (h.rem_euclid(n as i64)) as usize
+}
+
+/// A spatial hash over a set of points, rebuilt in place.
+#[derive(Debug, Default, Clone)]
+pub struct SpatialHash {
+    s: f64,
+    inv: f64,
+    n: usize,
+    keys: Vec<u32>,
+    start: Vec<u32>,
+    sorted: Vec<u32>,
+}
+
+impl SpatialHash {
+    pub fn new(support: f64) -> SpatialHash {
+        SpatialHash { s: support, inv: 1.0 / support, ..Default::default() }
+    }
+
+    pub fn support(&self) -> f64 {
+        self.s
+    }
+
+    /// Bucket the points; reuses every buffer.
+    pub fn build(&mut self, x: &[Vector3<f64>]) {
+        let n = (2 * x.len()).max(64) | 1; // odd table size spreads the xor better
+        self.n = n;
+        let inv = self.inv;
+        self.keys.resize(x.len(), 0);
+        self.keys.par_iter_mut().zip(x.par_iter()).for_each(|(k, p)| *k = hash(cell_of(p, inv), n) as u32);
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        for &k in &self.keys {
+            self.start[k as usize + 1] += 1;
+        }
+        for b in 0..n {
+            self.start[b + 1] += self.start[b];
+        }
+        self.sorted.resize(x.len(), 0);
+        // Stable placement: a running cursor per bucket (reuse `start` shifted).
+        let mut cursor: Vec<u32> = self.start[..n].to_vec();
+        for (i, &k) in self.keys.iter().enumerate() {
+            let c = &mut cursor[k as usize];
+            self.sorted[*c as usize] = i as u32;
+            *c += 1;
+        }
+    }
+
+    /// Call `visit(j, r2)` for every point `j` within the support of `p`,
+    /// in a fixed order.
+    #[inline]
+    pub fn for_each_near(&self, x: &[Vector3<f64>], p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
+        if self.n == 0 {
+            return;
+        }
+        let c = cell_of(p, self.inv);
+        let s2 = self.s * self.s;
+        let mut seen = [usize::MAX; 27];
+        let mut nseen = 0;
+        for dx in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for dz in -1..=1i64 {
+                    let b = hash([c[0].wrapping_add(dx), c[1].wrapping_add(dy), c[2].wrapping_add(dz)], self.n);
+                    if seen[..nseen].contains(&b) {
+                        continue;
+                    }
+                    seen[nseen] = b;
+                    nseen += 1;
+                    for &j in &self.sorted[self.start[b] as usize..self.start[b + 1] as usize] {
+                        let r2 = (p - x[j as usize]).norm_squared();
+                        if r2 < s2 {
+                            visit(j as usize, r2);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Per-particle neighbour lists, stored by chunk.
+#[derive(Debug, Default, Clone)]
+pub struct NeighborLists {
+    chunks: Vec<ChunkList>,
+}
+
+#[derive(Debug, Default, Clone)]
+struct ChunkList {
+    offsets: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl NeighborLists {
+    /// Neighbours (indices into the searched set) of particle `i`.
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> &[u32] {
+        let c = &self.chunks[i / CHUNK];
+        let k = i % CHUNK;
+        &c.items[c.offsets[k] as usize..c.offsets[k + 1] as usize]
+    }
+
+    /// Total number of stored pairs.
+    pub fn pairs(&self) -> usize {
+        self.chunks.iter().map(|c| c.items.len()).sum()
+    }
+
+    /// Fill the lists: for each query point `q[i]`, the points of `hash`
+    /// (positions `x`) within its support, optionally excluding `i` itself.
+    pub fn build(&mut self, hash: &SpatialHash, x: &[Vector3<f64>], q: &[Vector3<f64>]) {
+        let nchunks = q.len().div_ceil(CHUNK);
+        self.chunks.resize_with(nchunks, ChunkList::default);
+        self.chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
+            chunk.offsets.clear();
+            chunk.items.clear();
+            chunk.offsets.push(0);
+            let end = ((ci + 1) * CHUNK).min(q.len());
+            for p in &q[ci * CHUNK..end] {
+                hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
+                chunk.offsets.push(chunk.items.len() as u32);
+            }
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn matches_brute_force_including_far_and_negative() {
+        let mut seed = 7;
+        let mut x: Vec<Vector3<f64>> =
+            (0..2000).map(|_| Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) * 0.3, lcg(&mut seed) - 2.0)).collect();
+        x.push(Vector3::new(1e6, -3e7, 42.0));
+        x.push(Vector3::new(1e6, -3e7, 42.0)); // coincident
+        x.push(Vector3::new(1e300, 0.0, 0.0)); // saturating cell
+        let s = 0.05;
+        let mut h = SpatialHash::new(s);
+        h.build(&x);
+        let mut nl = NeighborLists::default();
+        nl.build(&h, &x, &x);
+        for i in 0..x.len() {
+            let mut got: Vec<u32> = nl.of(i).to_vec();
+            got.sort();
+            let want: Vec<u32> =
+                (0..x.len()).filter(|&j| (x[i] - x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
+            assert_eq!(got, want, "particle {i}");
+        }
+    }
+}

@@ -1,0 +1,11 @@
+//! Weakly compressible SPH: kernels, spatial hashing, boundary particles,
+//! equations of state, forces and the time-stepping solver.
+
+pub mod boundary;
+pub mod eos;
+pub mod forces;
+pub mod hash;
+pub mod kernel;
+pub mod solver;
+
+pub use solver::{SimError, Solver};

@@ -1,0 +1,580 @@
+//! The weakly compressible SPH solver: owns the particles and every buffer,
+//! and advances them to exact frame times with an adaptive (or fixed,
+//! automatically sub-stepped) time step.
+//!
+//! One step (symplectic Euler, Becker & Teschner 2007):
+//! 1. neighbour lists by spatial hashing (fluid-fluid, fluid-boundary);
+//! 2. density by summation, `rho_i = sum_j m_j W_ij + sum_b rho0_i V_b W_ib`;
+//! 3. pressure from the equation of state;
+//! 4. accelerations (`forces.rs`) and the step limits
+//!    `dt <= cfl h / (c + v_max)`, `0.25 sqrt(h / a_max)`, `0.125 h^2 / nu`;
+//! 5. `v += dt a`, `x += dt v`; particles outside `bounds` are removed.
+//!
+//! Particles are reordered along a Morton curve only at frame boundaries,
+//! so a run resumed from a frame's state continues bit for bit.
+
+use super::boundary::Boundary;
+use super::eos::Eos;
+use super::forces::{boundary_pair, fluid_pair, ForceParams, Local};
+use super::hash::{NeighborLists, SpatialHash, CHUNK};
+use super::kernel::Kernel;
+use crate::scene::{EosKind, Scene};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("{0}")]
+    Setup(String),
+    #[error("frame {frame}, step {step}: particle id {id} has a non-finite {what}; the run is stopped and nothing of this frame is written (try a smaller solver.cfl or solver.dt)")]
+    NonFinite { frame: u32, step: u64, id: u32, what: &'static str },
+    #[error("frame {frame}: solver.dt = {dt} s exceeds the {limit_name} stability limit {limit:.3e} s (--strict makes this an error; without it the step is sub-stepped)")]
+    StepLimit { frame: u32, dt: f64, limit: f64, limit_name: &'static str },
+    #[error("frame {frame}: more than solver.max_steps_per_frame = {max} steps (dt fell to {dt:.3e} s); the scene is too stiff or unstable")]
+    TooManySteps { frame: u32, max: u64, dt: f64 },
+}
+
+/// Per-fluid constants.
+#[derive(Debug, Clone)]
+pub struct FluidParams {
+    pub name: String,
+    pub mass: f64,
+    pub mu: f64,
+    pub eos: Eos,
+}
+
+/// Structure-of-arrays particle storage.
+#[derive(Debug, Default, Clone)]
+pub struct Particles {
+    pub x: Vec<Vector3<f64>>,
+    pub v: Vec<Vector3<f64>>,
+    pub id: Vec<u32>,
+    pub fluid: Vec<u8>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+    fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let n: Vec<T> = order.iter().map(|&i| v[i as usize]).collect();
+            *v = n;
+        }
+        apply(&mut self.x, order);
+        apply(&mut self.v, order);
+        apply(&mut self.id, order);
+        apply(&mut self.fluid, order);
+    }
+    fn retain(&mut self, keep: &[bool]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        apply(&mut self.x, keep);
+        apply(&mut self.v, keep);
+        apply(&mut self.id, keep);
+        apply(&mut self.fluid, keep);
+    }
+}
+
+/// Settings of the time integration.
+#[derive(Debug, Clone)]
+pub struct StepSettings {
+    pub cfl: f64,
+    pub fixed_dt: Option<f64>,
+    pub strict: bool,
+    pub max_steps_per_frame: u64,
+    pub bounds: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
+/// What happened while advancing one frame.
+#[derive(Debug, Clone, Default)]
+pub struct FrameReport {
+    pub steps: u64,
+    pub min_dt: f64,
+    pub max_dt: f64,
+    /// Fixed steps that exceeded a stability limit and were sub-stepped.
+    pub substepped: u64,
+    pub limit_name: &'static str,
+    pub removed: u64,
+}
+
+/// The solver's time-step limits for the current state.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    pub cfl: f64,
+    pub force: f64,
+    pub viscous: f64,
+}
+
+impl Limits {
+    pub fn min(&self) -> (f64, &'static str) {
+        let mut best = (self.cfl, "CFL");
+        if self.force < best.0 {
+            best = (self.force, "force");
+        }
+        if self.viscous < best.0 {
+            best = (self.viscous, "viscous");
+        }
+        best
+    }
+}
+
+pub struct Solver {
+    pub kernel: Kernel,
+    pub fluids: Vec<FluidParams>,
+    pub p: Particles,
+    pub boundary: Boundary,
+    pub forces: ForceParams,
+    pub settings: StepSettings,
+    pub spacing: f64,
+    /// Simulation time and step count.
+    pub time: f64,
+    pub step: u64,
+    /// The last step's dt (0 before the first step).
+    pub last_dt: f64,
+    /// Particles removed by leaving the bounds, in total.
+    pub removed: u64,
+    // Buffers, reused every step.
+    pub rho: Vec<f64>,
+    pub pressure: Vec<f64>,
+    sound: Vec<f64>,
+    acc: Vec<Vector3<f64>>,
+    grid: SpatialHash,
+    bgrid: SpatialHash,
+    nbr: NeighborLists,
+    bnbr: NeighborLists,
+}
+
+/// The expected top speed: the scene's, or free fall over the fluid's
+/// initial height, or the fastest initial velocity.
+pub fn expected_speed(scene: &Scene) -> Option<f64> {
+    if let Some(v) = scene.solver.expected_speed {
+        return Some(v);
+    }
+    let g = Vector3::from(scene.scene.gravity).norm();
+    let (mut lo, mut hi, mut vmax) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for f in &scene.fluids {
+        let v0 = Vector3::from(f.velocity).norm();
+        for b in &f.boxes {
+            lo = lo.min(b.min[1]);
+            hi = hi.max(b.max[1]);
+            vmax = vmax.max(b.velocity.map(|v| Vector3::from(v).norm()).unwrap_or(v0));
+        }
+        for s in &f.spheres {
+            lo = lo.min(s.center[1] - s.radius);
+            hi = hi.max(s.center[1] + s.radius);
+            vmax = vmax.max(s.velocity.map(|v| Vector3::from(v).norm()).unwrap_or(v0));
+        }
+    }
+    let fall = if hi > lo { (2.0 * g * (hi - lo)).sqrt() } else { 0.0 };
+    let v = fall.max(vmax);
+    (v > 0.0).then_some(v)
+}
+
+/// Build each fluid's constants (mass from the lattice sum, EOS).
+pub fn fluid_params(scene: &Scene, kernel: &Kernel) -> Result<Vec<FluidParams>, SimError> {
+    let dx = scene.solver.spacing;
+    let lattice = kernel.lattice_sum(dx);
+    let vexp = expected_speed(scene);
+    scene
+        .fluids
+        .iter()
+        .map(|f| {
+            let eos = match f.eos {
+                EosKind::Tait => {
+                    let c = match (f.speed_of_sound, vexp) {
+                        (Some(c), _) => c,
+                        (None, Some(v)) => 10.0 * v,
+                        (None, None) => {
+                            return Err(SimError::Setup(format!(
+                                "fluid.{}: no gravity or initial motion to derive a speed of sound from; set fluid.{}.speed_of_sound or solver.expected_speed",
+                                f.name, f.name
+                            )))
+                        }
+                    };
+                    Eos::tait(f.density, c, f.gamma)
+                }
+                EosKind::Linear => Eos::linear(f.density, f.stiffness.unwrap_or(1.0)),
+            };
+            Ok(FluidParams { name: f.name.clone(), mass: f.density / lattice, mu: f.viscosity, eos })
+        })
+        .collect()
+}
+
+/// Sample the scene's initial fluid volumes on a lattice, leaving out points
+/// inside solids (closer than half a spacing) or overlapping earlier volumes.
+pub fn sample_fluid(scene: &Scene, boundary: &Boundary) -> Particles {
+    let dx = scene.solver.spacing;
+    let mut p = Particles::default();
+    let mut grid = SpatialHash::new(0.5 * dx * 0.999);
+    let push = |p: &mut Particles, grid: &mut SpatialHash, pts: Vec<Vector3<f64>>, v: Vector3<f64>, fi: u8| {
+        grid.build(&p.x);
+        let mut added = Vec::new();
+        for q in pts {
+            if boundary.distance(&q) < 0.499 * dx {
+                continue;
+            }
+            let mut close = false;
+            grid.for_each_near(&p.x, &q, |_, _| close = true);
+            if !close {
+                added.push(q);
+            }
+        }
+        for q in added {
+            p.id.push(p.x.len() as u32);
+            p.x.push(q);
+            p.v.push(v);
+            p.fluid.push(fi);
+        }
+    };
+    for (fi, f) in scene.fluids.iter().enumerate() {
+        let v0 = Vector3::from(f.velocity);
+        for b in &f.boxes {
+            let (min, max) = (Vector3::from(b.min), Vector3::from(b.max));
+            let ext = max - min;
+            let n = ext.map(|e| ((e / dx) + 1e-9).floor().max(1.0) as i64);
+            let off = min + (ext - n.map(|k| k as f64) * dx) * 0.5 + Vector3::repeat(0.5 * dx);
+            let mut pts = Vec::new();
+            for i in 0..n.x {
+                for j in 0..n.y {
+                    for k in 0..n.z {
+                        pts.push(off + Vector3::new(i as f64, j as f64, k as f64) * dx);
+                    }
+                }
+            }
+            push(&mut p, &mut grid, pts, b.velocity.map(Vector3::from).unwrap_or(v0), fi as u8);
+        }
+        for s in &f.spheres {
+            let c = Vector3::from(s.center);
+            let n = (s.radius / dx).ceil() as i64 + 1;
+            let mut pts = Vec::new();
+            for i in -n..=n {
+                for j in -n..=n {
+                    for k in -n..=n {
+                        let q = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * dx;
+                        if q.norm() <= s.radius {
+                            pts.push(c + q);
+                        }
+                    }
+                }
+            }
+            push(&mut p, &mut grid, pts, s.velocity.map(Vector3::from).unwrap_or(v0), fi as u8);
+        }
+    }
+    p
+}
+
+/// Interleave the low 21 bits of three integers (Morton code).
+fn morton(c: [u64; 3]) -> u64 {
+    fn spread(mut v: u64) -> u64 {
+        v &= 0x1f_ffff;
+        v = (v | v << 32) & 0x1f00000000ffff;
+        v = (v | v << 16) & 0x1f0000ff0000ff;
+        v = (v | v << 8) & 0x100f00f00f00f00f;
+        v = (v | v << 4) & 0x10c30c30c30c30c3;
+        v = (v | v << 2) & 0x1249249249249249;
+        v
+    }
+    spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
+}
+
+impl Solver {
+    /// A solver for `scene` in its initial state (time 0).
+    pub fn new(scene: &Scene, strict: bool) -> Result<Solver, SimError> {
+        let sv = &scene.solver;
+        let dx = sv.spacing;
+        let kernel = Kernel::new(sv.kernel, sv.support * dx);
+        let fluids = fluid_params(scene, &kernel)?;
+        let lattice_volume = 1.0 / kernel.lattice_sum(dx);
+        let boundary = Boundary::sample(&scene.solids, dx, kernel.s, lattice_volume);
+        let p = sample_fluid(scene, &boundary);
+        if p.is_empty() {
+            return Err(SimError::Setup(
+                "the fluid volumes hold no particles (inside solids, or smaller than the spacing)".into(),
+            ));
+        }
+        let laminar = scene.fluids.iter().any(|f| f.viscosity > 0.0);
+        let forces = ForceParams {
+            kernel,
+            alpha: sv.artificial_viscosity,
+            laminar,
+            gravity: Vector3::from(scene.scene.gravity),
+        };
+        let settings = StepSettings {
+            cfl: sv.cfl,
+            fixed_dt: sv.dt,
+            strict,
+            max_steps_per_frame: sv.max_steps_per_frame,
+            bounds: sv.bounds.as_ref().map(|b| (Vector3::from(b.min), Vector3::from(b.max))),
+        };
+        let mut bgrid = SpatialHash::new(kernel.s);
+        bgrid.build(&boundary.x);
+        Ok(Solver {
+            kernel,
+            fluids,
+            p,
+            boundary,
+            forces,
+            settings,
+            spacing: dx,
+            time: 0.0,
+            step: 0,
+            last_dt: 0.0,
+            removed: 0,
+            rho: Vec::new(),
+            pressure: Vec::new(),
+            sound: Vec::new(),
+            acc: Vec::new(),
+            grid: SpatialHash::new(kernel.s),
+            bgrid,
+            nbr: NeighborLists::default(),
+            bnbr: NeighborLists::default(),
+        })
+    }
+
+    /// Sort particles along a Morton curve of kernel-sized cells (ties by
+    /// id), for cache locality. Called only at frame boundaries.
+    pub fn reorder(&mut self) {
+        let n = self.p.len();
+        if n == 0 {
+            return;
+        }
+        let inv = 1.0 / self.kernel.s;
+        let mut lo = [f64::INFINITY; 3];
+        for x in &self.p.x {
+            for a in 0..3 {
+                lo[a] = lo[a].min(x[a]);
+            }
+        }
+        let mut keys: Vec<(u64, u32, u32)> = (0..n)
+            .map(|i| {
+                let x = &self.p.x[i];
+                let c = [0, 1, 2].map(|a| (((x[a] - lo[a]) * inv).floor().clamp(0.0, 2_097_151.0)) as u64);
+                (morton(c), self.p.id[i], i as u32)
+            })
+            .collect();
+        keys.sort_unstable();
+        let order: Vec<u32> = keys.iter().map(|k| k.2).collect();
+        self.p.permute(&order);
+    }
+
+    fn locals(&self, i: usize) -> Local {
+        let f = &self.fluids[self.p.fluid[i] as usize];
+        Local {
+            x: self.p.x[i],
+            v: self.p.v[i],
+            rho: self.rho[i],
+            p: self.pressure[i],
+            c: self.sound[i],
+            mass: f.mass,
+            mu: f.mu,
+            rho0: f.eos.rho0,
+        }
+    }
+
+    /// Neighbour lists, density, pressure and sound speed at the current
+    /// positions.
+    pub fn compute_density(&mut self) {
+        let n = self.p.len();
+        self.grid.build(&self.p.x);
+        self.nbr.build(&self.grid, &self.p.x, &self.p.x);
+        self.bnbr.build(&self.bgrid, &self.boundary.x, &self.p.x);
+        self.rho.resize(n, 0.0);
+        self.pressure.resize(n, 0.0);
+        self.sound.resize(n, 0.0);
+        let (k, x, fl, fluids) = (&self.kernel, &self.p.x, &self.p.fluid, &self.fluids);
+        let (nbr, bnbr, bx, bvol) = (&self.nbr, &self.bnbr, &self.boundary.x, &self.boundary.volume);
+        self.rho
+            .par_iter_mut()
+            .zip(self.pressure.par_iter_mut())
+            .zip(self.sound.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, ((rho, p), c))| {
+                let xi = x[i];
+                let mut sum = 0.0;
+                for &j in nbr.of(i) {
+                    let j = j as usize;
+                    sum += fluids[fl[j] as usize].mass * k.w2((xi - x[j]).norm_squared());
+                }
+                let eos = &fluids[fl[i] as usize].eos;
+                let mut bsum = 0.0;
+                for &b in bnbr.of(i) {
+                    let b = b as usize;
+                    bsum += bvol[b] * k.w2((xi - bx[b]).norm_squared());
+                }
+                sum += eos.rho0 * bsum;
+                *rho = sum;
+                *p = eos.pressure(sum);
+                *c = eos.sound_speed(sum);
+            });
+    }
+
+    /// Accelerations from the current density; returns the step limits.
+    pub fn compute_forces(&mut self) -> Limits {
+        let n = self.p.len();
+        self.acc.resize(n, Vector3::zeros());
+        let fp = self.forces;
+        let mut acc = std::mem::take(&mut self.acc);
+        let this = &*self;
+        acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
+            let me = this.locals(i);
+            let mut sum = fp.gravity;
+            for &j in this.nbr.of(i) {
+                let j = j as usize;
+                if j != i {
+                    sum += fluid_pair(&fp, &me, &this.locals(j));
+                }
+            }
+            for &b in this.bnbr.of(i) {
+                let b = b as usize;
+                sum += boundary_pair(&fp, &me, &this.boundary.x[b], &this.boundary.v[b], this.boundary.volume[b]);
+            }
+            *a = sum;
+        });
+        self.acc = acc;
+        // Maxima are exact whatever the reduction order.
+        let vmax = self.p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
+        let amax = self.acc.par_iter().map(|a| a.norm()).reduce(|| 0.0, f64::max);
+        let cmax = self.sound.par_iter().copied().reduce(|| 0.0, f64::max);
+        let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(0.0, f64::max);
+        let h = self.kernel.h;
+        Limits {
+            cfl: self.settings.cfl * h / (cmax + vmax).max(1e-300),
+            force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
+            viscous: if nu > 0.0 && fp.laminar { 0.125 * h * h / nu } else { f64::INFINITY },
+        }
+    }
+
+    fn check_finite(&self, frame: u32) -> Result<(), SimError> {
+        let bad = |what: &'static str, v: &[Vector3<f64>]| -> Option<SimError> {
+            v.par_iter().position_first(|x| !(x.x.is_finite() && x.y.is_finite() && x.z.is_finite())).map(|i| {
+                SimError::NonFinite { frame, step: self.step, id: self.p.id[i], what }
+            })
+        };
+        if let Some(e) = bad("position", &self.p.x).or_else(|| bad("velocity", &self.p.v)) {
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Advance to exactly `t_end`, the time of `frame`.
+    pub fn advance_to(
+        &mut self,
+        t_end: f64,
+        frame: u32,
+        mut on_step: impl FnMut(&Solver),
+    ) -> Result<FrameReport, SimError> {
+        let mut rep = FrameReport { min_dt: f64::INFINITY, ..Default::default() };
+        let mut steps = 0u64;
+        while self.time < t_end {
+            if self.p.is_empty() {
+                self.time = t_end;
+                break;
+            }
+            self.compute_density();
+            let limits = self.compute_forces();
+            if let Some((i, what)) = self.acc.iter().position(|a| !a.iter().all(|c| c.is_finite())).map(|i| (i, "acceleration")) {
+                return Err(SimError::NonFinite { frame, step: self.step, id: self.p.id[i], what });
+            }
+            let (limit, name) = limits.min();
+            let mut dt = match self.settings.fixed_dt {
+                Some(fixed) => {
+                    if fixed > limit {
+                        if self.settings.strict {
+                            return Err(SimError::StepLimit { frame, dt: fixed, limit, limit_name: name });
+                        }
+                        rep.substepped += 1;
+                        rep.limit_name = name;
+                        fixed / (fixed / limit).ceil()
+                    } else {
+                        fixed
+                    }
+                }
+                None => limit,
+            };
+            let remaining = t_end - self.time;
+            let last = dt >= remaining * (1.0 - 1e-12);
+            if last {
+                dt = remaining;
+            } else if dt > 0.5 * remaining {
+                dt = 0.5 * remaining;
+            }
+            let acc = &self.acc;
+            self.p.v.par_iter_mut().zip(self.p.x.par_iter_mut()).zip(acc.par_iter()).for_each(|((v, x), a)| {
+                *v += a * dt;
+                *x += *v * dt;
+            });
+            self.time = if last { t_end } else { self.time + dt };
+            self.step += 1;
+            self.last_dt = dt;
+            steps += 1;
+            rep.min_dt = rep.min_dt.min(dt);
+            rep.max_dt = rep.max_dt.max(dt);
+            self.check_finite(frame)?;
+            if let Some((lo, hi)) = self.settings.bounds {
+                let keep: Vec<bool> = self
+                    .p
+                    .x
+                    .iter()
+                    .map(|x| (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a]))
+                    .collect();
+                let gone = keep.iter().filter(|k| !**k).count() as u64;
+                if gone > 0 {
+                    self.p.retain(&keep);
+                    self.removed += gone;
+                    rep.removed += gone;
+                }
+            }
+            on_step(self);
+            if steps >= self.settings.max_steps_per_frame && self.time < t_end {
+                return Err(SimError::TooManySteps { frame, max: self.settings.max_steps_per_frame, dt });
+            }
+        }
+        rep.steps = steps;
+        if steps == 0 {
+            rep.min_dt = 0.0;
+        }
+        Ok(rep)
+    }
+
+    /// Kinetic energy, summed in fixed chunks combined in order.
+    pub fn kinetic_energy(&self) -> f64 {
+        let parts: Vec<f64> = self
+            .p
+            .v
+            .par_chunks(CHUNK)
+            .zip(self.p.fluid.par_chunks(CHUNK))
+            .map(|(v, f)| v.iter().zip(f).map(|(v, &f)| 0.5 * self.fluids[f as usize].mass * v.norm_squared()).sum())
+            .collect();
+        parts.iter().sum()
+    }
+
+    /// Total momentum, summed in fixed chunks combined in order.
+    pub fn momentum(&self) -> Vector3<f64> {
+        let parts: Vec<Vector3<f64>> = self
+            .p
+            .v
+            .par_chunks(CHUNK)
+            .zip(self.p.fluid.par_chunks(CHUNK))
+            .map(|(v, f)| v.iter().zip(f).map(|(v, &f)| v * self.fluids[f as usize].mass).sum())
+            .collect();
+        parts.iter().sum()
+    }
+
+    /// Number of fluid-fluid neighbour pairs stored (for reports).
+    pub fn pair_count(&self) -> usize {
+        self.nbr.pairs()
+    }
+
+    /// The step limits at the current state (density and forces recomputed).
+    pub fn limits_now(&mut self) -> Limits {
+        self.compute_density();
+        self.compute_forces()
+    }
+}

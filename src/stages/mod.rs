@@ -1,0 +1,30 @@
+//! The stages: each turns a scene plus options into files, sharing one frame
+//! loop (`frames.rs`). A stage reads the cache, never another stage's types.
+
+pub mod check;
+pub mod frames;
+pub mod simulate;
+
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum StageError {
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    #[error("{file}: {source}")]
+    Sim { file: String, source: crate::sph::SimError },
+    #[error(transparent)]
+    Ply(#[from] crate::formats::particles::PlyError),
+    #[error(transparent)]
+    State(#[from] crate::formats::state::StateError),
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{file}: made from {what}; run with --force to replace the cache")]
+    Stale { file: PathBuf, what: String },
+}
+
+impl StageError {
+    pub fn sim(file: &str, source: crate::sph::SimError) -> StageError {
+        StageError::Sim { file: file.to_string(), source }
+    }
+}

@@ -1,0 +1,213 @@
+//! `froth simulate`: scene -> `<out>/particles/fluid.<f>.ply` and
+//! `<out>/state/state.<f>.bin` for every frame up to the range's end.
+//!
+//! The simulation is sequential in time, so it starts from the last complete
+//! frame (both files present, made from this scene) at or before the range's
+//! end and writes every frame after it; `--force` starts again from frame 1.
+//! Files made from a different scene stop the run with an error unless
+//! `--force`.
+
+use super::frames::{frame_path, Progress};
+use super::StageError;
+use crate::formats::particles::{read_particle_header, write_particle_ply, ParticleFrame};
+use crate::formats::state::{self, State};
+use crate::scene::Loaded;
+use crate::sph::Solver;
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, Clone)]
+pub struct SimulateOptions {
+    pub out: PathBuf,
+    /// Inclusive frame range; `None` means 1 to `scene.frames`.
+    pub frames: Option<(u32, u32)>,
+    pub force: bool,
+    pub strict: bool,
+    /// Print progress (off in tests).
+    pub quiet: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct SimulateSummary {
+    pub first_simulated: Option<u32>,
+    pub last_frame: u32,
+    pub frames_written: u32,
+    pub steps: u64,
+    pub particles: usize,
+    pub removed: u64,
+    pub substepped: u64,
+    pub seconds: f64,
+    pub warnings: Vec<String>,
+}
+
+pub fn particles_path(out: &Path, f: u32) -> PathBuf {
+    frame_path(out, "particles", "fluid", f, "ply")
+}
+
+pub fn state_path(out: &Path, f: u32) -> PathBuf {
+    frame_path(out, "state", "state", f, "bin")
+}
+
+/// Find the last complete frame `<= last` whose files all carry `hash`.
+fn resume_point(out: &Path, last: u32, hash: &str) -> Result<u32, StageError> {
+    let mut done = 0;
+    for f in 1..=last {
+        let (pp, sp) = (particles_path(out, f), state_path(out, f));
+        if !(pp.exists() && sp.exists()) {
+            break;
+        }
+        let (frame, h, _) = read_particle_header(&pp)?;
+        if h != hash {
+            return Err(StageError::Stale { file: pp, what: "a different scene (its settings hash differs)".into() });
+        }
+        if frame != f {
+            return Err(StageError::Stale { file: pp, what: format!("frame {frame}, not {f}") });
+        }
+        done = f;
+    }
+    Ok(done)
+}
+
+fn to_state(s: &Solver, hash: &str, frame: u32) -> State {
+    State {
+        scene_hash: hash.to_string(),
+        frame,
+        time: s.time,
+        step: s.step,
+        last_dt: s.last_dt,
+        removed: s.removed,
+        x: s.p.x.iter().map(|v| [v.x, v.y, v.z]).collect(),
+        v: s.p.v.iter().map(|v| [v.x, v.y, v.z]).collect(),
+        id: s.p.id.clone(),
+        fluid: s.p.fluid.clone(),
+    }
+}
+
+fn restore(s: &mut Solver, st: State) {
+    s.time = st.time;
+    s.step = st.step;
+    s.last_dt = st.last_dt;
+    s.removed = st.removed;
+    s.p.x = st.x.into_iter().map(Vector3::from).collect();
+    s.p.v = st.v.into_iter().map(Vector3::from).collect();
+    s.p.id = st.id;
+    s.p.fluid = st.fluid;
+}
+
+fn write_frame(solver: &mut Solver, out: &Path, frame: u32, hash: &str) -> Result<(), StageError> {
+    if !solver.p.is_empty() {
+        solver.compute_density();
+    }
+    let f32v = |v: &Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
+    let n = solver.p.len();
+    let pf = ParticleFrame {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        frame,
+        time: solver.time,
+        spacing: solver.spacing,
+        scene_hash: hash.to_string(),
+        extra_comments: vec![format!("step {}", solver.step), format!("removed {}", solver.removed)],
+        x: solver.p.x.iter().map(f32v).collect(),
+        v: solver.p.v.iter().map(f32v).collect(),
+        density: solver.rho[..n].iter().map(|&r| r as f32).collect(),
+        pressure: solver.pressure[..n].iter().map(|&p| p as f32).collect(),
+        id: solver.p.id.clone(),
+        fluid: solver.p.fluid.clone(),
+        extra: vec![],
+        extra_i8: vec![],
+    };
+    // The state goes first: a frame counts as done only when its PLY exists.
+    state::write(&state_path(out, frame), &to_state(solver, hash, frame))?;
+    write_particle_ply(&particles_path(out, frame), &pf)?;
+    Ok(())
+}
+
+pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSummary, StageError> {
+    let scene = &loaded.scene;
+    let hash = scene.sim_hash();
+    let (_, last) = opts.frames.unwrap_or((1, scene.scene.frames));
+    let out = &opts.out;
+    for kind in ["particles", "state"] {
+        let d = out.join(kind);
+        std::fs::create_dir_all(&d).map_err(|source| StageError::Io { path: d.clone(), source })?;
+    }
+    let t0 = Instant::now();
+    let mut summary = SimulateSummary { last_frame: last, ..Default::default() };
+    let done = if opts.force { 0 } else { resume_point(out, last, &hash)? };
+    let mut solver = Solver::new(scene, opts.strict).map_err(|e| StageError::sim(&loaded.file, e))?;
+    if done == last {
+        summary.particles = solver.p.len();
+        if !opts.quiet {
+            eprintln!("simulate: frames 1-{last} are up to date in {} (--force redoes them)", out.display());
+        }
+        return Ok(summary);
+    }
+    if done >= 1 {
+        let sp = state_path(out, done);
+        let st = state::read(&sp)?;
+        if st.scene_hash != hash || st.frame != done {
+            return Err(StageError::Stale { file: sp, what: "a different scene or frame".into() });
+        }
+        restore(&mut solver, st);
+    } else {
+        write_frame(&mut solver, out, 1, &hash)?;
+        summary.frames_written += 1;
+    }
+    let first = done.max(1) + 1;
+    summary.first_simulated = Some(first);
+    let mut progress = Progress::new("simulate", first, last.max(first));
+    for f in first..=last {
+        solver.reorder();
+        let t_end = scene.frame_time(f);
+        let quiet = opts.quiet;
+        let rep = solver
+            .advance_to(t_end, f, |s| {
+                if !quiet {
+                    progress.tick(|| {
+                        format!("t={:.4}s step {} dt {:.2e} particles {}", s.time, s.step, s.last_dt, s.p.len())
+                    });
+                }
+            })
+            .map_err(|e| StageError::sim(&loaded.file, e))?;
+        if rep.substepped > 0 {
+            let w = format!(
+                "frame {f}: solver.dt exceeded the {} stability limit in {} steps; those were sub-stepped",
+                rep.limit_name, rep.substepped
+            );
+            if !opts.quiet {
+                progress.println(&format!("warning: {w}"));
+            }
+            summary.warnings.push(w);
+            summary.substepped += rep.substepped;
+        }
+        if rep.removed > 0 {
+            let w = format!("frame {f}: {} particles left solver.bounds and were removed", rep.removed);
+            if !opts.quiet {
+                progress.println(&format!("note: {w}"));
+            }
+            summary.warnings.push(w);
+        }
+        write_frame(&mut solver, out, f, &hash)?;
+        summary.frames_written += 1;
+        summary.steps += rep.steps;
+        if !opts.quiet {
+            progress.frame_done(
+                f,
+                &format!(
+                    "t={:.4}s steps {} dt {:.2e}-{:.2e} particles {}",
+                    solver.time,
+                    rep.steps,
+                    rep.min_dt,
+                    rep.max_dt,
+                    solver.p.len()
+                ),
+            );
+        }
+    }
+    progress.finish();
+    summary.particles = solver.p.len();
+    summary.removed = solver.removed;
+    summary.seconds = t0.elapsed().as_secs_f64();
+    Ok(summary)
+}
