@@ -1,1 +1,61 @@
-fn main(){}
+//! One solver step (neighbour search, density, forces, integration) on a
+//! water block settling in a tank, at about 10k and 100k particles; and the
+//! step's parts on their own at 10k.
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use froth::sph::Solver;
+
+fn tank(n_side: [u32; 3]) -> froth::scene::Scene {
+    let dx = 0.01;
+    let ext: Vec<f64> = n_side.iter().map(|&n| n as f64 * dx).collect();
+    let text = format!(
+        r#"
+[scene]
+name = "bench"
+frames = 2
+[solver]
+spacing = {dx}
+[[fluid]]
+name = "water"
+density = 1000.0
+[[fluid.box]]
+min = [0.0, 0.0, 0.0]
+max = [{}, {}, {}]
+[[solid]]
+name = "floor"
+min = [-0.03, -0.03, -0.03]
+max = [{}, 0.0, {}]
+"#,
+        ext[0],
+        ext[1],
+        ext[2],
+        ext[0] + 0.03,
+        ext[2] + 0.03
+    );
+    froth::scene::load_str("bench.toml", &text, None, &[]).expect("bench scene").scene
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("step");
+    g.sample_size(10);
+    for (label, n) in [("10k", [20, 25, 20]), ("100k", [50, 40, 50])] {
+        let scene = tank(n);
+        let mut s = Solver::new(&scene, false).unwrap();
+        s.reorder();
+        let particles = s.p.len();
+        g.bench_with_input(BenchmarkId::new("full", format!("{label}:{particles}")), &(), |b, _| {
+            b.iter(|| {
+                let t = s.time + 1e-5;
+                s.advance_to(t, 2, |_| {}).unwrap();
+            })
+        });
+    }
+    let scene = tank([20, 25, 20]);
+    let mut s = Solver::new(&scene, false).unwrap();
+    s.reorder();
+    g.bench_function("density_10k", |b| b.iter(|| s.compute_density()));
+    g.bench_function("forces_10k", |b| b.iter(|| s.compute_forces()));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -203,6 +203,13 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) 
 pub fn load(path: &Path, variant: Option<&str>, sets: &[String]) -> Result<Loaded, SceneError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read { file: file.clone(), source: e })?;
+    load_str(&file, &text, variant, sets)
+}
+
+/// Load a scene from text; `file` names it in errors.
+pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) -> Result<Loaded, SceneError> {
+    let file = file.to_string();
+    let text = text.to_string();
     let at = |offset: Option<usize>| offset.map(|o| format!("{file}:{}", line_of(&text, o))).unwrap_or(file.clone());
 
     let doc = toml_edit::ImDocument::parse(text.as_str()).map_err(|e| SceneError::Invalid {

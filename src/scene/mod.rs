@@ -6,7 +6,7 @@ mod check;
 mod load;
 mod schema;
 
-pub use load::{load, nearest, Loaded};
+pub use load::{load, load_str, nearest, Loaded};
 pub use schema::*;
 
 use sha2::{Digest, Sha256};

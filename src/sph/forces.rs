@@ -19,17 +19,20 @@
 //! `p_b = max(0, p_i + rho_i g . (x_b - x_i))`, and a no-slip viscous term
 //! against the wall's velocity.
 
-use super::kernel::Kernel;
-use crate::scene::KernelKind;
+use super::kernel::{Kernel, PAPER};
 use nalgebra::Vector3;
 
-/// What the force loop reads about one particle.
-#[derive(Debug, Clone, Copy)]
+/// What the force loop reads about one particle (packed, so a neighbour's
+/// values are one cache-friendly read).
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Local {
     pub x: Vector3<f64>,
     pub v: Vector3<f64>,
     pub rho: f64,
     pub p: f64,
+    /// `p / rho^2` and `1 / rho`, precomputed once per particle.
+    pub p_rho2: f64,
+    pub inv_rho: f64,
     pub c: f64,
     pub mass: f64,
     pub mu: f64,
@@ -46,41 +49,41 @@ pub struct ForceParams {
 }
 
 /// Acceleration of particle `me` from one fluid neighbour `o` (`o != me`).
+/// Written for the hot loop: per-particle quotients come precomputed in
+/// `Local`, and one division per pair serves both viscosity terms.
 #[inline(always)]
-pub fn fluid_pair(fp: &ForceParams, me: &Local, o: &Local) -> Vector3<f64> {
+pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local) -> Vector3<f64> {
     let k = &fp.kernel;
     let r = me.x - o.x;
     let r2 = r.norm_squared();
     let rr = r2.sqrt();
-    let f = k.f(rr);
-    if f == 0.0 {
-        return Vector3::zeros();
-    }
-    let grad = r * f;
+    // No early exit for pairs in the Verlet skin (f = 0 there): branch-free
+    // code is faster than a mispredicted test, and every term is then 0.
+    let f = k.fk::<K>(rr);
     let h = k.h;
-    let mut a = match k.kind {
-        KernelKind::Paper => grad * (-o.mass * (me.p + o.p) / (2.0 * o.rho * me.rho)),
-        _ => grad * (-o.mass * (me.p / (me.rho * me.rho) + o.p / (o.rho * o.rho))),
-    };
     let vij = me.v - o.v;
+    // Scalar factor of grad W = r f, accumulated over the terms.
+    let mut g = if K == PAPER {
+        -o.mass * (me.p + o.p) * 0.5 * o.inv_rho * me.inv_rho
+    } else {
+        -o.mass * (me.p_rho2 + o.p_rho2)
+    };
+    let inv_d = 1.0 / (r2 + 0.01 * h * h);
     if fp.alpha > 0.0 {
-        let vr = vij.dot(&r);
-        if vr < 0.0 {
-            let mu = h * vr / (r2 + 0.01 * h * h);
-            let pi = -fp.alpha * 0.5 * (me.c + o.c) * mu / (0.5 * (me.rho + o.rho));
-            a -= grad * (o.mass * pi);
-        }
+        // Pi = -alpha c_ij mu_ij / rho_ij (means of c and rho), for
+        // approaching pairs only: min(v.r, 0) keeps it free of branches.
+        let vr = vij.dot(&r).min(0.0);
+        let pi = -fp.alpha * (me.c + o.c) * h * vr * inv_d / (me.rho + o.rho);
+        g -= o.mass * pi;
     }
+    let mut a = r * (g * f);
     if fp.laminar {
-        match k.kind {
-            KernelKind::Paper => {
-                let mu = 0.5 * (me.mu + o.mu);
-                a -= vij * (mu * o.mass / (o.rho * me.rho) * k.visc_lap(rr));
-            }
-            _ => {
-                let coef = o.mass * (me.mu + o.mu) / (me.rho * o.rho) * (r2 * f) / (r2 + 0.01 * h * h);
-                a += vij * coef;
-            }
+        if K == PAPER {
+            let mu = 0.5 * (me.mu + o.mu);
+            a -= vij * (mu * o.mass * o.inv_rho * me.inv_rho * k.visc_lap(rr));
+        } else {
+            let coef = o.mass * (me.mu + o.mu) * me.inv_rho * o.inv_rho * (r2 * f) * inv_d;
+            a += vij * coef;
         }
     }
     a
@@ -89,12 +92,12 @@ pub fn fluid_pair(fp: &ForceParams, me: &Local, o: &Local) -> Vector3<f64> {
 /// Acceleration of fluid particle `me` from a boundary particle at `xb`
 /// moving with `vb`, of volume `vol`.
 #[inline(always)]
-pub fn boundary_pair(fp: &ForceParams, me: &Local, xb: &Vector3<f64>, vb: &Vector3<f64>, vol: f64) -> Vector3<f64> {
+pub fn boundary_pair<const K: u8>(fp: &ForceParams, me: &Local, xb: &Vector3<f64>, vb: &Vector3<f64>, vol: f64) -> Vector3<f64> {
     let k = &fp.kernel;
     let r = me.x - xb;
     let r2 = r.norm_squared();
     let rr = r2.sqrt();
-    let f = k.f(rr);
+    let f = k.fk::<K>(rr);
     if f == 0.0 {
         return Vector3::zeros();
     }
@@ -102,9 +105,10 @@ pub fn boundary_pair(fp: &ForceParams, me: &Local, xb: &Vector3<f64>, vb: &Vecto
     let h = k.h;
     let mb = me.rho0 * vol; // the mass the boundary particle stands for
     let pb = (me.p + me.rho * fp.gravity.dot(&(xb - me.x))).max(0.0);
-    let mut a = match k.kind {
-        KernelKind::Paper => grad * (-mb * (me.p + pb) / (2.0 * me.rho * me.rho)),
-        _ => grad * (-mb * (me.p + pb) / (me.rho * me.rho)),
+    let mut a = if K == PAPER {
+        grad * (-mb * (me.p + pb) / (2.0 * me.rho * me.rho))
+    } else {
+        grad * (-mb * (me.p + pb) / (me.rho * me.rho))
     };
     let vib = me.v - vb;
     if fp.alpha > 0.0 {
@@ -116,12 +120,11 @@ pub fn boundary_pair(fp: &ForceParams, me: &Local, xb: &Vector3<f64>, vb: &Vecto
         }
     }
     if fp.laminar {
-        match k.kind {
-            KernelKind::Paper => a -= vib * (me.mu * mb / (me.rho * me.rho) * k.visc_lap(rr)),
-            _ => {
-                let coef = mb * 2.0 * me.mu / (me.rho * me.rho) * (r2 * f) / (r2 + 0.01 * h * h);
-                a += vib * coef;
-            }
+        if K == PAPER {
+            a -= vib * (me.mu * mb / (me.rho * me.rho) * k.visc_lap(rr));
+        } else {
+            let coef = mb * 2.0 * me.mu / (me.rho * me.rho) * (r2 * f) / (r2 + 0.01 * h * h);
+            a += vib * coef;
         }
     }
     a

@@ -31,7 +31,8 @@ fn cell_of(x: &Vector3<f64>, inv: f64) -> [i64; 3] {
 #[inline(always)]
 fn hash(c: [i64; 3], n: usize) -> usize {
     let h = (c[0].wrapping_mul(P1)) ^ (c[1].wrapping_mul(P2)) ^ (c[2].wrapping_mul(P3));
-    (h.rem_euclid(n as i64)) as usize
+    // `n` is a power of two, so `mod n` is a mask (also for negative h).
+    (h as u64 & (n as u64 - 1)) as usize
 }
 
 /// A spatial hash over a set of points, rebuilt in place.
@@ -56,7 +57,7 @@ impl SpatialHash {
 
     /// Bucket the points; reuses every buffer.
     pub fn build(&mut self, x: &[Vector3<f64>]) {
-        let n = (2 * x.len()).max(64) | 1; // odd table size spreads the xor better
+        let n = (2 * x.len()).max(64).next_power_of_two();
         self.n = n;
         let inv = self.inv;
         self.keys.resize(x.len(), 0);
@@ -138,17 +139,36 @@ impl NeighborLists {
     }
 
     /// Fill the lists: for each query point `q[i]`, the points of `hash`
-    /// (positions `x`) within its support, optionally excluding `i` itself.
+    /// (positions `x`) within its support.
     pub fn build(&mut self, hash: &SpatialHash, x: &[Vector3<f64>], q: &[Vector3<f64>]) {
+        let mut none = vec![(); q.len()];
+        self.build_fold(hash, x, q, &mut none, |_, _, _, _| {});
+    }
+
+    /// Fill the lists and, in the same pass, fold every found pair into
+    /// `out[i]` with `visit(i, j, r2, &mut out[i])` (the density sum uses
+    /// this, so it costs no second walk over the lists).
+    pub fn build_fold<T: Send>(
+        &mut self,
+        hash: &SpatialHash,
+        x: &[Vector3<f64>],
+        q: &[Vector3<f64>],
+        out: &mut [T],
+        visit: impl Fn(usize, usize, f64, &mut T) + Sync,
+    ) {
         let nchunks = q.len().div_ceil(CHUNK);
         self.chunks.resize_with(nchunks, ChunkList::default);
-        self.chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
+        self.chunks.truncate(nchunks);
+        self.chunks.par_iter_mut().zip(out.par_chunks_mut(CHUNK)).enumerate().for_each(|(ci, (chunk, out))| {
             chunk.offsets.clear();
             chunk.items.clear();
             chunk.offsets.push(0);
-            let end = ((ci + 1) * CHUNK).min(q.len());
-            for p in &q[ci * CHUNK..end] {
-                hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
+            for (k, o) in out.iter_mut().enumerate() {
+                let i = ci * CHUNK + k;
+                hash.for_each_near(x, &q[i], |j, r2| {
+                    chunk.items.push(j as u32);
+                    visit(i, j, r2, o);
+                });
                 chunk.offsets.push(chunk.items.len() as u32);
             }
         });

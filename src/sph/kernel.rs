@@ -15,6 +15,11 @@
 use crate::scene::KernelKind;
 use std::f64::consts::PI;
 
+/// Compile-time kernel family tags for `w2k` / `fk`.
+pub const CUBIC: u8 = 0;
+pub const WENDLAND: u8 = 1;
+pub const PAPER: u8 = 2;
+
 #[derive(Debug, Clone, Copy)]
 pub struct Kernel {
     pub kind: KernelKind,
@@ -23,6 +28,7 @@ pub struct Kernel {
     /// Smoothing length `s / 2`.
     pub h: f64,
     s2: f64,
+    inv_h: f64,
     norm_w: f64,
     norm_f: f64,
     norm_lap: f64,
@@ -46,35 +52,16 @@ impl Kernel {
                 (315.0 / (64.0 * PI * s6 * s * s * s), 45.0 / (PI * s6), 45.0 / (PI * s6))
             }
         };
-        Kernel { kind, s, h, s2: s * s, norm_w, norm_f, norm_lap }
+        Kernel { kind, s, h, s2: s * s, inv_h: 1.0 / h, norm_w, norm_f, norm_lap }
     }
 
     /// Density kernel at squared distance `r2`.
     #[inline(always)]
     pub fn w2(&self, r2: f64) -> f64 {
-        if r2 >= self.s2 {
-            return 0.0;
-        }
         match self.kind {
-            KernelKind::Cubic => {
-                let q = r2.sqrt() / self.h;
-                if q < 1.0 {
-                    self.norm_w * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-                } else {
-                    let t = 2.0 - q;
-                    self.norm_w * 0.25 * t * t * t
-                }
-            }
-            KernelKind::Wendland => {
-                let q = r2.sqrt() / self.h;
-                let t = 1.0 - 0.5 * q;
-                let t2 = t * t;
-                self.norm_w * t2 * t2 * (2.0 * q + 1.0)
-            }
-            KernelKind::Paper => {
-                let d = self.s2 - r2;
-                self.norm_w * d * d * d
-            }
+            KernelKind::Cubic => self.w2k::<CUBIC>(r2),
+            KernelKind::Wendland => self.w2k::<WENDLAND>(r2),
+            KernelKind::Paper => self.w2k::<PAPER>(r2),
         }
     }
 
@@ -86,32 +73,59 @@ impl Kernel {
     /// `W'(r) / r` of the gradient kernel (negative inside the support).
     #[inline(always)]
     pub fn f(&self, r: f64) -> f64 {
-        if r >= self.s {
-            return 0.0;
-        }
         match self.kind {
-            KernelKind::Cubic => {
-                let q = r / self.h;
-                if q < 1.0 {
-                    self.norm_f * (-3.0 + 2.25 * q)
-                } else {
-                    let t = 2.0 - q;
-                    // dW/dr = sigma/h * (-0.75 t^2); divide by r = q h.
-                    if q <= 0.0 {
-                        0.0
-                    } else {
-                        self.norm_f * (-0.75 * t * t / q)
-                    }
-                }
+            KernelKind::Cubic => self.fk::<CUBIC>(r),
+            KernelKind::Wendland => self.fk::<WENDLAND>(r),
+            KernelKind::Paper => self.fk::<PAPER>(r),
+        }
+    }
+
+    /// The density kernel for a family fixed at compile time (`K` is one of
+    /// `CUBIC`, `WENDLAND`, `PAPER`), so hot loops carry no branch on the
+    /// family; written without data-dependent branches where possible.
+    #[inline(always)]
+    pub fn w2k<const K: u8>(&self, r2: f64) -> f64 {
+        match K {
+            CUBIC => {
+                // 0.25 (2 - q)^3 - (1 - q)^3 for q < 1, 0.25 (2 - q)^3 up to 2.
+                let q = r2.sqrt() * self.inv_h;
+                let t2 = (2.0 - q).max(0.0);
+                let t1 = (1.0 - q).max(0.0);
+                self.norm_w * (0.25 * t2 * t2 * t2 - t1 * t1 * t1)
             }
-            KernelKind::Wendland => {
-                let q = r / self.h;
-                let t = 1.0 - 0.5 * q;
+            WENDLAND => {
+                let q = r2.sqrt() * self.inv_h;
+                let t = (1.0 - 0.5 * q).max(0.0);
+                let t2 = t * t;
+                self.norm_w * t2 * t2 * (2.0 * q + 1.0)
+            }
+            _ => {
+                let d = (self.s2 - r2).max(0.0);
+                self.norm_w * d * d * d
+            }
+        }
+    }
+
+    /// `W'(r) / r` for a family fixed at compile time.
+    #[inline(always)]
+    pub fn fk<const K: u8>(&self, r: f64) -> f64 {
+        match K {
+            CUBIC => {
+                let q = r * self.inv_h;
+                let t2 = (2.0 - q).max(0.0);
+                // q < 1: -3 + 2.25 q; 1 <= q < 2: -0.75 (2 - q)^2 / q.
+                let inner = -3.0 + 2.25 * q;
+                let outer = -0.75 * t2 * t2 / q.max(1.0);
+                self.norm_f * if q < 1.0 { inner } else { outer }
+            }
+            WENDLAND => {
+                let q = r * self.inv_h;
+                let t = (1.0 - 0.5 * q).max(0.0);
                 self.norm_f * (-5.0 * t * t * t)
             }
-            KernelKind::Paper => {
+            _ => {
                 // Spiky: dW/dr = -45/(pi s^6) (s - r)^2, singular over r at 0.
-                if r < 1e-9 * self.s {
+                if r < 1e-9 * self.s || r >= self.s {
                     return 0.0;
                 }
                 let d = self.s - r;

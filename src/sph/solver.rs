@@ -17,8 +17,8 @@ use super::boundary::Boundary;
 use super::eos::Eos;
 use super::forces::{boundary_pair, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
-use super::kernel::Kernel;
-use crate::scene::{EosKind, Scene};
+use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
+use crate::scene::{EosKind, KernelKind, Scene};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -143,9 +143,18 @@ pub struct Solver {
     pub rho: Vec<f64>,
     pub pressure: Vec<f64>,
     sound: Vec<f64>,
+    bsum: Vec<f64>,
+    local: Vec<Local>,
     acc: Vec<Vector3<f64>>,
     grid: SpatialHash,
     bgrid: SpatialHash,
+    /// Verlet skin: lists hold pairs within `s + skin` and are reused until
+    /// some particle has moved `skin / 2` since they were built.
+    skin: f64,
+    built_at: Vec<Vector3<f64>>,
+    lists_valid: bool,
+    /// Neighbour-list rebuilds so far (for reports and benchmarks).
+    pub rebuilds: u64,
     nbr: NeighborLists,
     bnbr: NeighborLists,
 }
@@ -269,6 +278,10 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary) -> Particles {
     p
 }
 
+/// Verlet skin as a fraction of the support radius (measured in
+/// `benches/README.md`: the lists are then rebuilt every few steps).
+pub const SKIN: f64 = 0.15;
+
 /// Interleave the low 21 bits of three integers (Morton code).
 fn morton(c: [u64; 3]) -> u64 {
     fn spread(mut v: u64) -> u64 {
@@ -312,7 +325,8 @@ impl Solver {
             max_steps_per_frame: sv.max_steps_per_frame,
             bounds: sv.bounds.as_ref().map(|b| (Vector3::from(b.min), Vector3::from(b.max))),
         };
-        let mut bgrid = SpatialHash::new(kernel.s);
+        let skin = SKIN * kernel.s;
+        let mut bgrid = SpatialHash::new(kernel.s + skin);
         bgrid.build(&boundary.x);
         Ok(Solver {
             kernel,
@@ -329,8 +343,14 @@ impl Solver {
             rho: Vec::new(),
             pressure: Vec::new(),
             sound: Vec::new(),
+            bsum: Vec::new(),
+            local: Vec::new(),
             acc: Vec::new(),
-            grid: SpatialHash::new(kernel.s),
+            grid: SpatialHash::new(kernel.s + skin),
+            skin,
+            built_at: Vec::new(),
+            lists_valid: false,
+            rebuilds: 0,
             bgrid,
             nbr: NeighborLists::default(),
             bnbr: NeighborLists::default(),
@@ -361,58 +381,119 @@ impl Solver {
         keys.sort_unstable();
         let order: Vec<u32> = keys.iter().map(|k| k.2).collect();
         self.p.permute(&order);
+        self.lists_valid = false;
     }
 
-    fn locals(&self, i: usize) -> Local {
-        let f = &self.fluids[self.p.fluid[i] as usize];
-        Local {
-            x: self.p.x[i],
-            v: self.p.v[i],
-            rho: self.rho[i],
-            p: self.pressure[i],
-            c: self.sound[i],
-            mass: f.mass,
-            mu: f.mu,
-            rho0: f.eos.rho0,
+    /// Rebuild the neighbour lists if they are invalid or a particle moved
+    /// more than half the skin since they were built.
+    fn update_lists(&mut self) {
+        if self.lists_valid && self.built_at.len() == self.p.len() {
+            let half = 0.5 * self.skin;
+            let moved = self
+                .p
+                .x
+                .par_iter()
+                .zip(self.built_at.par_iter())
+                .map(|(x, b)| (x - b).norm_squared())
+                .reduce(|| 0.0, f64::max);
+            if moved <= half * half {
+                return;
+            }
         }
-    }
-
-    /// Neighbour lists, density, pressure and sound speed at the current
-    /// positions.
-    pub fn compute_density(&mut self) {
-        let n = self.p.len();
         self.grid.build(&self.p.x);
         self.nbr.build(&self.grid, &self.p.x, &self.p.x);
         self.bnbr.build(&self.bgrid, &self.boundary.x, &self.p.x);
-        self.rho.resize(n, 0.0);
-        self.pressure.resize(n, 0.0);
-        self.sound.resize(n, 0.0);
+        self.built_at.clone_from(&self.p.x);
+        self.lists_valid = true;
+        self.rebuilds += 1;
+    }
+
+    /// Fluid density sums and boundary volume sums, per particle.
+    fn density_sums<const K: u8>(&mut self) {
         let (k, x, fl, fluids) = (&self.kernel, &self.p.x, &self.p.fluid, &self.fluids);
         let (nbr, bnbr, bx, bvol) = (&self.nbr, &self.bnbr, &self.boundary.x, &self.boundary.volume);
-        self.rho
-            .par_iter_mut()
-            .zip(self.pressure.par_iter_mut())
-            .zip(self.sound.par_iter_mut())
-            .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, ((rho, p), c))| {
+        self.rho.par_iter_mut().zip(self.bsum.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(
+            |(i, (rho, bs))| {
                 let xi = x[i];
                 let mut sum = 0.0;
                 for &j in nbr.of(i) {
                     let j = j as usize;
-                    sum += fluids[fl[j] as usize].mass * k.w2((xi - x[j]).norm_squared());
+                    sum += fluids[fl[j] as usize].mass * k.w2k::<K>((xi - x[j]).norm_squared());
                 }
-                let eos = &fluids[fl[i] as usize].eos;
-                let mut bsum = 0.0;
-                for &b in bnbr.of(i) {
-                    let b = b as usize;
-                    bsum += bvol[b] * k.w2((xi - bx[b]).norm_squared());
-                }
-                sum += eos.rho0 * bsum;
                 *rho = sum;
-                *p = eos.pressure(sum);
-                *c = eos.sound_speed(sum);
+                let mut b = 0.0;
+                for &j in bnbr.of(i) {
+                    let j = j as usize;
+                    b += bvol[j] * k.w2k::<K>((xi - bx[j]).norm_squared());
+                }
+                *bs = b;
+            },
+        );
+    }
+
+    /// Neighbour lists, density, pressure and sound speed at the current
+    /// positions; also packs the per-particle values the force loop reads.
+    pub fn compute_density(&mut self) {
+        let n = self.p.len();
+        self.update_lists();
+        self.rho.resize(n, 0.0);
+        self.bsum.resize(n, 0.0);
+        match self.kernel.kind {
+            KernelKind::Cubic => self.density_sums::<CUBIC>(),
+            KernelKind::Wendland => self.density_sums::<WENDLAND>(),
+            KernelKind::Paper => self.density_sums::<PAPER>(),
+        }
+        let (x, fl, fluids) = (&self.p.x, &self.p.fluid, &self.fluids);
+        self.pressure.resize(n, 0.0);
+        self.sound.resize(n, 0.0);
+        self.local.resize(n, Local::default());
+        let (v, bsum) = (&self.p.v, &self.bsum);
+        self.rho
+            .par_iter_mut()
+            .zip(self.pressure.par_iter_mut())
+            .zip(self.sound.par_iter_mut())
+            .zip(self.local.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (((rho, p), c), loc))| {
+                let f = &fluids[fl[i] as usize];
+                let eos = &f.eos;
+                *rho += eos.rho0 * bsum[i];
+                *p = eos.pressure(*rho);
+                *c = eos.sound_speed(*rho);
+                *loc = Local {
+                    x: x[i],
+                    v: v[i],
+                    rho: *rho,
+                    p: *p,
+                    p_rho2: *p / (*rho * *rho),
+                    inv_rho: 1.0 / *rho,
+                    c: *c,
+                    mass: f.mass,
+                    mu: f.mu,
+                    rho0: eos.rho0,
+                };
             });
+    }
+
+    fn accelerations<const K: u8>(&self, acc: &mut [Vector3<f64>]) {
+        let fp = self.forces;
+        let this = self;
+        acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
+            let me = this.local[i];
+            let mut sum = fp.gravity;
+            for &j in this.nbr.of(i) {
+                let j = j as usize;
+                if j != i {
+                    sum += fluid_pair::<K>(&fp, &me, &this.local[j]);
+                }
+            }
+            for &b in this.bnbr.of(i) {
+                let b = b as usize;
+                sum += boundary_pair::<K>(&fp, &me, &this.boundary.x[b], &this.boundary.v[b], this.boundary.volume[b]);
+            }
+            *a = sum;
+        });
     }
 
     /// Accelerations from the current density; returns the step limits.
@@ -422,21 +503,11 @@ impl Solver {
         let fp = self.forces;
         let mut acc = std::mem::take(&mut self.acc);
         let this = &*self;
-        acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
-            let me = this.locals(i);
-            let mut sum = fp.gravity;
-            for &j in this.nbr.of(i) {
-                let j = j as usize;
-                if j != i {
-                    sum += fluid_pair(&fp, &me, &this.locals(j));
-                }
-            }
-            for &b in this.bnbr.of(i) {
-                let b = b as usize;
-                sum += boundary_pair(&fp, &me, &this.boundary.x[b], &this.boundary.v[b], this.boundary.volume[b]);
-            }
-            *a = sum;
-        });
+        match self.kernel.kind {
+            KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc),
+            KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc),
+            KernelKind::Paper => this.accelerations::<PAPER>(&mut acc),
+        }
         self.acc = acc;
         // Maxima are exact whatever the reduction order.
         let vmax = self.p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
@@ -527,6 +598,7 @@ impl Solver {
                 let gone = keep.iter().filter(|k| !**k).count() as u64;
                 if gone > 0 {
                     self.p.retain(&keep);
+                    self.lists_valid = false;
                     self.removed += gone;
                     rep.removed += gone;
                 }
@@ -577,4 +649,9 @@ impl Solver {
         self.compute_density();
         self.compute_forces()
     }
+}
+
+/// |g| of a scene.
+pub fn gravity_norm(scene: &Scene) -> f64 {
+    Vector3::from(scene.scene.gravity).norm()
 }
