@@ -194,6 +194,16 @@ pub struct BoxVolume {
     /// Velocity of this volume, overriding the fluid's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity: Option<[f64; 3]>,
+    /// Start at hydrostatic equilibrium: compress the lattice along gravity
+    /// so each particle's density is the EOS density of the weight above it
+    /// (a column at rest, held by a gate or a tank). Off for a volume that
+    /// starts in free fall.
+    #[serde(default = "yes")]
+    pub hydrostatic: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -13,11 +13,45 @@
 //!   the `paper` family uses Müller's `f = mu sum_j m_j (u_j - u_i) / rho_j lap W_visc`
 //!   with the physical sign (PHYSICS.md §1).
 //!
-//! Fluid-boundary (Akinci et al. 2012): a boundary particle acts as fluid of
-//! the neighbour's rest density with volume `V_b`, mirrored pressure
-//! corrected by the hydrostatic head between the two points,
-//! `p_b = max(0, p_i + rho_i g . (x_b - x_i))`, and a no-slip viscous term
-//! against the wall's velocity.
+//! Fluid-boundary: a boundary particle acts as fluid of the neighbour's rest
+//! density with volume `V_b` (Akinci et al. 2012) in the density and the
+//! symmetric pressure force, with a pressure extrapolated from the fluid
+//! around it (Adami et al. 2012, `boundary_pressure`), and a no-slip viscous
+//! term against the wall's velocity.
+//!
+//! Measured (hydrostatic column, `froth validate hydrostatic`): mirroring
+//! each fluid particle's own pressure onto the wall (`p_b = p_i`) makes the
+//! wall force depend on the particle's own state with no potential behind
+//! it, and a column at rest gains energy until it boils; Akinci's
+//! conservative one-sided form (`p_i / rho_i^2` only) is stable but lets the
+//! fluid sink into the wall with twice the hydrostatic pressure in the first
+//! layer. The extrapolated pressure is stable and accurate.
+
+/// Adami et al. (2012) boundary pressure from the fluid neighbours `f` of
+/// a boundary particle at `xb`:
+/// `p_b = (sum_f p_f W_bf + g . sum_f rho_f (x_b - x_f) W_bf) / sum_f W_bf`,
+/// clamped at zero (0 with no fluid in reach).
+#[inline]
+pub fn boundary_pressure(
+    kernel: &Kernel,
+    gravity: &Vector3<f64>,
+    xb: &Vector3<f64>,
+    fluid: impl Iterator<Item = (Vector3<f64>, f64, f64)>,
+) -> f64 {
+    let (mut pw, mut hw, mut w) = (0.0, 0.0, 0.0);
+    for (xf, pf, rhof) in fluid {
+        let d = xb - xf;
+        let wf = kernel.w2(d.norm_squared());
+        pw += pf * wf;
+        hw += rhof * gravity.dot(&d) * wf;
+        w += wf;
+    }
+    if w > 0.0 {
+        ((pw + hw) / w).max(0.0)
+    } else {
+        0.0
+    }
+}
 
 use super::kernel::{Kernel, PAPER};
 use nalgebra::Vector3;
@@ -90,9 +124,17 @@ pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local) -> Vecto
 }
 
 /// Acceleration of fluid particle `me` from a boundary particle at `xb`
-/// moving with `vb`, of volume `vol`.
+/// moving with `vb`, of volume `vol`, carrying the pressure `pb` that
+/// `boundary_pressure` extrapolated to it.
 #[inline(always)]
-pub fn boundary_pair<const K: u8>(fp: &ForceParams, me: &Local, xb: &Vector3<f64>, vb: &Vector3<f64>, vol: f64) -> Vector3<f64> {
+pub fn boundary_pair<const K: u8>(
+    fp: &ForceParams,
+    me: &Local,
+    xb: &Vector3<f64>,
+    vb: &Vector3<f64>,
+    vol: f64,
+    pb: f64,
+) -> Vector3<f64> {
     let k = &fp.kernel;
     let r = me.x - xb;
     let r2 = r.norm_squared();
@@ -104,7 +146,6 @@ pub fn boundary_pair<const K: u8>(fp: &ForceParams, me: &Local, xb: &Vector3<f64
     let grad = r * f;
     let h = k.h;
     let mb = me.rho0 * vol; // the mass the boundary particle stands for
-    let pb = (me.p + me.rho * fp.gravity.dot(&(xb - me.x))).max(0.0);
     let mut a = if K == PAPER {
         grad * (-mb * (me.p + pb) / (2.0 * me.rho * me.rho))
     } else {

@@ -15,7 +15,7 @@
 
 use super::boundary::Boundary;
 use super::eos::Eos;
-use super::forces::{boundary_pair, fluid_pair, ForceParams, Local};
+use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
 use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
 use crate::scene::{EosKind, KernelKind, Scene};
@@ -145,6 +145,12 @@ pub struct Solver {
     sound: Vec<f64>,
     bsum: Vec<f64>,
     local: Vec<Local>,
+    // Boundary -> fluid lists (CSR by boundary index) and boundary pressures.
+    bcount: Vec<u32>,
+    brev: Vec<u32>,
+    bactive: Vec<u32>,
+    bvals: Vec<f64>,
+    bpress: Vec<f64>,
     acc: Vec<Vector3<f64>>,
     grid: SpatialHash,
     bgrid: SpatialHash,
@@ -217,11 +223,42 @@ pub fn fluid_params(scene: &Scene, kernel: &Kernel) -> Result<Vec<FluidParams>, 
 
 /// Sample the scene's initial fluid volumes on a lattice, leaving out points
 /// inside solids (closer than half a spacing) or overlapping earlier volumes.
-pub fn sample_fluid(scene: &Scene, boundary: &Boundary) -> Particles {
+/// Hydrostatic compression of a lattice column of height `height` (along
+/// `up`, from `bottom`): the particle at uncompressed height `eta` carries
+/// the weight `rho0 g (H - eta)` per unit area (mass is conserved), so its
+/// compressed height is `y(eta) = int_0^eta rho0 / rho(p(eta')) d eta'`
+/// (trapezoid rule on a fine table, interpolated).
+fn hydrostatic_compress(pts: &mut [Vector3<f64>], eos: &Eos, g: f64, up: &Vector3<f64>, bottom: f64, height: f64) {
+    const N: usize = 512;
+    let ratio = |eta: f64| eos.rho0 / eos.density_at(eos.rho0 * g * (height - eta).max(0.0));
+    let d = height / N as f64;
+    let mut table = vec![0.0; N + 1];
+    for k in 0..N {
+        table[k + 1] = table[k] + 0.5 * d * (ratio(k as f64 * d) + ratio((k + 1) as f64 * d));
+    }
+    for x in pts.iter_mut() {
+        let eta = (up.dot(x) - bottom).clamp(0.0, height);
+        let t = eta / d;
+        let k = (t.floor() as usize).min(N - 1);
+        let y = table[k] + (table[k + 1] - table[k]) * (t - k as f64);
+        *x += up * (y - eta);
+    }
+}
+
+pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) -> Particles {
+    let gvec = Vector3::from(scene.scene.gravity);
+    let gnorm = gvec.norm();
     let dx = scene.solver.spacing;
     let mut p = Particles::default();
     let mut grid = SpatialHash::new(0.5 * dx * 0.999);
-    let push = |p: &mut Particles, grid: &mut SpatialHash, pts: Vec<Vector3<f64>>, v: Vector3<f64>, fi: u8| {
+    // Filters on the uncompressed lattice, then applies `post` (the
+    // hydrostatic compression) to what was kept.
+    let push = |p: &mut Particles,
+                grid: &mut SpatialHash,
+                pts: Vec<Vector3<f64>>,
+                v: Vector3<f64>,
+                fi: u8,
+                post: &dyn Fn(&mut [Vector3<f64>])| {
         grid.build(&p.x);
         let mut added = Vec::new();
         for q in pts {
@@ -234,6 +271,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary) -> Particles {
                 added.push(q);
             }
         }
+        post(&mut added);
         for q in added {
             p.id.push(p.x.len() as u32);
             p.x.push(q);
@@ -256,7 +294,24 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary) -> Particles {
                     }
                 }
             }
-            push(&mut p, &mut grid, pts, b.velocity.map(Vector3::from).unwrap_or(v0), fi as u8);
+            let compress = |pts: &mut [Vector3<f64>]| {
+                if b.hydrostatic && gnorm > 0.0 {
+                    let up = -gvec / gnorm;
+                    let heights: Vec<f64> = (0..8)
+                        .map(|c| {
+                            up.dot(&Vector3::new(
+                                if c & 1 == 0 { min.x } else { max.x },
+                                if c & 2 == 0 { min.y } else { max.y },
+                                if c & 4 == 0 { min.z } else { max.z },
+                            ))
+                        })
+                        .collect();
+                    let lo = heights.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    hydrostatic_compress(pts, &params[fi].eos, gnorm, &up, lo, hi - lo);
+                }
+            };
+            push(&mut p, &mut grid, pts, b.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &compress);
         }
         for s in &f.spheres {
             let c = Vector3::from(s.center);
@@ -272,7 +327,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary) -> Particles {
                     }
                 }
             }
-            push(&mut p, &mut grid, pts, s.velocity.map(Vector3::from).unwrap_or(v0), fi as u8);
+            push(&mut p, &mut grid, pts, s.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &|_| {});
         }
     }
     p
@@ -305,7 +360,7 @@ impl Solver {
         let fluids = fluid_params(scene, &kernel)?;
         let lattice_volume = 1.0 / kernel.lattice_sum(dx);
         let boundary = Boundary::sample(&scene.solids, dx, kernel.s, lattice_volume);
-        let p = sample_fluid(scene, &boundary);
+        let p = sample_fluid(scene, &boundary, &fluids);
         if p.is_empty() {
             return Err(SimError::Setup(
                 "the fluid volumes hold no particles (inside solids, or smaller than the spacing)".into(),
@@ -345,6 +400,11 @@ impl Solver {
             sound: Vec::new(),
             bsum: Vec::new(),
             local: Vec::new(),
+            bcount: Vec::new(),
+            brev: Vec::new(),
+            bactive: Vec::new(),
+            bvals: Vec::new(),
+            bpress: Vec::new(),
             acc: Vec::new(),
             grid: SpatialHash::new(kernel.s + skin),
             skin,
@@ -384,6 +444,55 @@ impl Solver {
         self.lists_valid = false;
     }
 
+    /// The transpose of the fluid -> boundary lists: for each boundary
+    /// particle with fluid in reach, its fluid neighbours in index order.
+    fn build_reverse_boundary_lists(&mut self) {
+        let nb = self.boundary.len();
+        self.bcount.clear();
+        self.bcount.resize(nb + 1, 0);
+        for i in 0..self.p.len() {
+            for &b in self.bnbr.of(i) {
+                self.bcount[b as usize + 1] += 1;
+            }
+        }
+        self.bactive.clear();
+        for b in 0..nb {
+            if self.bcount[b + 1] > 0 {
+                self.bactive.push(b as u32);
+            }
+            self.bcount[b + 1] += self.bcount[b];
+        }
+        self.brev.resize(self.bcount[nb] as usize, 0);
+        let mut cursor = self.bcount.clone();
+        for i in 0..self.p.len() {
+            for &b in self.bnbr.of(i) {
+                let c = &mut cursor[b as usize];
+                self.brev[*c as usize] = i as u32;
+                *c += 1;
+            }
+        }
+        self.bpress.resize(nb, 0.0);
+    }
+
+    /// Boundary pressures (Adami et al. 2012) of the boundary particles
+    /// that have fluid in reach, from the current fluid pressures.
+    fn compute_boundary_pressure(&mut self) {
+        let (k, g) = (&self.kernel, &self.forces.gravity);
+        let (x, p, rho, bx, bc, brev) = (&self.p.x, &self.pressure, &self.rho, &self.boundary.x, &self.bcount, &self.brev);
+        self.bvals.resize(self.bactive.len(), 0.0);
+        self.bvals.par_iter_mut().zip(self.bactive.par_iter()).with_min_len(CHUNK).for_each(|(out, &b)| {
+            let b = b as usize;
+            let fl = brev[bc[b] as usize..bc[b + 1] as usize].iter().map(|&f| {
+                let f = f as usize;
+                (x[f], p[f], rho[f])
+            });
+            *out = boundary_pressure(k, g, &bx[b], fl);
+        });
+        for (&b, &v) in self.bactive.iter().zip(&self.bvals) {
+            self.bpress[b as usize] = v;
+        }
+    }
+
     /// Rebuild the neighbour lists if they are invalid or a particle moved
     /// more than half the skin since they were built.
     fn update_lists(&mut self) {
@@ -403,6 +512,7 @@ impl Solver {
         self.grid.build(&self.p.x);
         self.nbr.build(&self.grid, &self.p.x, &self.p.x);
         self.bnbr.build(&self.bgrid, &self.boundary.x, &self.p.x);
+        self.build_reverse_boundary_lists();
         self.built_at.clone_from(&self.p.x);
         self.lists_valid = true;
         self.rebuilds += 1;
@@ -474,6 +584,9 @@ impl Solver {
                     rho0: eos.rho0,
                 };
             });
+        if !self.bactive.is_empty() {
+            self.compute_boundary_pressure();
+        }
     }
 
     fn accelerations<const K: u8>(&self, acc: &mut [Vector3<f64>]) {
@@ -490,7 +603,14 @@ impl Solver {
             }
             for &b in this.bnbr.of(i) {
                 let b = b as usize;
-                sum += boundary_pair::<K>(&fp, &me, &this.boundary.x[b], &this.boundary.v[b], this.boundary.volume[b]);
+                sum += boundary_pair::<K>(
+                    &fp,
+                    &me,
+                    &this.boundary.x[b],
+                    &this.boundary.v[b],
+                    this.boundary.volume[b],
+                    this.bpress[b],
+                );
             }
             *a = sum;
         });

@@ -1,0 +1,144 @@
+//! Hydrostatic column: water of height `H` at rest in a square tank, speed
+//! of sound `c0 = 10 sqrt(g H)` (VALIDATION.md), settled for `settle` s.
+//!
+//! Reference: `p(y) = rho0 g (H_s - y)` with `H_s` the settled free surface
+//! (top particle layer plus half a spacing), and the density the equation
+//! of state gives at that pressure. Metrics:
+//! - the profile: particles binned in horizontal layers one spacing thick;
+//!   pressure error, max over layers of the layer mean, relative to
+//!   `rho0 g H`; density error likewise relative to `rho0`, over the layers
+//!   more than one support radius below the surface (SPH summation is
+//!   deficient in the top layers by construction);
+//! - the particle noise around the profile: RMS of the per-particle
+//!   pressure error, relative to `rho0 g H`;
+//! - kinetic energy: its value at the end relative to its peak.
+
+use crate::sph::Solver;
+use std::time::Instant;
+
+#[derive(Debug, Clone)]
+pub struct HydroResult {
+    pub spacing: f64,
+    pub particles: usize,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    /// Max over layers of the layer-mean pressure error, over `rho0 g H`.
+    pub pressure_error: f64,
+    /// RMS over particles of the pressure error, over `rho0 g H` (the
+    /// particle noise around the profile).
+    pub particle_rms: f64,
+    pub density_error: f64,
+    /// Kinetic energy at the end over its peak during the run.
+    pub ke_ratio: f64,
+    /// Kinetic energy over the last and the previous quarter of the run.
+    pub ke_late: f64,
+    pub ke_mid: f64,
+}
+
+pub fn scene_text(spacing: f64, height: f64, width: f64) -> String {
+    let c0 = 10.0 * (9.81 * height).sqrt();
+    let t = 3.0 * spacing;
+    format!(
+        r#"
+[scene]
+name = "hydrostatic"
+fps = 25
+frames = 2
+[solver]
+spacing = {spacing}
+[[fluid]]
+name = "water"
+density = 1000.0
+viscosity = 1.0e-3
+speed_of_sound = {c0}
+[[fluid.box]]
+min = [0.0, 0.0, 0.0]
+max = [{width}, {height}, {width}]
+[[solid]]
+name = "floor"
+min = [{mt}, {mt}, {mt}]
+max = [{wt}, 0.0, {wt}]
+[[solid]]
+name = "x0"
+min = [{mt}, {mt}, {mt}]
+max = [0.0, {top}, {wt}]
+[[solid]]
+name = "x1"
+min = [{width}, {mt}, {mt}]
+max = [{wt}, {top}, {wt}]
+[[solid]]
+name = "z0"
+min = [{mt}, {mt}, {mt}]
+max = [{wt}, {top}, 0.0]
+[[solid]]
+name = "z1"
+min = [{mt}, {mt}, {width}]
+max = [{wt}, {top}, {wt}]
+"#,
+        mt = -t,
+        wt = width + t,
+        top = 1.5 * height,
+    )
+}
+
+pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String]) -> anyhow::Result<HydroResult> {
+    let loaded = crate::scene::load_str("hydrostatic.toml", &scene_text(spacing, height, width), None, extra)?;
+    let scene = &loaded.scene;
+    let t0 = Instant::now();
+    let mut s = Solver::new(scene, false)?;
+    let n_out = 40;
+    let mut ke = Vec::with_capacity(n_out);
+    for k in 1..=n_out {
+        s.reorder();
+        s.advance_to(settle * k as f64 / n_out as f64, k as u32 + 1, |_| {})?;
+        ke.push(s.kinetic_energy());
+    }
+    s.compute_density();
+    let g = crate::sph::solver::gravity_norm(scene);
+    let fluid = &s.fluids[0];
+    let rho0 = fluid.eos.rho0;
+    let ytop = s.p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max);
+    let hs = ytop + 0.5 * spacing;
+    let pbottom = rho0 * g * height;
+    // The profile: means over horizontal layers one spacing thick.
+    let nl = ((hs / spacing).ceil() as usize).max(1);
+    let mut bins = vec![(0.0, 0.0, 0.0, 0usize); nl];
+    let mut sq = 0.0;
+    for i in 0..s.p.len() {
+        let y = s.p.x[i].y;
+        let l = ((y / spacing).floor().max(0.0) as usize).min(nl - 1);
+        let b = &mut bins[l];
+        b.0 += y;
+        b.1 += s.pressure[i];
+        b.2 += s.rho[i];
+        b.3 += 1;
+        sq += ((s.pressure[i] - rho0 * g * (hs - y).max(0.0)) / pbottom).powi(2);
+    }
+    let mut perr = 0.0f64;
+    let mut derr = 0.0f64;
+    for (y, p, r, c) in bins.iter().filter(|b| b.3 > 0) {
+        let c = *c as f64;
+        let (y, p, r) = (y / c, p / c, r / c);
+        let pref = rho0 * g * (hs - y).max(0.0);
+        perr = perr.max((p - pref).abs() / pbottom);
+        if y < hs - s.kernel.s {
+            derr = derr.max((r - fluid.eos.density_at(pref)).abs() / rho0);
+        }
+    }
+    let particle_rms = (sq / s.p.len() as f64).sqrt();
+    let peak = ke.iter().copied().fold(0.0, f64::max);
+    let q = n_out / 4;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    Ok(HydroResult {
+        spacing,
+        particles: s.p.len(),
+        steps: s.step,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        pressure_error: perr,
+        particle_rms,
+        density_error: derr,
+        ke_ratio: ke.last().copied().unwrap_or(0.0) / peak.max(1e-300),
+        ke_late: mean(&ke[n_out - q..]),
+        ke_mid: mean(&ke[n_out - 2 * q..n_out - q]),
+    })
+}
