@@ -4,9 +4,10 @@
 //! sampled on a lattice of the fluid spacing in a shell one support radius
 //! thick under its surface, so a fluid particle next to a wall sees a full
 //! kernel of fluid plus boundary, and cannot leak through. Each boundary
-//! particle carries a volume `V_b`; it contributes `rho0_i V_b W` to the
-//! density of fluid particle `i` and a pressure force mirrored from `i`
-//! (see `forces.rs`). Lattice-sampled shells use the lattice volume
+//! particle carries a volume `V_b`; it stands for fluid of the neighbour's
+//! own density in the density sum (`rho_i = rho_f / (1 - sum_b V_b W_ib)`)
+//! and carries a pressure extrapolated from the fluid around it (Adami et
+//! al. 2012) in the symmetric pressure force (see `forces.rs`). Lattice-sampled shells use the lattice volume
 //! `1 / sum W`; a later sampler for thin or irregular surfaces (meshes) can
 //! use Akinci's `V_b = 1 / sum_k W_bk` over its own neighbours instead.
 //! Boundary particles carry a velocity so moving solids can be added

@@ -13,9 +13,9 @@
 //!   the `paper` family uses Müller's `f = mu sum_j m_j (u_j - u_i) / rho_j lap W_visc`
 //!   with the physical sign (PHYSICS.md §1).
 //!
-//! Fluid-boundary: a boundary particle acts as fluid of the neighbour's rest
-//! density with volume `V_b` (Akinci et al. 2012) in the density and the
-//! symmetric pressure force, with a pressure extrapolated from the fluid
+//! Fluid-boundary: a boundary particle of volume `V_b` (Akinci et al. 2012)
+//! acts as fluid of the neighbour's density in the density sum and of the
+//! neighbour's rest density (mass `rho0_i V_b`) in the symmetric pressure force, with a pressure extrapolated from the fluid
 //! around it (Adami et al. 2012, `boundary_pressure`), and a no-slip viscous
 //! term against the wall's velocity.
 //!

@@ -4,7 +4,9 @@
 //!
 //! One step (symplectic Euler, Becker & Teschner 2007):
 //! 1. neighbour lists by spatial hashing (fluid-fluid, fluid-boundary);
-//! 2. density by summation, `rho_i = sum_j m_j W_ij + sum_b rho0_i V_b W_ib`;
+//! 2. density by summation, `rho_i = sum_j m_j W_ij + rho_i sum_b V_b W_ib`
+//!    (boundary particles stand for fluid of the neighbour's own density, so
+//!    a compressed layer at a wall is not under-counted);
 //! 3. pressure from the equation of state;
 //! 4. accelerations (`forces.rs`) and the step limits
 //!    `dt <= cfl h / (c + v_max)`, `0.25 sqrt(h / a_max)`, `0.125 h^2 / nu`;
@@ -568,7 +570,10 @@ impl Solver {
             .for_each(|(i, (((rho, p), c), loc))| {
                 let f = &fluids[fl[i] as usize];
                 let eos = &f.eos;
-                *rho += eos.rho0 * bsum[i];
+                // Boundary particles count as fluid of this particle's own
+                // density: rho = rho_f + rho V_b-sum, so rho = rho_f / (1 - V);
+                // V is at most about 0.75 (a fluid particle in a corner).
+                *rho /= (1.0 - bsum[i]).max(0.25);
                 *p = eos.pressure(*rho);
                 *c = eos.sound_speed(*rho);
                 *loc = Local {

@@ -1,9 +1,10 @@
 //! Hydrostatic column: water of height `H` at rest in a square tank, speed
 //! of sound `c0 = 10 sqrt(g H)` (VALIDATION.md), settled for `settle` s.
 //!
-//! Reference: `p(y) = rho0 g (H_s - y)` with `H_s` the settled free surface
-//! (top particle layer plus half a spacing), and the density the equation
-//! of state gives at that pressure. Metrics:
+//! Reference: the weight of the water above, `p = g / A * (mass above)`
+//! per particle (the exact hydrostatic pressure of the particle system,
+//! `rho0 g (H - y)` in the continuum), and the density the equation of
+//! state gives at that pressure. Metrics:
 //! - the profile: particles binned in horizontal layers one spacing thick;
 //!   pressure error, max over layers of the layer mean, relative to
 //!   `rho0 g H`; density error likewise relative to `rho0`, over the layers
@@ -24,6 +25,8 @@ pub struct HydroResult {
     pub wall_seconds: f64,
     /// Max over layers of the layer-mean pressure error, over `rho0 g H`.
     pub pressure_error: f64,
+    /// Mean height of the layer with the largest pressure error.
+    pub worst_layer_y: f64,
     /// RMS over particles of the pressure error, over `rho0 g H` (the
     /// particle noise around the profile).
     pub particle_rms: f64,
@@ -97,12 +100,23 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
     let g = crate::sph::solver::gravity_norm(scene);
     let fluid = &s.fluids[0];
     let rho0 = fluid.eos.rho0;
-    let ytop = s.p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max);
-    let hs = ytop + 0.5 * spacing;
+    // The weight above each particle sets its pressure exactly: with the
+    // particles sorted by height, p_ref = g / A (mass above + half its own).
+    let area = width * width;
+    let mut order: Vec<usize> = (0..s.p.len()).collect();
+    order.sort_by(|&a, &b| s.p.x[b].y.total_cmp(&s.p.x[a].y));
+    let mut pref = vec![0.0; s.p.len()];
+    let mut above = 0.0;
+    for &i in &order {
+        let m = s.fluids[s.p.fluid[i] as usize].mass;
+        pref[i] = g / area * (above + 0.5 * m);
+        above += m;
+    }
+    let hs = s.p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max) + 0.5 * spacing;
     let pbottom = rho0 * g * height;
     // The profile: means over horizontal layers one spacing thick.
     let nl = ((hs / spacing).ceil() as usize).max(1);
-    let mut bins = vec![(0.0, 0.0, 0.0, 0usize); nl];
+    let mut bins = vec![(0.0, 0.0, 0.0, 0.0, 0usize); nl];
     let mut sq = 0.0;
     for i in 0..s.p.len() {
         let y = s.p.x[i].y;
@@ -111,18 +125,22 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
         b.0 += y;
         b.1 += s.pressure[i];
         b.2 += s.rho[i];
-        b.3 += 1;
-        sq += ((s.pressure[i] - rho0 * g * (hs - y).max(0.0)) / pbottom).powi(2);
+        b.3 += pref[i];
+        b.4 += 1;
+        sq += ((s.pressure[i] - pref[i]) / pbottom).powi(2);
     }
     let mut perr = 0.0f64;
+    let mut worst_y = 0.0;
     let mut derr = 0.0f64;
-    for (y, p, r, c) in bins.iter().filter(|b| b.3 > 0) {
+    for (y, p, r, pr, c) in bins.iter().filter(|b| b.4 > 0) {
         let c = *c as f64;
-        let (y, p, r) = (y / c, p / c, r / c);
-        let pref = rho0 * g * (hs - y).max(0.0);
-        perr = perr.max((p - pref).abs() / pbottom);
+        let (y, p, r, pr) = (y / c, p / c, r / c, pr / c);
+        if (p - pr).abs() / pbottom > perr {
+            perr = (p - pr).abs() / pbottom;
+            worst_y = y;
+        }
         if y < hs - s.kernel.s {
-            derr = derr.max((r - fluid.eos.density_at(pref)).abs() / rho0);
+            derr = derr.max((r - fluid.eos.density_at(pr)).abs() / rho0);
         }
     }
     let particle_rms = (sq / s.p.len() as f64).sqrt();
@@ -135,6 +153,7 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
         steps: s.step,
         wall_seconds: t0.elapsed().as_secs_f64(),
         pressure_error: perr,
+        worst_layer_y: worst_y,
         particle_rms,
         density_error: derr,
         ke_ratio: ke.last().copied().unwrap_or(0.0) / peak.max(1e-300),

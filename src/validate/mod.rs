@@ -1,9 +1,141 @@
 //! Validation cases with known answers, their report and plot.
+//!
+//! `froth validate [case...]` runs each case at several resolutions and
+//! writes `report.md`, `results.csv` and `error_vs_time.png` (error against
+//! wall time) into the report folder.
 
 pub mod dambreak;
 pub mod hydrostatic;
+pub mod momentum;
 pub mod report;
 
-pub fn run(_cases: &[String], _report: &std::path::Path, _quick: bool) -> anyhow::Result<()> {
-    anyhow::bail!("not yet")
+use report::ResultRow;
+use std::path::Path;
+
+pub const CASES: [&str; 3] = ["dambreak", "hydrostatic", "momentum"];
+
+/// Pass bounds (the accuracy targets).
+pub const DAMBREAK_RMS: f64 = 0.12;
+pub const HYDRO_PRESSURE: f64 = 0.02;
+pub const HYDRO_DENSITY: f64 = 0.001;
+pub const MOMENTUM_DRIFT: f64 = 1e-12;
+
+fn mm(dx: f64) -> String {
+    format!("dx={}mm", dx * 1000.0)
+}
+
+pub fn dambreak_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
+    let mut rows = Vec::new();
+    for &dx in spacings {
+        let r = dambreak::run(dx, &[])?;
+        eprintln!("validate dambreak {}: RMS {:.2}% in {:.1} s", mm(dx), r.rms * 100.0, r.wall_seconds);
+        let notes = r
+            .points
+            .iter()
+            .map(|(t, z, ze)| format!("T={t:.2}:{:+.1}%", (z - ze) / ze * 100.0))
+            .collect::<Vec<_>>()
+            .join(" ");
+        rows.push(ResultRow {
+            case: "dambreak".into(),
+            resolution: mm(dx),
+            particles: r.particles,
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            metric: "front RMS rel. error (T<=6)".into(),
+            error: r.rms,
+            tolerance: Some(DAMBREAK_RMS),
+            passed: Some(r.rms <= DAMBREAK_RMS),
+            notes,
+        });
+    }
+    Ok(rows)
+}
+
+pub fn hydrostatic_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
+    let mut rows = Vec::new();
+    for &dx in spacings {
+        let r = hydrostatic::run(dx, 0.2, 0.1, 1.0, &[])?;
+        eprintln!(
+            "validate hydrostatic {}: pressure {:.2}%, density {:.3}% in {:.1} s",
+            mm(dx),
+            r.pressure_error * 100.0,
+            r.density_error * 100.0,
+            r.wall_seconds
+        );
+        let ok = r.pressure_error <= HYDRO_PRESSURE && r.density_error <= HYDRO_DENSITY && r.ke_late < r.ke_mid;
+        rows.push(ResultRow {
+            case: "hydrostatic".into(),
+            resolution: mm(dx),
+            particles: r.particles,
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            metric: "pressure profile error / rho0 g H".into(),
+            error: r.pressure_error,
+            tolerance: Some(HYDRO_PRESSURE),
+            passed: Some(ok),
+            notes: format!(
+                "density {:.3}% of rho0 (bound 0.1%); particle RMS {:.2}%; KE end/peak {:.3}; KE last/previous quarter {:.3}",
+                r.density_error * 100.0,
+                r.particle_rms * 100.0,
+                r.ke_ratio,
+                r.ke_late / r.ke_mid.max(1e-300)
+            ),
+        });
+    }
+    Ok(rows)
+}
+
+pub fn momentum_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
+    let mut rows = Vec::new();
+    for &dx in spacings {
+        let r = momentum::run(dx, 0.1)?;
+        eprintln!("validate momentum {}: drift {:.2e} in {:.1} s", mm(dx), r.drift, r.wall_seconds);
+        rows.push(ResultRow {
+            case: "momentum".into(),
+            resolution: mm(dx),
+            particles: r.particles,
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            metric: "max |P - P0| / |P0|".into(),
+            error: r.drift,
+            tolerance: Some(MOMENTUM_DRIFT),
+            passed: Some(r.drift <= MOMENTUM_DRIFT),
+            notes: String::new(),
+        });
+    }
+    Ok(rows)
+}
+
+/// Run `cases` (all when empty) and write the report into `dir`.
+pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<ResultRow>> {
+    let cases: Vec<String> = if cases.is_empty() { CASES.iter().map(|c| c.to_string()).collect() } else { cases.to_vec() };
+    let mut rows = Vec::new();
+    for c in &cases {
+        let r = match c.as_str() {
+            "dambreak" => dambreak_rows(if quick { &[0.01, 0.0075] } else { &[0.01, 0.0075, 0.005, 0.0035] })?,
+            "hydrostatic" => hydrostatic_rows(if quick { &[0.01] } else { &[0.01, 0.0075, 0.005] })?,
+            "momentum" => momentum_rows(if quick { &[0.01] } else { &[0.01, 0.005] })?,
+            other => {
+                let hint = crate::scene::nearest(other, &CASES).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+                anyhow::bail!("unknown validation case `{other}`{hint} (cases: {})", CASES.join(", "));
+            }
+        };
+        rows.extend(r);
+    }
+    let extra = format!(
+        "Cases: {}. Machine: {} threads. Dam break: Martin & Moyce (1952) a = 2.25 in series, front = 99.9th percentile of x below y = a/2; signed errors per point in the notes.\n",
+        cases.join(", "),
+        rayon::current_num_threads()
+    );
+    report::write_report(dir, "froth validate: error against wall time", &rows, &extra)?;
+    let failed: Vec<String> = rows
+        .iter()
+        .filter(|r| r.passed == Some(false))
+        .map(|r| format!("{} {}", r.case, r.resolution))
+        .collect();
+    eprintln!("validate: report in {}", dir.display());
+    if !failed.is_empty() {
+        anyhow::bail!("validation failed: {}", failed.join(", "));
+    }
+    Ok(rows)
 }
