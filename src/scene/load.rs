@@ -41,6 +41,8 @@ pub struct Loaded {
     pub key_lines: KeyLines,
     /// Paths set by the variant or `--set`, with their origin.
     pub overridden: BTreeMap<String, String>,
+    /// The variants the file defines.
+    pub variants: Vec<String>,
 }
 
 impl Loaded {
@@ -260,6 +262,7 @@ pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) 
     }
 
     let mut overridden = BTreeMap::new();
+    let variants: Vec<String> = file_scene.variant.keys().cloned().collect();
     let mut scene = file_scene;
     for (p, val, origin) in overrides {
         let parts: Vec<&str> = p.split('.').collect();
@@ -273,7 +276,7 @@ pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) 
         overridden.insert(p, origin);
     }
     scene.variant = toml::Table::new();
-    let loaded = Loaded { scene, file, key_lines, overridden };
+    let loaded = Loaded { scene, file, key_lines, overridden, variants };
     super::check::check(&loaded)?;
     Ok(loaded)
 }

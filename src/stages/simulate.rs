@@ -84,7 +84,17 @@ fn to_state(s: &Solver, hash: &str, frame: u32) -> State {
     }
 }
 
-fn restore(s: &mut Solver, st: State) {
+fn restore(s: &mut Solver, st: State, path: &Path) -> Result<(), StageError> {
+    let bad = st.x.iter().zip(&st.v).position(|(x, v)| !x.iter().chain(v.iter()).all(|c| c.is_finite()));
+    if let Some(i) = bad {
+        return Err(StageError::Stale {
+            file: path.to_path_buf(),
+            what: format!("a broken run: particle id {} has a non-finite position or velocity", st.id[i]),
+        });
+    }
+    if !(st.time.is_finite() && st.fluid.iter().all(|&f| (f as usize) < s.fluids.len())) {
+        return Err(StageError::Stale { file: path.to_path_buf(), what: "a different scene (bad time or fluid index)".into() });
+    }
     s.time = st.time;
     s.step = st.step;
     s.last_dt = st.last_dt;
@@ -93,6 +103,7 @@ fn restore(s: &mut Solver, st: State) {
     s.p.v = st.v.into_iter().map(Vector3::from).collect();
     s.p.id = st.id;
     s.p.fluid = st.fluid;
+    Ok(())
 }
 
 fn write_frame(solver: &mut Solver, out: &Path, frame: u32, hash: &str) -> Result<(), StageError> {
@@ -149,7 +160,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         if st.scene_hash != hash || st.frame != done {
             return Err(StageError::Stale { file: sp, what: "a different scene or frame".into() });
         }
-        restore(&mut solver, st);
+        restore(&mut solver, st, &sp)?;
     } else {
         write_frame(&mut solver, out, 1, &hash)?;
         summary.frames_written += 1;

@@ -54,7 +54,7 @@ pub fn dambreak_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
 pub fn hydrostatic_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
     let mut rows = Vec::new();
     for &dx in spacings {
-        let r = hydrostatic::run(dx, 0.2, 0.1, 1.0, &[])?;
+        let r = hydrostatic::run(dx, 0.2, 0.1, 2.0, &[])?;
         eprintln!(
             "validate hydrostatic {}: pressure {:.2}%, density {:.3}% in {:.1} s",
             mm(dx),

@@ -1,0 +1,33 @@
+#![allow(dead_code)]
+use froth::scene::Loaded;
+use froth::stages::simulate::{simulate, SimulateOptions, SimulateSummary};
+use std::path::{Path, PathBuf};
+
+pub const DAMBREAK: &str = include_str!("../../pipeline/dambreak/scene.toml");
+
+/// The dam break at 10 mm spacing (1,000 particles), with extra overrides.
+pub fn dambreak(extra: &[&str]) -> Loaded {
+    let mut sets = vec!["solver.spacing=0.01".to_string()];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    froth::scene::load_str("pipeline/dambreak/scene.toml", DAMBREAK, None, &sets).unwrap()
+}
+
+pub fn opts(out: &Path, frames: Option<(u32, u32)>) -> SimulateOptions {
+    SimulateOptions { out: out.to_path_buf(), frames, force: false, strict: false, quiet: true }
+}
+
+/// Run `f` on a rayon pool of `n` threads.
+pub fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(f)
+}
+
+pub fn sim(l: &Loaded, o: &SimulateOptions) -> SimulateSummary {
+    simulate(l, o).unwrap()
+}
+
+pub fn frame_files(out: &Path, f: u32) -> [PathBuf; 2] {
+    [
+        froth::stages::simulate::particles_path(out, f),
+        froth::stages::simulate::state_path(out, f),
+    ]
+}
