@@ -673,6 +673,10 @@ impl Solver {
                 self.time = t_end;
                 break;
             }
+            if steps == 0 {
+                // Name the particle that brought a non-finite value in.
+                self.check_finite(frame)?;
+            }
             self.compute_density();
             let limits = self.compute_forces();
             if let Some((i, what)) = self.acc.iter().position(|a| !a.iter().all(|c| c.is_finite())).map(|i| (i, "acceleration")) {
