@@ -6,7 +6,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "froth", version, about = "Render caches of mixing liquids, bubbles and foam")]
+#[command(
+    name = "froth",
+    version,
+    about = "Render caches of mixing liquids, bubbles and foam"
+)]
 struct Cli {
     /// Worker threads (default: all cores). Output does not depend on it.
     #[arg(long, global = true)]
@@ -47,6 +51,10 @@ enum Cmd {
         /// Redo frames that are already up to date.
         #[arg(long)]
         force: bool,
+        /// Start again from frame 1 when the cache was made from other scene
+        /// settings (default: that is an error).
+        #[arg(long)]
+        restart_stale: bool,
         /// A fixed dt above a stability limit is an error instead of being sub-stepped.
         #[arg(long)]
         strict: bool,
@@ -66,19 +74,38 @@ enum Cmd {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     if let Some(n) = cli.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global()?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()?;
     }
     match cli.cmd {
         Cmd::Check { scene } => {
             let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
             print!("{}", stages::check::check_report(&loaded)?);
         }
-        Cmd::Simulate { scene, out, frames, force, strict } => {
+        Cmd::Simulate {
+            scene,
+            out,
+            frames,
+            force,
+            restart_stale,
+            strict,
+        } => {
             let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
             let last = loaded.scene.scene.frames;
-            let frames = frames.map(|f| stages::frames::parse_range(&f, last)).transpose().map_err(anyhow::Error::msg)?;
+            let frames = frames
+                .map(|f| stages::frames::parse_range(&f, last))
+                .transpose()
+                .map_err(anyhow::Error::msg)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.scene.name));
-            let opts = SimulateOptions { out: out.clone(), frames, force, strict, quiet: false };
+            let opts = SimulateOptions {
+                out: out.clone(),
+                frames,
+                force,
+                restart_stale,
+                strict,
+                quiet: false,
+            };
             let s = stages::simulate::simulate(&loaded, &opts)?;
             if s.frames_written > 0 {
                 eprintln!(
@@ -92,7 +119,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
-        Cmd::Validate { cases, report, quick } => {
+        Cmd::Validate {
+            cases,
+            report,
+            quick,
+        } => {
             froth::validate::run(&cases, &report, quick)?;
         }
     }

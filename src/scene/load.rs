@@ -65,16 +65,30 @@ fn line_of(text: &str, offset: usize) -> usize {
 }
 
 fn collect_lines(text: &str, doc: &toml_edit::ImDocument<&str>) -> KeyLines {
-    fn walk(text: &str, prefix: &str, table: &dyn toml_edit::TableLike, out: &mut BTreeMap<String, usize>) {
+    fn walk(
+        text: &str,
+        prefix: &str,
+        table: &dyn toml_edit::TableLike,
+        out: &mut BTreeMap<String, usize>,
+    ) {
         for (k, item) in table.iter() {
-            let path = if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
-            let span = table.key(k).and_then(|key| key.span()).or_else(|| item.span());
+            let path = if prefix.is_empty() {
+                k.to_string()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            let span = table
+                .key(k)
+                .and_then(|key| key.span())
+                .or_else(|| item.span());
             if let Some(s) = span {
                 out.entry(path.clone()).or_insert(line_of(text, s.start));
             }
             match item {
                 toml_edit::Item::Table(t) => walk(text, &path, t, out),
-                toml_edit::Item::Value(toml_edit::Value::InlineTable(t)) => walk(text, &path, t, out),
+                toml_edit::Item::Value(toml_edit::Value::InlineTable(t)) => {
+                    walk(text, &path, t, out)
+                }
                 toml_edit::Item::ArrayOfTables(arr) => {
                     for (i, t) in arr.iter().enumerate() {
                         let name = t
@@ -125,8 +139,14 @@ pub fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
 fn explain(message: &str) -> String {
     let ticks: Vec<&str> = message.split('`').skip(1).step_by(2).collect();
     let first_line = message.lines().next().unwrap_or(message).trim().to_string();
-    if (message.starts_with("unknown field") || message.starts_with("unknown variant")) && !ticks.is_empty() {
-        let what = if message.starts_with("unknown field") { "key" } else { "value" };
+    if (message.starts_with("unknown field") || message.starts_with("unknown variant"))
+        && !ticks.is_empty()
+    {
+        let what = if message.starts_with("unknown field") {
+            "key"
+        } else {
+            "value"
+        };
         let valid = &ticks[1..];
         let mut m = format!("unknown {what} `{}`", ticks[0]);
         match nearest(ticks[0], valid) {
@@ -143,7 +163,9 @@ fn explain(message: &str) -> String {
 fn parse_value(raw: &str) -> toml::Value {
     let doc = format!("v = {raw}");
     match doc.parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.to_string())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(raw.to_string())),
         Err(_) => toml::Value::String(raw.to_string()),
     }
 }
@@ -173,8 +195,13 @@ fn set_path(table: &mut toml::Table, path: &[&str], value: toml::Value) -> Resul
                 .or_else(|| sel.parse::<usize>().ok().filter(|&i| i < arr.len()));
             let Some(i) = idx else {
                 let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-                let hint = nearest(sel, &refs).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
-                return Err(format!("no `{head}` named `{sel}`{hint} (have: {})", names.join(", ")));
+                let hint = nearest(sel, &refs)
+                    .map(|n| format!("; did you mean `{n}`?"))
+                    .unwrap_or_default();
+                return Err(format!(
+                    "no `{head}` named `{sel}`{hint} (have: {})",
+                    names.join(", ")
+                ));
             };
             if rest2.is_empty() {
                 arr[i] = value;
@@ -193,7 +220,11 @@ fn set_path(table: &mut toml::Table, path: &[&str], value: toml::Value) -> Resul
 /// dotted paths so arrays of tables are addressed by name.
 fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
     for (k, v) in t {
-        let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let p = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match v {
             toml::Value::Table(inner) => flatten(&p, inner, out),
             _ => out.push((p, v.clone())),
@@ -204,15 +235,27 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) 
 /// Load a scene file, apply `variant` then each `--set key.path=value`.
 pub fn load(path: &Path, variant: Option<&str>, sets: &[String]) -> Result<Loaded, SceneError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read { file: file.clone(), source: e })?;
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read {
+        file: file.clone(),
+        source: e,
+    })?;
     load_str(&file, &text, variant, sets)
 }
 
 /// Load a scene from text; `file` names it in errors.
-pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) -> Result<Loaded, SceneError> {
+pub fn load_str(
+    file: &str,
+    text: &str,
+    variant: Option<&str>,
+    sets: &[String],
+) -> Result<Loaded, SceneError> {
     let file = file.to_string();
     let text = text.to_string();
-    let at = |offset: Option<usize>| offset.map(|o| format!("{file}:{}", line_of(&text, o))).unwrap_or(file.clone());
+    let at = |offset: Option<usize>| {
+        offset
+            .map(|o| format!("{file}:{}", line_of(&text, o)))
+            .unwrap_or(file.clone())
+    };
 
     let doc = toml_edit::ImDocument::parse(text.as_str()).map_err(|e| SceneError::Invalid {
         at: at(e.span().map(|s| s.start)),
@@ -235,18 +278,27 @@ pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) 
     if let Some(name) = variant {
         let Some(toml::Value::Table(v)) = file_scene.variant.get(name) else {
             let names: Vec<&str> = file_scene.variant.keys().map(String::as_str).collect();
-            let hint = nearest(name, &names).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+            let hint = nearest(name, &names)
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
             return Err(SceneError::Invalid {
                 at: file.clone(),
                 message: format!(
                     "no variant `{name}`{hint} (the file has: {})",
-                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(", ")
+                    }
                 ),
             });
         };
         let mut flat = Vec::new();
         flatten("", v, &mut flat);
-        let line = key_lines.line(&format!("variant.{name}")).map(|l| format!(":{l}")).unwrap_or_default();
+        let line = key_lines
+            .line(&format!("variant.{name}"))
+            .map(|l| format!(":{l}"))
+            .unwrap_or_default();
         for (p, val) in flat {
             overrides.push((p, val, format!("variant `{name}` ({file}{line})")));
         }
@@ -258,7 +310,11 @@ pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) 
                 message: "expected key.path=value".into(),
             });
         };
-        overrides.push((k.trim().to_string(), parse_value(v.trim()), format!("--set {s}")));
+        overrides.push((
+            k.trim().to_string(),
+            parse_value(v.trim()),
+            format!("--set {s}"),
+        ));
     }
 
     let mut overridden = BTreeMap::new();
@@ -266,7 +322,10 @@ pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) 
     let mut scene = file_scene;
     for (p, val, origin) in overrides {
         let parts: Vec<&str> = p.split('.').collect();
-        set_path(&mut table, &parts, val).map_err(|m| SceneError::Invalid { at: origin.clone(), message: m })?;
+        set_path(&mut table, &parts, val).map_err(|m| SceneError::Invalid {
+            at: origin.clone(),
+            message: m,
+        })?;
         scene = toml::Value::Table(table.clone())
             .try_into()
             .map_err(|e: toml::de::Error| SceneError::Invalid {
@@ -276,7 +335,13 @@ pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) 
         overridden.insert(p, origin);
     }
     scene.variant = toml::Table::new();
-    let loaded = Loaded { scene, file, key_lines, overridden, variants };
+    let loaded = Loaded {
+        scene,
+        file,
+        key_lines,
+        overridden,
+        variants,
+    };
     super::check::check(&loaded)?;
     Ok(loaded)
 }
@@ -287,7 +352,10 @@ mod tests {
 
     #[test]
     fn nearest_finds_typos() {
-        assert_eq!(nearest("spacng", &["spacing", "support", "kernel"]), Some("spacing"));
+        assert_eq!(
+            nearest("spacng", &["spacing", "support", "kernel"]),
+            Some("spacing")
+        );
         assert_eq!(nearest("zzzzzz", &["spacing", "support"]), None);
     }
 
@@ -295,7 +363,10 @@ mod tests {
     fn parse_value_types() {
         assert_eq!(parse_value("0.5"), toml::Value::Float(0.5));
         assert_eq!(parse_value("3"), toml::Value::Integer(3));
-        assert_eq!(parse_value("wendland"), toml::Value::String("wendland".into()));
+        assert_eq!(
+            parse_value("wendland"),
+            toml::Value::String("wendland".into())
+        );
         assert_eq!(parse_value("\"a b\""), toml::Value::String("a b".into()));
     }
 }

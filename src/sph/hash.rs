@@ -25,7 +25,11 @@ pub const CHUNK: usize = 256;
 #[inline(always)]
 fn cell_of(x: &Vector3<f64>, inv: f64) -> [i64; 3] {
     // `as` saturates, so a particle thrown to 1e300 still gets a cell.
-    [(x.x * inv).floor() as i64, (x.y * inv).floor() as i64, (x.z * inv).floor() as i64]
+    [
+        (x.x * inv).floor() as i64,
+        (x.y * inv).floor() as i64,
+        (x.z * inv).floor() as i64,
+    ]
 }
 
 #[inline(always)]
@@ -48,7 +52,11 @@ pub struct SpatialHash {
 
 impl SpatialHash {
     pub fn new(support: f64) -> SpatialHash {
-        SpatialHash { s: support, inv: 1.0 / support, ..Default::default() }
+        SpatialHash {
+            s: support,
+            inv: 1.0 / support,
+            ..Default::default()
+        }
     }
 
     pub fn support(&self) -> f64 {
@@ -61,7 +69,10 @@ impl SpatialHash {
         self.n = n;
         let inv = self.inv;
         self.keys.resize(x.len(), 0);
-        self.keys.par_iter_mut().zip(x.par_iter()).for_each(|(k, p)| *k = hash(cell_of(p, inv), n) as u32);
+        self.keys
+            .par_iter_mut()
+            .zip(x.par_iter())
+            .for_each(|(k, p)| *k = hash(cell_of(p, inv), n) as u32);
         self.start.clear();
         self.start.resize(n + 1, 0);
         for &k in &self.keys {
@@ -83,7 +94,12 @@ impl SpatialHash {
     /// Call `visit(j, r2)` for every point `j` within the support of `p`,
     /// in a fixed order.
     #[inline]
-    pub fn for_each_near(&self, x: &[Vector3<f64>], p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
+    pub fn for_each_near(
+        &self,
+        x: &[Vector3<f64>],
+        p: &Vector3<f64>,
+        mut visit: impl FnMut(usize, f64),
+    ) {
         if self.n == 0 {
             return;
         }
@@ -94,7 +110,14 @@ impl SpatialHash {
         for dx in -1..=1i64 {
             for dy in -1..=1i64 {
                 for dz in -1..=1i64 {
-                    let b = hash([c[0].wrapping_add(dx), c[1].wrapping_add(dy), c[2].wrapping_add(dz)], self.n);
+                    let b = hash(
+                        [
+                            c[0].wrapping_add(dx),
+                            c[1].wrapping_add(dy),
+                            c[2].wrapping_add(dz),
+                        ],
+                        self.n,
+                    );
                     if seen[..nseen].contains(&b) {
                         continue;
                     }
@@ -139,36 +162,17 @@ impl NeighborLists {
     }
 
     /// Fill the lists: for each query point `q[i]`, the points of `hash`
-    /// (positions `x`) within its support.
+    /// (positions `x`) within its search radius, in a fixed order.
     pub fn build(&mut self, hash: &SpatialHash, x: &[Vector3<f64>], q: &[Vector3<f64>]) {
-        let mut none = vec![(); q.len()];
-        self.build_fold(hash, x, q, &mut none, |_, _, _, _| {});
-    }
-
-    /// Fill the lists and, in the same pass, fold every found pair into
-    /// `out[i]` with `visit(i, j, r2, &mut out[i])` (the density sum uses
-    /// this, so it costs no second walk over the lists).
-    pub fn build_fold<T: Send>(
-        &mut self,
-        hash: &SpatialHash,
-        x: &[Vector3<f64>],
-        q: &[Vector3<f64>],
-        out: &mut [T],
-        visit: impl Fn(usize, usize, f64, &mut T) + Sync,
-    ) {
         let nchunks = q.len().div_ceil(CHUNK);
         self.chunks.resize_with(nchunks, ChunkList::default);
-        self.chunks.truncate(nchunks);
-        self.chunks.par_iter_mut().zip(out.par_chunks_mut(CHUNK)).enumerate().for_each(|(ci, (chunk, out))| {
+        self.chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
             chunk.offsets.clear();
             chunk.items.clear();
             chunk.offsets.push(0);
-            for (k, o) in out.iter_mut().enumerate() {
-                let i = ci * CHUNK + k;
-                hash.for_each_near(x, &q[i], |j, r2| {
-                    chunk.items.push(j as u32);
-                    visit(i, j, r2, o);
-                });
+            let end = ((ci + 1) * CHUNK).min(q.len());
+            for p in &q[ci * CHUNK..end] {
+                hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
                 chunk.offsets.push(chunk.items.len() as u32);
             }
         });
@@ -180,15 +184,24 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
     #[test]
     fn matches_brute_force_including_far_and_negative() {
         let mut seed = 7;
-        let mut x: Vec<Vector3<f64>> =
-            (0..2000).map(|_| Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) * 0.3, lcg(&mut seed) - 2.0)).collect();
+        let mut x: Vec<Vector3<f64>> = (0..2000)
+            .map(|_| {
+                Vector3::new(
+                    lcg(&mut seed) - 0.5,
+                    lcg(&mut seed) * 0.3,
+                    lcg(&mut seed) - 2.0,
+                )
+            })
+            .collect();
         x.push(Vector3::new(1e6, -3e7, 42.0));
         x.push(Vector3::new(1e6, -3e7, 42.0)); // coincident
         x.push(Vector3::new(1e300, 0.0, 0.0)); // saturating cell
@@ -200,8 +213,10 @@ mod tests {
         for i in 0..x.len() {
             let mut got: Vec<u32> = nl.of(i).to_vec();
             got.sort();
-            let want: Vec<u32> =
-                (0..x.len()).filter(|&j| (x[i] - x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
+            let want: Vec<u32> = (0..x.len())
+                .filter(|&j| (x[i] - x[j]).norm_squared() < s * s)
+                .map(|j| j as u32)
+                .collect();
             assert_eq!(got, want, "particle {i}");
         }
     }

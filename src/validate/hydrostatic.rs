@@ -84,8 +84,19 @@ max = [{wt}, {top}, {wt}]
     )
 }
 
-pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String]) -> anyhow::Result<HydroResult> {
-    let loaded = crate::scene::load_str("hydrostatic.toml", &scene_text(spacing, height, width), None, extra)?;
+pub fn run(
+    spacing: f64,
+    height: f64,
+    width: f64,
+    settle: f64,
+    extra: &[String],
+) -> anyhow::Result<HydroResult> {
+    let loaded = crate::scene::load_str(
+        "hydrostatic.toml",
+        &scene_text(spacing, height, width),
+        None,
+        extra,
+    )?;
     let scene = &loaded.scene;
     let t0 = Instant::now();
     let mut s = Solver::new(scene, false)?;
@@ -118,16 +129,16 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
     let nl = ((hs / spacing).ceil() as usize).max(1);
     let mut bins = vec![(0.0, 0.0, 0.0, 0.0, 0usize); nl];
     let mut sq = 0.0;
-    for i in 0..s.p.len() {
+    for (i, &pr) in pref.iter().enumerate() {
         let y = s.p.x[i].y;
         let l = ((y / spacing).floor().max(0.0) as usize).min(nl - 1);
         let b = &mut bins[l];
         b.0 += y;
         b.1 += s.pressure[i];
         b.2 += s.rho[i];
-        b.3 += pref[i];
+        b.3 += pr;
         b.4 += 1;
-        sq += ((s.pressure[i] - pref[i]) / pbottom).powi(2);
+        sq += ((s.pressure[i] - pr) / pbottom).powi(2);
     }
     let mut perr = 0.0f64;
     let mut worst_y = 0.0;

@@ -23,8 +23,14 @@ pub const FONT_CANDIDATES: &[&str] = &[
 ];
 const PLOT_SIZE: (u32, u32) = (1024, 768);
 const SERIES_COLORS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189), RGBColor(140, 86, 75), RGBColor(227, 119, 194), RGBColor(23, 190, 207),
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
 ];
 
 /// One validation run: a case at one resolution.
@@ -47,7 +53,10 @@ pub struct ResultRow {
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     #[error("cannot write {}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("cannot draw {}: {message}", path.display())]
     Plot { path: PathBuf, message: String },
     #[error(
@@ -65,7 +74,10 @@ pub fn write_report(
     rows: &[ResultRow],
     extra_markdown: &str,
 ) -> Result<(), ReportError> {
-    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
+        path: dir.into(),
+        source,
+    })?;
     let rows: Vec<ResultRow> = rows.iter().map(note_clamping).collect();
 
     write_atomic(&dir.join("results.csv"), csv(&rows).as_bytes())?;
@@ -73,8 +85,11 @@ pub fn write_report(
     let (passed, failed) = (count(&rows, Some(true)), count(&rows, Some(false)));
     let mut md = format!("# {title}\n\n![Error against wall time](error_vs_time.png)\n\n");
     md += &markdown_table(&rows);
-    md += &format!("\n{} runs: {passed} passed, {failed} failed, {} without a bound.\n", rows.len(),
-        rows.len() - passed - failed);
+    md += &format!(
+        "\n{} runs: {passed} passed, {failed} failed, {} without a bound.\n",
+        rows.len(),
+        rows.len() - passed - failed
+    );
     if rows.iter().any(|r| r.notes.contains("plotted at")) {
         md += "\nZero or negative values cannot go on a log axis: they are plotted at a floor \
                (see the notes).\n";
@@ -85,7 +100,10 @@ pub fn write_report(
     write_atomic(&dir.join("report.md"), md.as_bytes())?;
 
     let png = dir.join("error_vs_time.png");
-    ensure_font().map_err(|tried| ReportError::NoFont { path: png.clone(), tried })?;
+    ensure_font().map_err(|tried| ReportError::NoFont {
+        path: png.clone(),
+        tried,
+    })?;
     let tmp = dir.join(".error_vs_time.tmp.png"); // the encoder picks the format by extension
     let drawn = draw_plot(&tmp, title, &rows).map_err(|e| e.to_string());
     let result = drawn.and_then(|()| std::fs::rename(&tmp, &png).map_err(|e| e.to_string()));
@@ -109,9 +127,16 @@ pub fn markdown_table(rows: &[ResultRow]) -> String {
         };
         let tol = r.tolerance.map_or("-".into(), |t| fmt_num(t, true));
         let cells = [
-            md_cell(&r.case), md_cell(&r.resolution), r.particles.to_string(), r.steps.to_string(),
-            fmt_num(r.wall_seconds, false), md_cell(&r.metric), fmt_num(r.error, true),
-            tol, verdict.into(), md_cell(&r.notes),
+            md_cell(&r.case),
+            md_cell(&r.resolution),
+            r.particles.to_string(),
+            r.steps.to_string(),
+            fmt_num(r.wall_seconds, false),
+            md_cell(&r.metric),
+            fmt_num(r.error, true),
+            tol,
+            verdict.into(),
+            md_cell(&r.notes),
         ];
         s += &format!("| {} |\n", cells.join(" | "));
     }
@@ -138,24 +163,38 @@ fn count(rows: &[ResultRow], v: Option<bool>) -> usize {
 /// Adds a note to rows whose error or wall time must be raised to a floor for the log plot.
 fn note_clamping(r: &ResultRow) -> ResultRow {
     let mut r = r.clone();
-    for (name, v, floor) in [("error", r.error, ERROR_FLOOR), ("wall time", r.wall_seconds, WALL_FLOOR)] {
+    for (name, v, floor) in [
+        ("error", r.error, ERROR_FLOOR),
+        ("wall time", r.wall_seconds, WALL_FLOOR),
+    ] {
         if v <= 0.0 {
             let note = format!("{name} {v} <= 0: plotted at {floor:e}");
-            r.notes = if r.notes.is_empty() { note } else { format!("{}; {note}", r.notes) };
+            r.notes = if r.notes.is_empty() {
+                note
+            } else {
+                format!("{}; {note}", r.notes)
+            };
         }
     }
     r
 }
 
 fn csv(rows: &[ResultRow]) -> String {
-    let mut s =
-        String::from("case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes\n");
+    let mut s = String::from(
+        "case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes\n",
+    );
     for r in rows {
         let fields = [
-            csv_field(&r.case), csv_field(&r.resolution), r.particles.to_string(), r.steps.to_string(),
-            r.wall_seconds.to_string(), csv_field(&r.metric), r.error.to_string(),
+            csv_field(&r.case),
+            csv_field(&r.resolution),
+            r.particles.to_string(),
+            r.steps.to_string(),
+            r.wall_seconds.to_string(),
+            csv_field(&r.metric),
+            r.error.to_string(),
             r.tolerance.map_or(String::new(), |t| t.to_string()),
-            r.passed.map_or(String::new(), |p| p.to_string()), csv_field(&r.notes),
+            r.passed.map_or(String::new(), |p| p.to_string()),
+            csv_field(&r.notes),
         ];
         s += &fields.join(",");
         s.push('\n');
@@ -172,7 +211,10 @@ fn csv_field(s: &str) -> String {
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    crate::formats::atomic::write_atomic(path, bytes).map_err(|source| ReportError::Io { path: path.into(), source })
+    crate::formats::atomic::write_atomic(path, bytes).map_err(|source| ReportError::Io {
+        path: path.into(),
+        source,
+    })
 }
 
 /// Registers the first readable font of [`FONT_CANDIDATES`] as "sans-serif", once per process.
@@ -180,19 +222,27 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
 fn ensure_font() -> Result<(), String> {
     static FONT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
     let paths: Vec<&Path> = FONT_CANDIDATES.iter().map(Path::new).collect();
-    FONT.get_or_init(|| register_first_font(&paths)).clone().map(|_| ())
+    FONT.get_or_init(|| register_first_font(&paths))
+        .clone()
+        .map(|_| ())
 }
 
 fn register_first_font(paths: &[&Path]) -> Result<PathBuf, String> {
     for p in paths {
-        let Ok(bytes) = std::fs::read(p) else { continue };
+        let Ok(bytes) = std::fs::read(p) else {
+            continue;
+        };
         // plotters keeps fonts for the life of the process; leaking one font file is intended.
         let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
         if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
             return Ok(p.to_path_buf());
         }
     }
-    Err(paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))
+    Err(paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", "))
 }
 
 /// Plot points per case, in order of first appearance; NaN and infinite values are skipped.
@@ -207,7 +257,9 @@ fn series(rows: &[ResultRow]) -> Vec<(String, Vec<(f64, f64)>)> {
             }
         };
         if r.error.is_finite() && r.wall_seconds.is_finite() {
-            out[idx].1.push((r.wall_seconds.max(WALL_FLOOR), r.error.max(ERROR_FLOOR)));
+            out[idx]
+                .1
+                .push((r.wall_seconds.max(WALL_FLOOR), r.error.max(ERROR_FLOOR)));
         }
     }
     for (_, pts) in &mut out {
@@ -218,7 +270,9 @@ fn series(rows: &[ResultRow]) -> Vec<(String, Vec<(f64, f64)>)> {
 
 /// A log-axis range covering `values` with some margin; a default when there are none.
 fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
-    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
     if !lo.is_finite() {
         return 1e-3..1.0;
     }
@@ -235,7 +289,11 @@ fn tick(v: f64) -> String {
     }
 }
 
-fn draw_plot(path: &Path, title: &str, rows: &[ResultRow]) -> Result<(), Box<dyn std::error::Error>> {
+fn draw_plot(
+    path: &Path,
+    title: &str,
+    rows: &[ResultRow],
+) -> Result<(), Box<dyn std::error::Error>> {
     let data = series(rows);
     let pts = || data.iter().flat_map(|(_, p)| p.iter().copied());
     let (xr, yr) = (log_range(pts().map(|p| p.0)), log_range(pts().map(|p| p.1)));
@@ -282,9 +340,16 @@ mod tests {
 
     fn row(case: &str, res: &str, wall: f64, error: f64, notes: &str) -> ResultRow {
         ResultRow {
-            case: case.into(), resolution: res.into(), particles: 1000, steps: 500,
-            wall_seconds: wall, metric: "front RMS rel. error".into(), error,
-            tolerance: Some(0.05), passed: Some(error < 0.05), notes: notes.into(),
+            case: case.into(),
+            resolution: res.into(),
+            particles: 1000,
+            steps: 500,
+            wall_seconds: wall,
+            metric: "front RMS rel. error".into(),
+            error,
+            tolerance: Some(0.05),
+            passed: Some(error < 0.05),
+            notes: notes.into(),
         }
     }
 
@@ -305,13 +370,18 @@ mod tests {
         let out = dir.path().join("report");
         write_report(&out, "Validation", &sample(), "## Extra\nhello").unwrap();
 
-        let names: Vec<String> = std::fs::read_dir(&out).unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         assert_eq!(names.len(), 3, "no temporary files left: {names:?}");
 
         let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
         let lines: Vec<&str> = csv.lines().collect();
-        assert_eq!(lines[0], "case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes");
+        assert_eq!(
+            lines[0],
+            "case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes"
+        );
         assert_eq!(lines.len(), 1 + sample().len());
         assert_eq!(lines[1], "dambreak,dx=10mm,1000,500,1.5,front RMS rel. error,0.08,0.05,false,\"T=0.83:+4.1%, T=1.2:-2%\"");
         assert!(lines[2].ends_with(",0.03,0.05,true,\"say \"\"hi\"\"\""));
@@ -320,13 +390,22 @@ mod tests {
 
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
         assert!(md.starts_with("# Validation\n"));
-        assert!(md.contains("error_vs_time.png") && md.contains("| NaN |") && md.contains("## Extra\nhello"));
+        assert!(
+            md.contains("error_vs_time.png")
+                && md.contains("| NaN |")
+                && md.contains("## Extra\nhello")
+        );
         assert!(md.contains("6 runs: 4 passed, 2 failed, 0 without a bound."));
 
-        let img = image::open(out.join("error_vs_time.png")).unwrap().to_rgb8();
+        let img = image::open(out.join("error_vs_time.png"))
+            .unwrap()
+            .to_rgb8();
         assert_eq!(img.dimensions(), PLOT_SIZE);
         let first = *img.get_pixel(0, 0);
-        assert!(img.pixels().any(|p| *p != first), "plot is a uniform colour");
+        assert!(
+            img.pixels().any(|p| *p != first),
+            "plot is a uniform colour"
+        );
     }
 
     #[test]
@@ -340,7 +419,10 @@ mod tests {
 
     #[test]
     fn csv_and_markdown_escaping() {
-        assert_eq!((tick(100.0), tick(0.05), tick(2e-5)), ("100".into(), "0.05".into(), "2e-5".into()));
+        assert_eq!(
+            (tick(100.0), tick(0.05), tick(2e-5)),
+            ("100".into(), "0.05".into(), "2e-5".into())
+        );
         assert_eq!(csv_field("plain"), "plain");
         assert_eq!(csv_field("a,b"), "\"a,b\"");
         assert_eq!(csv_field("x\"y"), "\"x\"\"y\"");
@@ -357,7 +439,13 @@ mod tests {
         std::fs::write(&junk, b"not a font").unwrap();
         let tried = register_first_font(&[Path::new("/nonexistent/font.ttf"), &junk]).unwrap_err();
         assert!(tried.contains("/nonexistent/font.ttf") && tried.contains("junk.ttf"));
-        let e = ReportError::NoFont { path: "r/error_vs_time.png".into(), tried };
-        assert!(e.to_string().contains("fonts-dejavu-core") && e.to_string().contains("error_vs_time.png"));
+        let e = ReportError::NoFont {
+            path: "r/error_vs_time.png".into(),
+            tried,
+        };
+        assert!(
+            e.to_string().contains("fonts-dejavu-core")
+                && e.to_string().contains("error_vs_time.png")
+        );
     }
 }

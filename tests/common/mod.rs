@@ -13,12 +13,22 @@ pub fn dambreak(extra: &[&str]) -> Loaded {
 }
 
 pub fn opts(out: &Path, frames: Option<(u32, u32)>) -> SimulateOptions {
-    SimulateOptions { out: out.to_path_buf(), frames, force: false, strict: false, quiet: true }
+    SimulateOptions {
+        out: out.to_path_buf(),
+        frames,
+        force: false,
+        strict: false,
+        quiet: true,
+    }
 }
 
 /// Run `f` on a rayon pool of `n` threads.
 pub fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+        .install(f)
 }
 
 pub fn sim(l: &Loaded, o: &SimulateOptions) -> SimulateSummary {

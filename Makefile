@@ -1,0 +1,42 @@
+# froth: `make demo` runs the example scene end to end, `make test` runs the
+# tests; both install what is missing first (`make deps`).
+
+CARGO ?= cargo
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+# Debian packages the tests use: the plot font of `froth validate`.
+DEB_PACKAGES := fonts-dejavu-core
+
+.PHONY: all build demo test test-all deps bench validate clean
+
+all: build
+
+deps:
+	@command -v $(CARGO) >/dev/null || { echo "make deps: cargo (Rust) is required: https://rustup.rs"; exit 1; }
+	@missing=""; for p in $(DEB_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+		echo "make deps: installing$$missing"; \
+		$(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+build:
+	$(CARGO) build --release
+
+demo: deps build
+	$(MAKE) -C pipeline dambreak
+
+test: deps
+	$(CARGO) test --release
+
+# Also the long runs (the 2.5 mm dam break, about 8 minutes).
+test-all: deps
+	$(CARGO) test --release -- --include-ignored
+
+bench: deps
+	$(CARGO) bench --bench step
+
+validate: deps build
+	target/release/froth validate --report out/validate
+
+clean:
+	$(CARGO) clean
+	rm -rf out

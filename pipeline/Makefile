@@ -1,0 +1,42 @@
+# Drives froth's stages per scene with real file dependencies: a stage's
+# stamp depends on the scene file and on the froth binary, so touching a
+# scene redoes only what depends on it (and froth itself skips frames whose
+# cache already matches the scene's settings).
+#
+#   make -C pipeline dambreak                    # every stage of one scene
+#   make -C pipeline dambreak VARIANT=preview    # a variant of the scene
+#   make -C pipeline dambreak SET="solver.spacing=0.01 scene.frames=10"
+#   make -C pipeline dambreak THREADS=2 FRAMES=1-12
+
+FROTH ?= ../target/release/froth
+OUT ?= ../out
+SCENES := dambreak
+VARIANT ?=
+SET ?=
+THREADS ?=
+FRAMES ?=
+
+ARGS := $(if $(VARIANT),--variant $(VARIANT)) $(foreach s,$(SET),--set $(s))
+RUN := $(if $(THREADS),--threads $(THREADS)) $(if $(FRAMES),--frames $(FRAMES))
+.PHONY: all $(SCENES) $(FROTH) FORCE
+# Stamps and settings files are kept, not treated as intermediate.
+.SECONDARY:
+all: $(SCENES)
+
+$(FROTH):
+	cd .. && cargo build --release
+
+# The command-line settings, rewritten only when they change, so a new
+# VARIANT or SET redoes the stages like an edited scene file does.
+$(OUT)/%/settings: FORCE
+	@mkdir -p $(@D)
+	@echo '$(ARGS)' | cmp -s - $@ || echo '$(ARGS)' > $@
+
+# simulate: <out>/<scene>/particles/fluid.<f>.ply and state/state.<f>.bin
+$(OUT)/%/simulate.stamp: %/scene.toml $(OUT)/%/settings | $(FROTH)
+	$(FROTH) check $< $(ARGS) > $(OUT)/$*/check.txt || { cat $(OUT)/$*/check.txt; exit 1; }
+	$(FROTH) simulate $< $(ARGS) $(RUN) --out $(OUT)/$* --restart-stale
+	touch $@
+
+$(SCENES): %: $(OUT)/%/simulate.stamp
+	@echo "$@: cache in $(OUT)/$@ (particles/, state/); resolved settings in $(OUT)/$@/check.txt"
