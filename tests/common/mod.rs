@@ -17,6 +17,7 @@ pub fn opts(out: &Path, frames: Option<(u32, u32)>) -> SimulateOptions {
         out: out.to_path_buf(),
         frames,
         force: false,
+        restart_stale: false,
         strict: false,
         quiet: true,
     }
