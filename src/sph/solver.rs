@@ -23,6 +23,7 @@ use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
 use crate::scene::{EosKind, KernelKind, Scene};
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::time::{Duration, Instant};
 
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
@@ -44,6 +45,15 @@ pub enum SimError {
     },
     #[error("frame {frame}: more than solver.max_steps_per_frame = {max} steps (dt fell to {dt:.3e} s); the scene is too stiff or unstable")]
     TooManySteps { frame: u32, max: u64, dt: f64 },
+}
+
+/// Wall time per phase of the step, summed over the run.
+#[derive(Debug, Clone, Default)]
+pub struct PhaseTimes {
+    pub lists: Duration,
+    pub density: Duration,
+    pub boundary_pressure: Duration,
+    pub forces: Duration,
 }
 
 /// Per-fluid constants.
@@ -173,6 +183,8 @@ pub struct Solver {
     lists_valid: bool,
     /// Neighbour-list rebuilds so far (for reports and benchmarks).
     pub rebuilds: u64,
+    /// Wall time spent in each phase of the step.
+    pub timing: PhaseTimes,
     nbr: NeighborLists,
     bnbr: NeighborLists,
 }
@@ -452,6 +464,7 @@ impl Solver {
             built_at: Vec::new(),
             lists_valid: false,
             rebuilds: 0,
+            timing: PhaseTimes::default(),
             bgrid,
             nbr: NeighborLists::default(),
             bnbr: NeighborLists::default(),
@@ -606,7 +619,10 @@ impl Solver {
     /// positions; also packs the per-particle values the force loop reads.
     pub fn compute_density(&mut self) {
         let n = self.p.len();
+        let t0 = Instant::now();
         self.update_lists();
+        let t1 = Instant::now();
+        self.timing.lists += t1 - t0;
         self.rho.resize(n, 0.0);
         self.bsum.resize(n, 0.0);
         match self.kernel.kind {
@@ -648,9 +664,12 @@ impl Solver {
                     rho0: eos.rho0,
                 };
             });
+        let t2 = Instant::now();
+        self.timing.density += t2 - t1;
         if !self.bactive.is_empty() {
             self.compute_boundary_pressure();
         }
+        self.timing.boundary_pressure += t2.elapsed();
     }
 
     fn accelerations<const K: u8>(&self, acc: &mut [Vector3<f64>]) {
@@ -690,11 +709,13 @@ impl Solver {
         let fp = self.forces;
         let mut acc = std::mem::take(&mut self.acc);
         let this = &*self;
+        let t0 = Instant::now();
         match self.kernel.kind {
             KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc),
             KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc),
             KernelKind::Paper => this.accelerations::<PAPER>(&mut acc),
         }
+        self.timing.forces += t0.elapsed();
         self.acc = acc;
         // Maxima are exact whatever the reduction order.
         let vmax = self

@@ -27,6 +27,8 @@ pub struct DamBreakResult {
     /// (T, Z simulated, Z experiment)
     pub points: Vec<(f64, f64, f64)>,
     pub rms: f64,
+    pub timing: crate::sph::solver::PhaseTimes,
+    pub rebuilds: u64,
 }
 
 /// The front position over `a`: 99.9th percentile of x below y = a/2.
@@ -82,5 +84,7 @@ pub fn run(spacing: f64, extra: &[String]) -> anyhow::Result<DamBreakResult> {
         wall_seconds: t0.elapsed().as_secs_f64(),
         points,
         rms,
+        timing: s.timing.clone(),
+        rebuilds: s.rebuilds,
     })
 }
