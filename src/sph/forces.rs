@@ -139,32 +139,28 @@ pub fn boundary_pair<const K: u8>(
     let r = me.x - xb;
     let r2 = r.norm_squared();
     let rr = r2.sqrt();
+    // Branch-free as in `fluid_pair`: f = 0 beyond the support.
     let f = k.fk::<K>(rr);
-    if f == 0.0 {
-        return Vector3::zeros();
-    }
-    let grad = r * f;
     let h = k.h;
     let mb = me.rho0 * vol; // the mass the boundary particle stands for
-    let mut a = if K == PAPER {
-        grad * (-mb * (me.p + pb) / (2.0 * me.rho * me.rho))
+    let mut g = if K == PAPER {
+        -mb * (me.p + pb) * 0.5 * me.inv_rho * me.inv_rho
     } else {
-        grad * (-mb * (me.p + pb) / (me.rho * me.rho))
+        -mb * (me.p + pb) * me.inv_rho * me.inv_rho
     };
     let vib = me.v - vb;
+    let inv_d = 1.0 / (r2 + 0.01 * h * h);
     if fp.alpha > 0.0 {
-        let vr = vib.dot(&r);
-        if vr < 0.0 {
-            let mu = h * vr / (r2 + 0.01 * h * h);
-            let pi = -fp.alpha * me.c * mu / me.rho;
-            a -= grad * (mb * pi);
-        }
+        let vr = vib.dot(&r).min(0.0);
+        let pi = -fp.alpha * me.c * h * vr * inv_d * me.inv_rho;
+        g -= mb * pi;
     }
+    let mut a = r * (g * f);
     if fp.laminar {
         if K == PAPER {
-            a -= vib * (me.mu * mb / (me.rho * me.rho) * k.visc_lap(rr));
+            a -= vib * (me.mu * mb * me.inv_rho * me.inv_rho * k.visc_lap(rr));
         } else {
-            let coef = mb * 2.0 * me.mu / (me.rho * me.rho) * (r2 * f) / (r2 + 0.01 * h * h);
+            let coef = mb * 2.0 * me.mu * me.inv_rho * me.inv_rho * (r2 * f) * inv_d;
             a += vib * coef;
         }
     }

@@ -48,6 +48,7 @@ pub struct SpatialHash {
     keys: Vec<u32>,
     start: Vec<u32>,
     sorted: Vec<u32>,
+    cursor: Vec<u32>,
 }
 
 impl SpatialHash {
@@ -82,10 +83,11 @@ impl SpatialHash {
             self.start[b + 1] += self.start[b];
         }
         self.sorted.resize(x.len(), 0);
-        // Stable placement: a running cursor per bucket (reuse `start` shifted).
-        let mut cursor: Vec<u32> = self.start[..n].to_vec();
+        // Stable placement: a running cursor per bucket.
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.start[..n]);
         for (i, &k) in self.keys.iter().enumerate() {
-            let c = &mut cursor[k as usize];
+            let c = &mut self.cursor[k as usize];
             self.sorted[*c as usize] = i as u32;
             *c += 1;
         }

@@ -169,6 +169,7 @@ pub struct Solver {
     local: Vec<Local>,
     // Boundary -> fluid lists (CSR by boundary index) and boundary pressures.
     bcount: Vec<u32>,
+    bcursor: Vec<u32>,
     brev: Vec<u32>,
     bactive: Vec<u32>,
     bvals: Vec<f64>,
@@ -454,6 +455,7 @@ impl Solver {
             bsum: Vec::new(),
             local: Vec::new(),
             bcount: Vec::new(),
+            bcursor: Vec::new(),
             brev: Vec::new(),
             bactive: Vec::new(),
             bvals: Vec::new(),
@@ -518,10 +520,10 @@ impl Solver {
             self.bcount[b + 1] += self.bcount[b];
         }
         self.brev.resize(self.bcount[nb] as usize, 0);
-        let mut cursor = self.bcount.clone();
+        self.bcursor.clone_from(&self.bcount);
         for i in 0..self.p.len() {
             for &b in self.bnbr.of(i) {
-                let c = &mut cursor[b as usize];
+                let c = &mut self.bcursor[b as usize];
                 self.brev[*c as usize] = i as u32;
                 *c += 1;
             }
@@ -850,14 +852,10 @@ impl Solver {
             rep.max_dt = rep.max_dt.max(dt);
             self.check_finite(frame)?;
             if let Some((lo, hi)) = self.settings.bounds {
-                let keep: Vec<bool> = self
-                    .p
-                    .x
-                    .iter()
-                    .map(|x| (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a]))
-                    .collect();
-                let gone = keep.iter().filter(|k| !**k).count() as u64;
+                let inside = |x: &Vector3<f64>| (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a]);
+                let gone = self.p.x.iter().filter(|x| !inside(x)).count() as u64;
                 if gone > 0 {
+                    let keep: Vec<bool> = self.p.x.iter().map(inside).collect();
                     self.p.retain(&keep);
                     self.lists_valid = false;
                     self.removed += gone;
