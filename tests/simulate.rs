@@ -55,19 +55,7 @@ fn same_bytes_at_one_and_two_threads() {
     let l = dambreak(&[]);
     with_threads(1, || sim(&l, &opts(a.path(), Some((1, 4)))));
     with_threads(2, || sim(&l, &opts(b.path(), Some((1, 4)))));
-    for f in 1..=4 {
-        for (pa, pb) in frame_files(a.path(), f)
-            .iter()
-            .zip(frame_files(b.path(), f).iter())
-        {
-            assert_eq!(
-                std::fs::read(pa).unwrap(),
-                std::fs::read(pb).unwrap(),
-                "{}",
-                pa.display()
-            );
-        }
-    }
+    assert_same_frames(a.path(), b.path(), 1..=4);
 }
 
 #[test]
@@ -89,19 +77,7 @@ fn resume_gives_the_bytes_of_an_uninterrupted_run() {
         Some(3),
         "resumed from frame 2, the last complete one"
     );
-    for f in 1..=5 {
-        for (pa, pb) in frame_files(a.path(), f)
-            .iter()
-            .zip(frame_files(b.path(), f).iter())
-        {
-            assert_eq!(
-                std::fs::read(pa).unwrap(),
-                std::fs::read(pb).unwrap(),
-                "{}",
-                pa.display()
-            );
-        }
-    }
+    assert_same_frames(a.path(), b.path(), 1..=5);
     // Up to date: nothing is redone.
     let s = sim(&l, &opts(b.path(), Some((1, 5))));
     assert_eq!(s.frames_written, 0);

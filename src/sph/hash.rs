@@ -168,16 +168,19 @@ impl NeighborLists {
     pub fn build(&mut self, hash: &SpatialHash, x: &[Vector3<f64>], q: &[Vector3<f64>]) {
         let nchunks = q.len().div_ceil(CHUNK);
         self.chunks.resize_with(nchunks, ChunkList::default);
-        self.chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
-            chunk.offsets.clear();
-            chunk.items.clear();
-            chunk.offsets.push(0);
-            let end = ((ci + 1) * CHUNK).min(q.len());
-            for p in &q[ci * CHUNK..end] {
-                hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
-                chunk.offsets.push(chunk.items.len() as u32);
-            }
-        });
+        self.chunks
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(ci, chunk)| {
+                chunk.offsets.clear();
+                chunk.items.clear();
+                chunk.offsets.push(0);
+                let end = ((ci + 1) * CHUNK).min(q.len());
+                for p in &q[ci * CHUNK..end] {
+                    hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
+                    chunk.offsets.push(chunk.items.len() as u32);
+                }
+            });
     }
 }
 

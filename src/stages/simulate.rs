@@ -178,7 +178,10 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         match resume_point(out, last, &hash) {
             Err(StageError::Stale { file, what }) if opts.restart_stale => {
                 if !opts.quiet {
-                    eprintln!("simulate: {} was made from {what}; starting again from frame 1", file.display());
+                    eprintln!(
+                        "simulate: {} was made from {what}; starting again from frame 1",
+                        file.display()
+                    );
                 }
                 0
             }

@@ -101,45 +101,26 @@ pub fn run(
     let t0 = Instant::now();
     let mut s = Solver::new(scene, false)?;
     let n_out = 40;
+    let q = n_out / 4;
     let mut ke = Vec::with_capacity(n_out);
+    // Layer sums (y, p, rho, p_ref, count) over the samples of the last
+    // quarter: the profile is the time average, as the column still rings
+    // acoustically around its equilibrium.
+    let mut bins: Vec<(f64, f64, f64, f64, usize)> = Vec::new();
+    let mut particle_rms = 0.0;
     for k in 1..=n_out {
         s.reorder();
         s.advance_to(settle * k as f64 / n_out as f64, k as u32 + 1, |_| {})?;
         ke.push(s.kinetic_energy());
+        if k > n_out - q {
+            particle_rms = sample_profile(&mut s, spacing, height, width, &mut bins);
+        }
     }
-    s.compute_density();
     let g = crate::sph::solver::gravity_norm(scene);
     let fluid = &s.fluids[0];
     let rho0 = fluid.eos.rho0;
-    // The weight above each particle sets its pressure exactly: with the
-    // particles sorted by height, p_ref = g / A (mass above + half its own).
-    let area = width * width;
-    let mut order: Vec<usize> = (0..s.p.len()).collect();
-    order.sort_by(|&a, &b| s.p.x[b].y.total_cmp(&s.p.x[a].y));
-    let mut pref = vec![0.0; s.p.len()];
-    let mut above = 0.0;
-    for &i in &order {
-        let m = s.fluids[s.p.fluid[i] as usize].mass;
-        pref[i] = g / area * (above + 0.5 * m);
-        above += m;
-    }
-    let hs = s.p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max) + 0.5 * spacing;
     let pbottom = rho0 * g * height;
-    // The profile: means over horizontal layers one spacing thick.
-    let nl = ((hs / spacing).ceil() as usize).max(1);
-    let mut bins = vec![(0.0, 0.0, 0.0, 0.0, 0usize); nl];
-    let mut sq = 0.0;
-    for (i, &pr) in pref.iter().enumerate() {
-        let y = s.p.x[i].y;
-        let l = ((y / spacing).floor().max(0.0) as usize).min(nl - 1);
-        let b = &mut bins[l];
-        b.0 += y;
-        b.1 += s.pressure[i];
-        b.2 += s.rho[i];
-        b.3 += pr;
-        b.4 += 1;
-        sq += ((s.pressure[i] - pr) / pbottom).powi(2);
-    }
+    let hs = s.p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max) + 0.5 * spacing;
     let mut perr = 0.0f64;
     let mut worst_y = 0.0;
     let mut derr = 0.0f64;
@@ -154,9 +135,7 @@ pub fn run(
             derr = derr.max((r - fluid.eos.density_at(pr)).abs() / rho0);
         }
     }
-    let particle_rms = (sq / s.p.len() as f64).sqrt();
     let peak = ke.iter().copied().fold(0.0, f64::max);
-    let q = n_out / 4;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     Ok(HydroResult {
         spacing,
@@ -171,4 +150,46 @@ pub fn run(
         ke_late: mean(&ke[n_out - q..]),
         ke_mid: mean(&ke[n_out - 2 * q..n_out - q]),
     })
+}
+
+/// Add the current state to the layer sums (layers one spacing thick):
+/// mean height, pressure, density and the reference pressure, the weight of
+/// the water above, `p_ref = g / A (mass above + half its own)`. Returns the
+/// RMS over particles of the pressure error over `rho0 g H`.
+fn sample_profile(
+    s: &mut Solver,
+    spacing: f64,
+    height: f64,
+    width: f64,
+    bins: &mut Vec<(f64, f64, f64, f64, usize)>,
+) -> f64 {
+    s.compute_density();
+    let g = s.forces.gravity.norm();
+    let area = width * width;
+    let mut order: Vec<usize> = (0..s.p.len()).collect();
+    order.sort_by(|&a, &b| s.p.x[b].y.total_cmp(&s.p.x[a].y));
+    let mut pref = vec![0.0; s.p.len()];
+    let mut above = 0.0;
+    for &i in &order {
+        let m = s.fluids[s.p.fluid[i] as usize].mass;
+        pref[i] = g / area * (above + 0.5 * m);
+        above += m;
+    }
+    let pbottom = s.fluids[0].eos.rho0 * g * height;
+    let mut sq = 0.0;
+    for (i, &pr) in pref.iter().enumerate() {
+        let y = s.p.x[i].y;
+        let l = (y / spacing).floor().max(0.0) as usize;
+        if bins.len() <= l {
+            bins.resize(l + 1, (0.0, 0.0, 0.0, 0.0, 0));
+        }
+        let b = &mut bins[l];
+        b.0 += y;
+        b.1 += s.pressure[i];
+        b.2 += s.rho[i];
+        b.3 += pr;
+        b.4 += 1;
+        sq += ((s.pressure[i] - pr) / pbottom).powi(2);
+    }
+    (sq / s.p.len() as f64).sqrt()
 }

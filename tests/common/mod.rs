@@ -42,3 +42,17 @@ pub fn frame_files(out: &Path, f: u32) -> [PathBuf; 2] {
         froth::stages::simulate::state_path(out, f),
     ]
 }
+
+/// Both caches hold byte-identical particle and state files for `frames`.
+pub fn assert_same_frames(a: &Path, b: &Path, frames: std::ops::RangeInclusive<u32>) {
+    for f in frames {
+        for (pa, pb) in frame_files(a, f).iter().zip(frame_files(b, f).iter()) {
+            assert_eq!(
+                std::fs::read(pa).unwrap(),
+                std::fs::read(pb).unwrap(),
+                "{}",
+                pa.display()
+            );
+        }
+    }
+}
