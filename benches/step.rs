@@ -31,9 +31,7 @@ max = [{}, 0.0, {}]
         ext[0] + 0.03,
         ext[2] + 0.03
     );
-    froth::scene::load_str("bench.toml", &text, None, &[])
-        .expect("bench scene")
-        .scene
+    froth::scene::load_str("bench.toml", &text, None, &[]).expect("bench scene").scene
 }
 
 fn bench(c: &mut Criterion) {
@@ -44,16 +42,12 @@ fn bench(c: &mut Criterion) {
         let mut s = Solver::new(&scene, false).unwrap();
         s.reorder();
         let particles = s.p.len();
-        g.bench_with_input(
-            BenchmarkId::new("full", format!("{label}:{particles}")),
-            &(),
-            |b, _| {
-                b.iter(|| {
-                    let t = s.time + 1e-5;
-                    s.advance_to(t, 2, |_| {}).unwrap();
-                })
-            },
-        );
+        g.bench_with_input(BenchmarkId::new("full", format!("{label}:{particles}")), &(), |b, _| {
+            b.iter(|| {
+                let t = s.time + 1e-5;
+                s.advance_to(t, 2, |_| {}).unwrap();
+            })
+        });
     }
     let scene = tank([20, 25, 20]);
     let mut s = Solver::new(&scene, false).unwrap();

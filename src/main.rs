@@ -6,11 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "froth",
-    version,
-    about = "Render caches of mixing liquids, bubbles and foam"
-)]
+#[command(name = "froth", version, about = "Render caches of mixing liquids, bubbles and foam")]
 struct Cli {
     /// Worker threads (default: all cores). Output does not depend on it.
     #[arg(long, global = true)]
@@ -74,38 +70,20 @@ enum Cmd {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     if let Some(n) = cli.threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global()?;
+        rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global()?;
     }
     match cli.cmd {
         Cmd::Check { scene } => {
             let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
             print!("{}", stages::check::check_report(&loaded)?);
         }
-        Cmd::Simulate {
-            scene,
-            out,
-            frames,
-            force,
-            restart_stale,
-            strict,
-        } => {
+        Cmd::Simulate { scene, out, frames, force, restart_stale, strict } => {
             let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
             let last = loaded.scene.scene.frames;
-            let frames = frames
-                .map(|f| stages::frames::parse_range(&f, last))
-                .transpose()
-                .map_err(anyhow::Error::msg)?;
+            let frames =
+                frames.map(|f| stages::frames::parse_range(&f, last)).transpose().map_err(anyhow::Error::msg)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.scene.name));
-            let opts = SimulateOptions {
-                out: out.clone(),
-                frames,
-                force,
-                restart_stale,
-                strict,
-                quiet: false,
-            };
+            let opts = SimulateOptions { out: out.clone(), frames, force, restart_stale, strict, quiet: false };
             let s = stages::simulate::simulate(&loaded, &opts)?;
             if s.frames_written > 0 {
                 eprintln!(
@@ -119,11 +97,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
-        Cmd::Validate {
-            cases,
-            report,
-            quick,
-        } => {
+        Cmd::Validate { cases, report, quick } => {
             froth::validate::run(&cases, &report, quick)?;
         }
     }

@@ -4,20 +4,9 @@ use froth::validate::{dambreak, hydrostatic, momentum};
 #[test]
 fn hydrostatic_column_matches_the_weight_above() {
     let r = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[]).unwrap();
-    assert!(
-        r.pressure_error < 0.02,
-        "pressure profile error {:.2}% of rho0 g H",
-        r.pressure_error * 100.0
-    );
-    assert!(
-        r.density_error < 0.001,
-        "density error {:.3}% of rho0",
-        r.density_error * 100.0
-    );
-    assert!(
-        r.ke_late < r.ke_mid && r.ke_ratio < 0.05,
-        "kinetic energy must decay: {r:?}"
-    );
+    assert!(r.pressure_error < 0.02, "pressure profile error {:.2}% of rho0 g H", r.pressure_error * 100.0);
+    assert!(r.density_error < 0.001, "density error {:.3}% of rho0", r.density_error * 100.0);
+    assert!(r.ke_late < r.ke_mid && r.ke_ratio < 0.05, "kinetic energy must decay: {r:?}");
 }
 
 #[test]
@@ -30,12 +19,7 @@ fn momentum_is_conserved_to_round_off() {
 fn check_dambreak(dx: f64) {
     let r = dambreak::run(dx, &[]).unwrap();
     assert_eq!(r.points.len(), 9, "every Martin & Moyce point with T <= 6");
-    assert!(
-        r.rms < froth::validate::DAMBREAK_RMS,
-        "dx {dx}: front RMS {:.2}% {:?}",
-        r.rms * 100.0,
-        r.points
-    );
+    assert!(r.rms < froth::validate::DAMBREAK_RMS, "dx {dx}: front RMS {:.2}% {:?}", r.rms * 100.0, r.points);
     // The front moves forward monotonically and stays in the channel.
     for w in r.points.windows(2) {
         assert!(w[1].1 > w[0].1);

@@ -38,10 +38,7 @@ fn a_lone_particle_falls_freely() {
     s.advance_to(0.2, 2, |_| {}).unwrap();
     let fall = y0 - s.p.x[0].y;
     let exact = 0.5 * 9.81 * 0.2 * 0.2;
-    assert!(
-        (fall - exact).abs() < 0.01 * exact,
-        "fell {fall} m, free fall {exact} m"
-    );
+    assert!((fall - exact).abs() < 0.01 * exact, "fell {fall} m, free fall {exact} m");
     assert!((s.p.v[0].y + 9.81 * 0.2).abs() < 1e-9);
 }
 
@@ -54,13 +51,7 @@ fn two_particles_at_one_position_end_cleanly() {
         let mut s = Solver::new(&scene, false).unwrap();
         s.p.x[1] = s.p.x[0];
         s.advance_to(0.05, 2, |_| {}).unwrap();
-        assert!(
-            s.p.x
-                .iter()
-                .chain(s.p.v.iter())
-                .all(|v| v.iter().all(|c| c.is_finite())),
-            "{kernel}"
-        );
+        assert!(s.p.x.iter().chain(s.p.v.iter()).all(|v| v.iter().all(|c| c.is_finite())), "{kernel}");
         assert!(s.rho.iter().all(|r| r.is_finite() && *r > 0.0), "{kernel}");
     }
 }
@@ -93,19 +84,10 @@ fn a_fixed_step_above_the_limit_is_substepped_and_reported() {
     let l = dambreak(&["solver.dt=0.002"]);
     let s = sim(&l, &opts(dir.path(), Some((1, 2))));
     assert!(s.substepped > 0, "{s:?}");
-    assert!(
-        s.warnings
-            .iter()
-            .any(|w| w.contains("frame 2") && w.contains("CFL")),
-        "{:?}",
-        s.warnings
-    );
+    assert!(s.warnings.iter().any(|w| w.contains("frame 2") && w.contains("CFL")), "{:?}", s.warnings);
     // A fixed step within the limits is taken as it is.
     let dir = tempfile::tempdir().unwrap();
-    let s = sim(
-        &dambreak(&["solver.dt=0.0001"]),
-        &opts(dir.path(), Some((1, 2))),
-    );
+    let s = sim(&dambreak(&["solver.dt=0.0001"]), &opts(dir.path(), Some((1, 2))));
     assert_eq!(s.substepped, 0);
     assert_eq!(s.steps, 400);
 }
@@ -116,18 +98,10 @@ fn strict_makes_the_limit_an_error_naming_frame_and_limit() {
     let l = dambreak(&["solver.dt=0.002"]);
     let mut o = opts(dir.path(), Some((1, 3)));
     o.strict = true;
-    let e = froth::stages::simulate::simulate(&l, &o)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("frame 2") && e.contains("CFL") && e.contains("solver.dt = 0.002"),
-        "{e}"
-    );
+    let e = froth::stages::simulate::simulate(&l, &o).unwrap_err().to_string();
+    assert!(e.contains("frame 2") && e.contains("CFL") && e.contains("solver.dt = 0.002"), "{e}");
     assert!(frame_files(dir.path(), 1)[0].exists(), "frame 1 stays");
-    assert!(
-        !frame_files(dir.path(), 2)[0].exists(),
-        "no frame 2 was written"
-    );
+    assert!(!frame_files(dir.path(), 2)[0].exists(), "no frame 2 was written");
 }
 
 #[test]
@@ -139,21 +113,13 @@ fn nan_stops_the_run_naming_frame_step_and_particle() {
     match s.advance_to(0.04, 7, |_| {}) {
         Err(e @ SimError::NonFinite { frame: 7, .. }) => {
             let m = e.to_string();
-            assert!(
-                m.contains("frame 7")
-                    && m.contains(&format!("particle id {id}"))
-                    && m.contains("step"),
-                "{m}"
-            );
+            assert!(m.contains("frame 7") && m.contains(&format!("particle id {id}")) && m.contains("step"), "{m}");
         }
         other => panic!("expected a NonFinite error, got {other:?}"),
     }
     let mut s = Solver::new(&scene, false).unwrap();
     s.p.x[2].x = f64::INFINITY;
-    assert!(matches!(
-        s.advance_to(0.04, 2, |_| {}),
-        Err(SimError::NonFinite { .. })
-    ));
+    assert!(matches!(s.advance_to(0.04, 2, |_| {}), Err(SimError::NonFinite { .. })));
 }
 
 #[test]
@@ -161,10 +127,7 @@ fn a_runaway_step_count_is_an_error() {
     let scene = blob(3, &["solver.max_steps_per_frame=10"]);
     let mut s = Solver::new(&scene, false).unwrap();
     let e = s.advance_to(0.04, 2, |_| {}).unwrap_err().to_string();
-    assert!(
-        e.contains("frame 2") && e.contains("max_steps_per_frame"),
-        "{e}"
-    );
+    assert!(e.contains("frame 2") && e.contains("max_steps_per_frame"), "{e}");
 }
 
 #[test]
@@ -173,13 +136,9 @@ fn particles_leaving_the_bounds_are_removed_and_counted() {
     // The column collapses out of a box that ends at x = 0.15.
     let l = dambreak(&["solver.bounds={min = [-1.0, -1.0, -1.0], max = [0.15, 1.0, 1.0]}"]);
     let s = sim(&l, &opts(dir.path(), Some((1, 8))));
-    assert!(
-        s.removed > 0 && s.particles as u64 + s.removed == 1000,
-        "{s:?}"
-    );
+    assert!(s.removed > 0 && s.particles as u64 + s.removed == 1000, "{s:?}");
     assert!(s.warnings.iter().any(|w| w.contains("solver.bounds")));
-    let last =
-        froth::formats::particles::read_particle_ply(&frame_files(dir.path(), 8)[0]).unwrap();
+    let last = froth::formats::particles::read_particle_ply(&frame_files(dir.path(), 8)[0]).unwrap();
     assert!(last.x.iter().all(|p| p[0] <= 0.15));
     assert_eq!(last.len(), s.particles);
 }

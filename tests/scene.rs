@@ -24,9 +24,7 @@ fluid.water.viscosity = 0.5
 
 fn err(text: &str, sets: &[&str]) -> String {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    load_str("scene.toml", text, None, &sets)
-        .unwrap_err()
-        .to_string()
+    load_str("scene.toml", text, None, &sets).unwrap_err().to_string()
 }
 
 #[test]
@@ -34,38 +32,23 @@ fn unknown_key_names_line_and_nearest_key() {
     let text = BASE.replace("spacing = 0.01", "spacng = 0.01");
     let e = err(&text, &[]);
     assert!(e.starts_with("scene.toml:6:"), "{e}");
-    assert!(
-        e.contains("`spacng`") && e.contains("did you mean `spacing`"),
-        "{e}"
-    );
+    assert!(e.contains("`spacng`") && e.contains("did you mean `spacing`"), "{e}");
     let text = BASE.replace("density = 1000.0", "density = 1000.0\nviscosty = 0.001");
     let e = err(&text, &[]);
-    assert!(
-        e.starts_with("scene.toml:11:") && e.contains("`viscosity`"),
-        "{e}"
-    );
+    assert!(e.starts_with("scene.toml:11:") && e.contains("`viscosity`"), "{e}");
 }
 
 #[test]
 fn wrong_type_and_bad_enum_value() {
     let e = err(&BASE.replace("frames = 3", "frames = \"three\""), &[]);
     assert!(e.starts_with("scene.toml:3:"), "{e}");
-    let e = err(
-        &BASE.replace("spacing = 0.01", "spacing = 0.01\nkernel = \"wendlnd\""),
-        &[],
-    );
+    let e = err(&BASE.replace("spacing = 0.01", "spacing = 0.01\nkernel = \"wendlnd\""), &[]);
     assert!(e.contains("did you mean `wendland`"), "{e}");
 }
 
 #[test]
 fn set_overrides_by_name_and_wins_over_variant() {
-    let l = load_str(
-        "s",
-        BASE,
-        Some("preview"),
-        &["fluid.water.viscosity=0.002".into()],
-    )
-    .unwrap();
+    let l = load_str("s", BASE, Some("preview"), &["fluid.water.viscosity=0.002".into()]).unwrap();
     assert_eq!(l.scene.solver.spacing, 0.02);
     assert_eq!(l.scene.fluids[0].viscosity, 0.002);
     let l = load_str("s", BASE, Some("preview"), &[]).unwrap();
@@ -78,32 +61,21 @@ fn set_overrides_by_name_and_wins_over_variant() {
 #[test]
 fn set_errors_name_the_override() {
     let e = err(BASE, &["fluid.watr.density=3"]);
-    assert!(
-        e.starts_with("--set fluid.watr.density=3") && e.contains("did you mean `water`"),
-        "{e}"
-    );
+    assert!(e.starts_with("--set fluid.watr.density=3") && e.contains("did you mean `water`"), "{e}");
     let e = err(BASE, &["solver.spacng=3"]);
     assert!(e.contains("did you mean `spacing`"), "{e}");
     let e = err(BASE, &["solver.spacing=abc"]);
     assert!(e.starts_with("--set solver.spacing=abc"), "{e}");
-    let e = load_str("s", BASE, Some("preveiw"), &[])
-        .unwrap_err()
-        .to_string();
+    let e = load_str("s", BASE, Some("preveiw"), &[]).unwrap_err().to_string();
     assert!(e.contains("did you mean `preview`"), "{e}");
 }
 
 #[test]
 fn impossible_values_are_refused_with_their_source() {
     let e = err(BASE, &["fluid.water.density=-3"]);
-    assert!(
-        e.contains("fluid.water.density") && e.contains("positive"),
-        "{e}"
-    );
+    assert!(e.contains("fluid.water.density") && e.contains("positive"), "{e}");
     let e = err(&BASE.replace("density = 1000.0", "density = -1000.0"), &[]);
-    assert!(
-        e.starts_with("scene.toml:10:") && e.contains("fluid.water.density"),
-        "{e}"
-    );
+    assert!(e.starts_with("scene.toml:10:") && e.contains("fluid.water.density"), "{e}");
     let e = err(BASE, &["solver.spacing=0.5"]);
     assert!(e.contains("less than the spacing"), "{e}");
     let e = err(BASE, &["fluid.water.name=\"a b\""]);
@@ -116,21 +88,15 @@ fn impossible_values_are_refused_with_their_source() {
 
 #[test]
 fn missing_file_is_named() {
-    let e = load(std::path::Path::new("/nonexistent/scene.toml"), None, &[])
-        .unwrap_err()
-        .to_string();
+    let e = load(std::path::Path::new("/nonexistent/scene.toml"), None, &[]).unwrap_err().to_string();
     assert!(e.starts_with("/nonexistent/scene.toml:"), "{e}");
 }
 
 #[test]
 fn hash_ignores_frames_but_not_physics() {
     let a = load_str("s", BASE, None, &[]).unwrap().scene;
-    let b = load_str("s", BASE, None, &["scene.frames=30".into()])
-        .unwrap()
-        .scene;
-    let c = load_str("s", BASE, None, &["fluid.water.viscosity=0.002".into()])
-        .unwrap()
-        .scene;
+    let b = load_str("s", BASE, None, &["scene.frames=30".into()]).unwrap().scene;
+    let c = load_str("s", BASE, None, &["fluid.water.viscosity=0.002".into()]).unwrap().scene;
     assert_eq!(a.sim_hash(), b.sim_hash());
     assert_ne!(a.sim_hash(), c.sim_hash());
     assert_eq!(a.sim_hash().len(), 64);

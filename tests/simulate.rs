@@ -14,21 +14,13 @@ fn frames_land_on_their_times_and_read_back() {
     for f in 1..=3u32 {
         let pf = read_particle_ply(&frame_files(dir.path(), f)[0]).unwrap();
         assert_eq!(pf.frame, f);
-        assert_eq!(
-            pf.time,
-            (f as f64 - 1.0) / 25.0,
-            "frame {f} is time (f - 1) / fps exactly"
-        );
+        assert_eq!(pf.time, (f as f64 - 1.0) / 25.0, "frame {f} is time (f - 1) / fps exactly");
         assert_eq!(pf.spacing, 0.01);
         assert_eq!(pf.len(), 1000);
         assert_eq!(pf.scene_hash, l.scene.sim_hash());
         let mut ids = pf.id.clone();
         ids.sort();
-        assert_eq!(
-            ids,
-            (0..1000).collect::<Vec<u32>>(),
-            "ids are stable and complete"
-        );
+        assert_eq!(ids, (0..1000).collect::<Vec<u32>>(), "ids are stable and complete");
         assert!(pf.density.iter().all(|&d| d > 500.0 && d < 1500.0));
         assert!(pf.pressure.iter().all(|&p| p >= 0.0));
     }
@@ -36,10 +28,7 @@ fn frames_land_on_their_times_and_read_back() {
     let f1 = read_particle_ply(&frame_files(dir.path(), 1)[0]).unwrap();
     assert!(f1.v.iter().all(|v| v.iter().all(|&c| c == 0.0)));
     let f3 = read_particle_ply(&frame_files(dir.path(), 3)[0]).unwrap();
-    assert!(
-        f3.v.iter().any(|v| v[0] > 0.1),
-        "the column has started to collapse"
-    );
+    assert!(f3.v.iter().any(|v| v[0] > 0.1), "the column has started to collapse");
     // No temporary files are left behind.
     for kind in ["particles", "state"] {
         for e in std::fs::read_dir(dir.path().join(kind)).unwrap() {
@@ -66,17 +55,9 @@ fn resume_gives_the_bytes_of_an_uninterrupted_run() {
     sim(&l, &opts(b.path(), Some((1, 2))));
     // A killed run leaves at most a temporary file and a state without its PLY.
     std::fs::write(b.path().join("particles/.fluid.0003.ply.tmp-1"), b"partial").unwrap();
-    std::fs::copy(
-        frame_files(a.path(), 3)[1].clone(),
-        frame_files(b.path(), 3)[1].clone(),
-    )
-    .unwrap();
+    std::fs::copy(frame_files(a.path(), 3)[1].clone(), frame_files(b.path(), 3)[1].clone()).unwrap();
     let s = sim(&l, &opts(b.path(), Some((1, 5))));
-    assert_eq!(
-        s.first_simulated,
-        Some(3),
-        "resumed from frame 2, the last complete one"
-    );
+    assert_eq!(s.first_simulated, Some(3), "resumed from frame 2, the last complete one");
     assert_same_frames(a.path(), b.path(), 1..=5);
     // Up to date: nothing is redone.
     let s = sim(&l, &opts(b.path(), Some((1, 5))));
@@ -96,13 +77,8 @@ fn a_cache_from_another_scene_is_an_error_unless_forced() {
     let dir = tempfile::tempdir().unwrap();
     sim(&dambreak(&[]), &opts(dir.path(), Some((1, 2))));
     let other = dambreak(&["fluid.water.viscosity=0.002"]);
-    let e = simulate(&other, &opts(dir.path(), Some((1, 3))))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("fluid.0001.ply") && e.contains("different scene") && e.contains("--force"),
-        "{e}"
-    );
+    let e = simulate(&other, &opts(dir.path(), Some((1, 3)))).unwrap_err().to_string();
+    assert!(e.contains("fluid.0001.ply") && e.contains("different scene") && e.contains("--force"), "{e}");
     let mut o = opts(dir.path(), Some((1, 3)));
     o.force = true;
     assert_eq!(sim(&other, &o).frames_written, 3);
@@ -117,40 +93,26 @@ fn damaged_cache_files_are_named_errors() {
     let ply = frame_files(dir.path(), 2)[0].clone();
     let bytes = std::fs::read(&ply).unwrap();
     std::fs::write(&ply, &bytes[..bytes.len() / 2]).unwrap();
-    let e = simulate(&l, &opts(dir.path(), Some((1, 3))))
-        .unwrap_err()
-        .to_string();
+    let e = simulate(&l, &opts(dir.path(), Some((1, 3)))).unwrap_err().to_string();
     assert!(e.contains("fluid.0002.ply"), "{e}");
     // A foreign file.
     std::fs::write(&ply, b"not a ply file at all").unwrap();
-    let e = simulate(&l, &opts(dir.path(), Some((1, 3))))
-        .unwrap_err()
-        .to_string();
+    let e = simulate(&l, &opts(dir.path(), Some((1, 3)))).unwrap_err().to_string();
     assert!(e.contains("fluid.0002.ply"), "{e}");
     // A truncated state, resumed from.
     std::fs::write(&ply, &bytes).unwrap();
     let st = frame_files(dir.path(), 3)[1].clone();
     let sb = std::fs::read(&st).unwrap();
     std::fs::write(&st, &sb[..sb.len() - 40]).unwrap();
-    let e = simulate(&l, &opts(dir.path(), Some((1, 4))))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("state.0003.bin") && e.contains("truncated"),
-        "{e}"
-    );
+    let e = simulate(&l, &opts(dir.path(), Some((1, 4)))).unwrap_err().to_string();
+    assert!(e.contains("state.0003.bin") && e.contains("truncated"), "{e}");
     // A state holding NaN (a checksum-valid file from a broken run).
     let mut s = froth::formats::state::read(&frame_files(dir.path(), 2)[1]).unwrap();
     s.frame = 3;
     s.x[17][1] = f64::NAN;
     froth::formats::state::write(&st, &s).unwrap();
-    let e = simulate(&l, &opts(dir.path(), Some((1, 4))))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("state.0003.bin") && e.contains("non-finite"),
-        "{e}"
-    );
+    let e = simulate(&l, &opts(dir.path(), Some((1, 4)))).unwrap_err().to_string();
+    assert!(e.contains("state.0003.bin") && e.contains("non-finite"), "{e}");
     // Nothing already written was lost.
     assert!(frame_files(dir.path(), 1)[0].exists() && frame_files(dir.path(), 2)[0].exists());
 }

@@ -19,8 +19,7 @@ use std::path::{Path, PathBuf};
 
 use ply_rs::parser::Parser;
 use ply_rs::ply::{
-    Addable, ElementDef, Encoding, Ply, Property, PropertyAccess, PropertyDef, PropertyType,
-    ScalarType,
+    Addable, ElementDef, Encoding, Ply, Property, PropertyAccess, PropertyDef, PropertyType, ScalarType,
 };
 use ply_rs::writer::Writer;
 
@@ -72,12 +71,7 @@ pub enum PlyError {
     #[error("{}: cannot write frame: {reason}", .path.display())]
     Invalid { path: PathBuf, reason: String },
     #[error("{}: cannot write frame: vertex {index} property `{property}` is not finite ({value})", .path.display())]
-    NonFinite {
-        path: PathBuf,
-        index: usize,
-        property: String,
-        value: f32,
-    },
+    NonFinite { path: PathBuf, index: usize, property: String, value: f32 },
 }
 
 impl PlyError {
@@ -116,17 +110,11 @@ fn memory() -> PathBuf {
 }
 
 fn invalid(reason: impl Into<String>) -> PlyError {
-    PlyError::Invalid {
-        path: memory(),
-        reason: reason.into(),
-    }
+    PlyError::Invalid { path: memory(), reason: reason.into() }
 }
 
 fn format_err(path: &Path, reason: impl Into<String>) -> PlyError {
-    PlyError::Format {
-        path: path.to_path_buf(),
-        reason: reason.into(),
-    }
+    PlyError::Format { path: path.to_path_buf(), reason: reason.into() }
 }
 
 // ---------------------------------------------------------------- writing
@@ -179,35 +167,18 @@ fn is_hash(s: &str) -> bool {
 }
 
 fn validate(f: &ParticleFrame) -> Result<(), PlyError> {
-    if f.version.is_empty()
-        || f.version
-            .chars()
-            .any(|c| c.is_whitespace() || c.is_control())
-    {
-        return Err(invalid(format!(
-            "version {:?} must be one token",
-            f.version
-        )));
+    if f.version.is_empty() || f.version.chars().any(|c| c.is_whitespace() || c.is_control()) {
+        return Err(invalid(format!("version {:?} must be one token", f.version)));
     }
     if !f.time.is_finite() || !f.spacing.is_finite() {
-        return Err(invalid(format!(
-            "time {:?} and spacing {:?} must be finite",
-            f.time, f.spacing
-        )));
+        return Err(invalid(format!("time {:?} and spacing {:?} must be finite", f.time, f.spacing)));
     }
     if !is_hash(&f.scene_hash) {
-        return Err(invalid(format!(
-            "scene_hash {:?} is not 64 hex digits",
-            f.scene_hash
-        )));
+        return Err(invalid(format!("scene_hash {:?} is not 64 hex digits", f.scene_hash)));
     }
     for c in &f.extra_comments {
         let key = c.split(' ').next().unwrap_or("");
-        if key.is_empty()
-            || c.trim() != c
-            || c.chars().any(|ch| ch.is_control())
-            || FIXED_COMMENTS.contains(&key)
-        {
+        if key.is_empty() || c.trim() != c || c.chars().any(|ch| ch.is_control()) || FIXED_COMMENTS.contains(&key) {
             return Err(invalid(format!(
                 "extra comment {c:?} must be \"key value\" with a new key, no control characters"
             )));
@@ -224,21 +195,12 @@ fn validate(f: &ParticleFrame) -> Result<(), PlyError> {
     lens.extend(f.extra.iter().map(|(k, v)| (k.as_str(), v.len())));
     lens.extend(f.extra_i8.iter().map(|(k, v)| (k.as_str(), v.len())));
     if let Some((name, len)) = lens.iter().find(|(_, l)| *l != n) {
-        return Err(invalid(format!(
-            "array `{name}` has length {len}, `x` has {n}"
-        )));
+        return Err(invalid(format!("array `{name}` has length {len}, `x` has {n}")));
     }
     let mut names: Vec<&str> = FIXED_PROPS.iter().map(|(n, _)| *n).collect();
-    for k in f
-        .extra
-        .iter()
-        .map(|(k, _)| k)
-        .chain(f.extra_i8.iter().map(|(k, _)| k))
-    {
+    for k in f.extra.iter().map(|(k, _)| k).chain(f.extra_i8.iter().map(|(k, _)| k)) {
         if !is_ident(k) || names.contains(&k.as_str()) {
-            return Err(invalid(format!(
-                "extra property name {k:?} is not a fresh identifier"
-            )));
+            return Err(invalid(format!("extra property name {k:?} is not a fresh identifier")));
         }
         names.push(k);
     }
@@ -250,10 +212,7 @@ fn validate(f: &ParticleFrame) -> Result<(), PlyError> {
         }
     }
     let plain = [("density", &f.density), ("pressure", &f.pressure)];
-    for (name, vals) in plain
-        .into_iter()
-        .chain(f.extra.iter().map(|(k, v)| (k.as_str(), v)))
-    {
+    for (name, vals) in plain.into_iter().chain(f.extra.iter().map(|(k, v)| (k.as_str(), v))) {
         if let Some(i) = vals.iter().position(|x| !x.is_finite()) {
             return Err(non_finite(i, name, vals[i]));
         }
@@ -262,12 +221,7 @@ fn validate(f: &ParticleFrame) -> Result<(), PlyError> {
 }
 
 fn non_finite(index: usize, property: &str, value: f32) -> PlyError {
-    PlyError::NonFinite {
-        path: memory(),
-        index,
-        property: property.to_string(),
-        value,
-    }
+    PlyError::NonFinite { path: memory(), index, property: property.to_string(), value }
 }
 
 /// Encode a frame as PLY bytes (deterministic). Errors name `<memory>` as path.
@@ -287,45 +241,24 @@ pub fn encode_particle_ply(frame: &ParticleFrame) -> Result<Vec<u8>, PlyError> {
     let props = FIXED_PROPS
         .iter()
         .map(|(n, t)| (n.to_string(), t.clone()))
-        .chain(
-            frame
-                .extra
-                .iter()
-                .map(|(n, _)| (n.clone(), ScalarType::Float)),
-        )
-        .chain(
-            frame
-                .extra_i8
-                .iter()
-                .map(|(n, _)| (n.clone(), ScalarType::Char)),
-        );
+        .chain(frame.extra.iter().map(|(n, _)| (n.clone(), ScalarType::Float)))
+        .chain(frame.extra_i8.iter().map(|(n, _)| (n.clone(), ScalarType::Char)));
     for (name, t) in props {
-        el.properties
-            .add(PropertyDef::new(name, PropertyType::Scalar(t)));
+        el.properties.add(PropertyDef::new(name, PropertyType::Scalar(t)));
     }
     ply.header.elements.add(el);
-    let rows = (0..frame.len())
-        .map(|i| RowRef {
-            frame: Some(frame),
-            i,
-        })
-        .collect();
+    let rows = (0..frame.len()).map(|i| RowRef { frame: Some(frame), i }).collect();
     ply.payload.insert("vertex".to_string(), rows);
 
     let mut out = Vec::new();
-    Writer::new()
-        .write_ply(&mut out, &mut ply)
-        .map_err(|e| invalid(format!("ply-rs: {e}")))?;
+    Writer::new().write_ply(&mut out, &mut ply).map_err(|e| invalid(format!("ply-rs: {e}")))?;
     Ok(out)
 }
 
 /// Write a frame atomically (temporary name in the same folder, then rename).
 pub fn write_particle_ply(path: &Path, frame: &ParticleFrame) -> Result<(), PlyError> {
     let bytes = encode_particle_ply(frame).map_err(|e| e.with_path(path))?;
-    super::atomic::write_atomic(path, &bytes).map_err(|source| PlyError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    super::atomic::write_atomic(path, &bytes).map_err(|source| PlyError::Io { path: path.to_path_buf(), source })
 }
 
 // ---------------------------------------------------------------- reading
@@ -406,8 +339,7 @@ fn precheck(path: &Path, bytes: &[u8]) -> Result<HeaderInfo, PlyError> {
         let raw = &bytes[pos..pos + nl];
         pos += nl + 1;
         line_no += 1;
-        let line = std::str::from_utf8(raw)
-            .map_err(|_| err(format!("header line {line_no} is not UTF-8 text")))?;
+        let line = std::str::from_utf8(raw).map_err(|_| err(format!("header line {line_no} is not UTF-8 text")))?;
         let tok: Vec<&str> = line.split_ascii_whitespace().collect();
         match tok.as_slice() {
             ["ply"] if line_no == 1 => {}
@@ -415,26 +347,19 @@ fn precheck(path: &Path, bytes: &[u8]) -> Result<HeaderInfo, PlyError> {
             ["comment", ..] | ["obj_info", ..] => {}
             ["format", enc, ver] => {
                 if *enc != "binary_little_endian" || *ver != "1.0" {
-                    return Err(err(format!(
-                        "format `{enc} {ver}`, expected `binary_little_endian 1.0`"
-                    )));
+                    return Err(err(format!("format `{enc} {ver}`, expected `binary_little_endian 1.0`")));
                 }
                 format_ok = true;
             }
             ["element", name, n] => {
                 if *name != "vertex" || element.is_some() {
-                    return Err(err(format!(
-                        "unexpected element `{name}` (only one `vertex` element allowed)"
-                    )));
+                    return Err(err(format!("unexpected element `{name}` (only one `vertex` element allowed)")));
                 }
-                element = Some(
-                    n.parse()
-                        .map_err(|_| err(format!("bad vertex count `{n}`")))?,
-                );
+                element = Some(n.parse().map_err(|_| err(format!("bad vertex count `{n}`")))?);
             }
             ["property", t, name] if element.is_some() => {
-                let (st, size) = scalar(t)
-                    .ok_or_else(|| err(format!("property `{name}` has unsupported type `{t}`")))?;
+                let (st, size) =
+                    scalar(t).ok_or_else(|| err(format!("property `{name}` has unsupported type `{t}`")))?;
                 if props.iter().any(|(p, _)| p == name) {
                     return Err(err(format!("duplicate property `{name}`")));
                 }
@@ -452,31 +377,23 @@ fn precheck(path: &Path, bytes: &[u8]) -> Result<HeaderInfo, PlyError> {
         match props.get(i) {
             Some((n, t)) if n == want && t == wt => {}
             Some((n, t)) => {
-                return Err(err(format!(
-                    "property {i} is `{n}` ({t:?}), expected `{want}` ({wt:?})"
-                )));
+                return Err(err(format!("property {i} is `{n}` ({t:?}), expected `{want}` ({wt:?})")));
             }
             None => return Err(err(format!("missing property `{want}`"))),
         }
     }
-    if let Some((n, t)) = props[FIXED_PROPS.len()..]
-        .iter()
-        .find(|(_, t)| !matches!(t, ScalarType::Float | ScalarType::Char))
+    if let Some((n, t)) =
+        props[FIXED_PROPS.len()..].iter().find(|(_, t)| !matches!(t, ScalarType::Float | ScalarType::Char))
     {
-        return Err(err(format!(
-            "extra property `{n}` has type {t:?}, only float and int8 supported"
-        )));
+        return Err(err(format!("extra property `{n}` has type {t:?}, only float and int8 supported")));
     }
     let body = bytes.len() - pos;
     match count.checked_mul(row) {
         Some(want) if want == body => Ok(HeaderInfo { count, props }),
-        Some(want) if want > body => Err(err(format!(
-            "truncated body: header declares {count} vertices = {want} bytes, file has {body}"
-        ))),
-        Some(want) => Err(err(format!(
-            "{} trailing bytes after {count} vertices",
-            body - want
-        ))),
+        Some(want) if want > body => {
+            Err(err(format!("truncated body: header declares {count} vertices = {want} bytes, file has {body}")))
+        }
+        Some(want) => Err(err(format!("{} trailing bytes after {count} vertices", body - want))),
         None => Err(err(format!("vertex count {count} is impossibly large"))),
     }
 }
@@ -485,37 +402,23 @@ fn comment_value<'a>(path: &Path, comments: &'a [String], i: usize) -> Result<&'
     let key = FIXED_COMMENTS[i];
     match comments.get(i).and_then(|c| c.split_once(' ')) {
         Some((k, v)) if k == key => Ok(v),
-        _ => Err(format_err(
-            path,
-            format!("comment {} must be `{key} <value>`", i + 1),
-        )),
+        _ => Err(format_err(path, format!("comment {} must be `{key} <value>`", i + 1))),
     }
 }
 
 fn parse_value<T: std::str::FromStr>(path: &Path, key: &str, v: &str) -> Result<T, PlyError> {
-    v.parse()
-        .map_err(|_| format_err(path, format!("bad `{key}` value {v:?}")))
+    v.parse().map_err(|_| format_err(path, format!("bad `{key}` value {v:?}")))
 }
 
 /// What a stage needs to decide whether a frame file can be skipped: its
 /// frame, scene hash and particle count, from a full structural check of the
 /// file (header and body length) without decoding the body.
 pub fn read_particle_header(path: &Path) -> Result<(u32, String, usize), PlyError> {
-    let bytes = fs::read(path).map_err(|source| PlyError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = fs::read(path).map_err(|source| PlyError::Io { path: path.to_path_buf(), source })?;
     let info = precheck(path, &bytes)?;
-    let end = bytes
-        .windows(11)
-        .position(|w| w == b"end_header\n")
-        .unwrap_or(0);
+    let end = bytes.windows(11).position(|w| w == b"end_header\n").unwrap_or(0);
     let header = String::from_utf8_lossy(&bytes[..end]);
-    let comments: Vec<String> = header
-        .lines()
-        .filter_map(|l| l.strip_prefix("comment "))
-        .map(str::to_string)
-        .collect();
+    let comments: Vec<String> = header.lines().filter_map(|l| l.strip_prefix("comment ")).map(str::to_string).collect();
     let frame = parse_value(path, "frame", comment_value(path, &comments, 1)?)?;
     let hash = comment_value(path, &comments, 4)?.to_string();
     Ok((frame, hash, info.count))
@@ -523,15 +426,10 @@ pub fn read_particle_header(path: &Path) -> Result<(u32, String, usize), PlyErro
 
 /// Read a frame file. Never panics; every problem is a `PlyError` naming `path`.
 pub fn read_particle_ply(path: &Path) -> Result<ParticleFrame, PlyError> {
-    let bytes = fs::read(path).map_err(|source| PlyError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = fs::read(path).map_err(|source| PlyError::Io { path: path.to_path_buf(), source })?;
     let info = precheck(path, &bytes)?;
     let mut src: &[u8] = &bytes;
-    let ply = Parser::<Row>::new()
-        .read_ply(&mut src)
-        .map_err(|e| format_err(path, format!("ply-rs: {e}")))?;
+    let ply = Parser::<Row>::new().read_ply(&mut src).map_err(|e| format_err(path, format!("ply-rs: {e}")))?;
     let c = &ply.header.comments;
     let version = comment_value(path, c, 0)?.to_string();
     let frame = parse_value(path, "frame", comment_value(path, c, 1)?)?;
@@ -539,31 +437,18 @@ pub fn read_particle_ply(path: &Path) -> Result<ParticleFrame, PlyError> {
     let spacing: f64 = parse_value(path, "spacing", comment_value(path, c, 3)?)?;
     let scene_hash = comment_value(path, c, 4)?.to_string();
     if version.is_empty() || !time.is_finite() || !spacing.is_finite() || !is_hash(&scene_hash) {
-        return Err(format_err(
-            path,
-            "bad froth/time/spacing/scene_hash comment value",
-        ));
+        return Err(format_err(path, "bad froth/time/spacing/scene_hash comment value"));
     }
     let rows = ply.payload.get("vertex").map(Vec::as_slice).unwrap_or(&[]);
     if rows.len() != info.count {
-        return Err(format_err(
-            path,
-            format!("ply-rs read {} of {} vertices", rows.len(), info.count),
-        ));
+        return Err(format_err(path, format!("ply-rs read {} of {} vertices", rows.len(), info.count)));
     }
     let extras = &info.props[FIXED_PROPS.len()..];
-    let names = |t: ScalarType| {
-        extras
-            .iter()
-            .filter(move |(_, s)| *s == t)
-            .map(|(n, _)| n.clone())
-    };
-    let mut extra: Vec<(String, Vec<f32>)> = names(ScalarType::Float)
-        .map(|n| (n, Vec::with_capacity(rows.len())))
-        .collect();
-    let mut extra_i8: Vec<(String, Vec<i8>)> = names(ScalarType::Char)
-        .map(|n| (n, Vec::with_capacity(rows.len())))
-        .collect();
+    let names = |t: ScalarType| extras.iter().filter(move |(_, s)| *s == t).map(|(n, _)| n.clone());
+    let mut extra: Vec<(String, Vec<f32>)> =
+        names(ScalarType::Float).map(|n| (n, Vec::with_capacity(rows.len()))).collect();
+    let mut extra_i8: Vec<(String, Vec<i8>)> =
+        names(ScalarType::Char).map(|n| (n, Vec::with_capacity(rows.len()))).collect();
     let mut out = ParticleFrame {
         version,
         frame,
@@ -575,10 +460,7 @@ pub fn read_particle_ply(path: &Path) -> Result<ParticleFrame, PlyError> {
     };
     for r in rows {
         if r.ef.len() != extra.len() || r.ei.len() != extra_i8.len() {
-            return Err(format_err(
-                path,
-                "ply-rs returned a row with missing extras",
-            ));
+            return Err(format_err(path, "ply-rs returned a row with missing extras"));
         }
         out.x.push(r.x);
         out.v.push(r.v);
@@ -586,14 +468,8 @@ pub fn read_particle_ply(path: &Path) -> Result<ParticleFrame, PlyError> {
         out.pressure.push(r.pressure);
         out.id.push(r.id);
         out.fluid.push(r.fluid);
-        extra
-            .iter_mut()
-            .zip(&r.ef)
-            .for_each(|((_, col), &a)| col.push(a));
-        extra_i8
-            .iter_mut()
-            .zip(&r.ei)
-            .for_each(|((_, col), &a)| col.push(a));
+        extra.iter_mut().zip(&r.ef).for_each(|((_, col), &a)| col.push(a));
+        extra_i8.iter_mut().zip(&r.ei).for_each(|((_, col), &a)| col.push(a));
     }
     out.extra = extra;
     out.extra_i8 = extra_i8;
@@ -622,10 +498,7 @@ mod tests {
             pressure: vec![0.0, 12.5, -3.0],
             id: vec![0, 1, u32::MAX],
             fluid: vec![0, 1, 255],
-            extra: vec![
-                ("c_ink".into(), vec![0.0, 0.5, 1.0]),
-                ("temp".into(), vec![20.0, 21.0, 22.0]),
-            ],
+            extra: vec![("c_ink".into(), vec![0.0, 0.5, 1.0]), ("temp".into(), vec![20.0, 21.0, 22.0])],
             extra_i8: vec![("polarity".into(), vec![-1, 0, 127])],
         }
     }
@@ -641,9 +514,7 @@ mod tests {
     fn assert_read_fails(path: &Path, bytes: &[u8]) -> String {
         fs::write(path, bytes).unwrap();
         let r = std::panic::catch_unwind(|| read_particle_ply(path));
-        let e = r
-            .expect("reader panicked")
-            .expect_err("reader accepted bad file");
+        let e = r.expect("reader panicked").expect_err("reader accepted bad file");
         let msg = e.to_string();
         assert!(msg.contains(&path.display().to_string()), "{msg}");
         msg
@@ -717,14 +588,7 @@ mod tests {
             want.push(format!("property float {p}"));
         }
         want.extend(["property uint id", "property uchar fluid"].map(String::from));
-        want.extend(
-            [
-                "property float c_ink",
-                "property float temp",
-                "property char polarity",
-            ]
-            .map(String::from),
-        );
+        want.extend(["property float c_ink", "property float temp", "property char polarity"].map(String::from));
         want.push("end_header".into());
         assert_eq!(lines, want);
         // time comment round-trips exactly
@@ -739,10 +603,7 @@ mod tests {
             let r = i * 46;
             assert_eq!([f32_at(r), f32_at(r + 4), f32_at(r + 8)], f.x[i]);
             assert_eq!(f32_at(r + 28), f.pressure[i]);
-            assert_eq!(
-                u32::from_le_bytes(body[r + 32..r + 36].try_into().unwrap()),
-                f.id[i]
-            );
+            assert_eq!(u32::from_le_bytes(body[r + 32..r + 36].try_into().unwrap()), f.id[i]);
             assert_eq!(body[r + 36], f.fluid[i]);
             assert_eq!(f32_at(r + 37), f.extra[0].1[i]);
             assert_eq!(body[r + 45] as i8, f.extra_i8[0].1[i]);
@@ -755,28 +616,14 @@ mod tests {
         let p = d.join("fluid.0002.ply");
         let bytes = encode_particle_ply(&sample()).unwrap();
         let (_, hlen) = hand_header(&bytes);
-        for cut in [
-            0,
-            1,
-            3,
-            4,
-            20,
-            60,
-            hlen - 11,
-            hlen - 1,
-            hlen,
-            hlen + 1,
-            hlen + 46,
-            bytes.len() - 1,
-        ] {
+        for cut in [0, 1, 3, 4, 20, 60, hlen - 11, hlen - 1, hlen, hlen + 1, hlen + 46, bytes.len() - 1] {
             let msg = assert_read_fails(&p, &bytes[..cut]);
             if cut >= hlen {
                 assert!(msg.contains("truncated"), "{cut}: {msg}");
             }
         }
         // header claims more vertices than the body holds
-        let s =
-            String::from_utf8_lossy(&bytes[..hlen]).replace("element vertex 3", "element vertex 4");
+        let s = String::from_utf8_lossy(&bytes[..hlen]).replace("element vertex 3", "element vertex 4");
         let mut more = s.into_bytes();
         more.extend_from_slice(&bytes[hlen..]);
         assert!(assert_read_fails(&p, &more).contains("truncated"));
@@ -784,8 +631,8 @@ mod tests {
         let s = String::from_utf8_lossy(&bytes[..hlen])
             .replace("element vertex 3", "element vertex 99999999999999999999999");
         assert!(assert_read_fails(&p, s.as_bytes()).contains("vertex count"));
-        let s = String::from_utf8_lossy(&bytes[..hlen])
-            .replace("element vertex 3", "element vertex 400000000000000000");
+        let s =
+            String::from_utf8_lossy(&bytes[..hlen]).replace("element vertex 3", "element vertex 400000000000000000");
         assert_read_fails(&p, s.as_bytes());
         // trailing garbage
         let mut long = bytes.clone();
@@ -805,9 +652,7 @@ mod tests {
         let mut s: u64 = 0x9e3779b97f4a7c15;
         let rnd: Vec<u8> = (0..4096)
             .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                 (s >> 56) as u8
             })
             .collect();
@@ -827,36 +672,21 @@ mod tests {
         let body = &good[hlen..];
         let with = |h: String| [h.as_bytes(), body].concat();
         // wrong type for a required property (same size, so only the schema check catches it)
-        let m = assert_read_fails(
-            &p,
-            &with(head.replace("property uint id", "property float id")),
-        );
+        let m = assert_read_fails(&p, &with(head.replace("property uint id", "property float id")));
         assert!(m.contains("`id`"), "{m}");
         // missing required property (body shortened to match)
         let h = head.replace("property uchar fluid\n", "");
-        let nb: Vec<u8> = body
-            .chunks(46)
-            .flat_map(|r| [&r[..36], &r[37..]].concat())
-            .collect();
+        let nb: Vec<u8> = body.chunks(46).flat_map(|r| [&r[..36], &r[37..]].concat()).collect();
         assert!(assert_read_fails(&p, &[h.as_bytes(), &nb].concat()).contains("fluid"));
         // missing / reordered / bad comments
-        assert!(
-            assert_read_fails(&p, &with(head.replace("comment froth 0.1.0\n", "")))
-                .contains("comment")
-        );
-        assert_read_fails(
-            &p,
-            &with(head.replace("comment frame 7", "comment frame seven")),
-        );
+        assert!(assert_read_fails(&p, &with(head.replace("comment froth 0.1.0\n", ""))).contains("comment"));
+        assert_read_fails(&p, &with(head.replace("comment frame 7", "comment frame seven")));
         assert_read_fails(&p, &with(head.replace(HASH, "xyz")));
         // duplicate property names (ply-rs would silently merge them)
         let h = head.replace("property float temp", "property float c_ink");
         assert!(assert_read_fails(&p, &with(h)).contains("duplicate"));
         // unsupported extra type
-        assert_read_fails(
-            &p,
-            &with(head.replace("property char polarity", "property uchar polarity")),
-        );
+        assert_read_fails(&p, &with(head.replace("property char polarity", "property uchar polarity")));
         fs::remove_dir_all(d).unwrap();
     }
 
@@ -876,10 +706,7 @@ mod tests {
         let mut f = sample();
         f.x[0][0] = f32::NAN;
         let m = write_particle_ply(&p, &f).unwrap_err().to_string();
-        assert!(
-            m.contains("fluid.0004.ply") && m.contains("vertex 0") && m.contains("`x`"),
-            "{m}"
-        );
+        assert!(m.contains("fluid.0004.ply") && m.contains("vertex 0") && m.contains("`x`"), "{m}");
         assert_eq!(fs::read_dir(&d).unwrap().count(), 0);
 
         let bad: Vec<fn(&mut ParticleFrame)> = vec![
@@ -896,10 +723,7 @@ mod tests {
         for (i, m) in bad.into_iter().enumerate() {
             let mut f = sample();
             m(&mut f);
-            assert!(
-                matches!(encode_particle_ply(&f), Err(PlyError::Invalid { .. })),
-                "case {i}"
-            );
+            assert!(matches!(encode_particle_ply(&f), Err(PlyError::Invalid { .. })), "case {i}");
         }
         fs::remove_dir_all(d).unwrap();
     }
@@ -907,10 +731,8 @@ mod tests {
     #[test]
     fn meshio_agrees_on_point_count() {
         let py = "/usr/bin/python3";
-        let has = std::process::Command::new(py)
-            .args(["-c", "import meshio"])
-            .output()
-            .is_ok_and(|o| o.status.success());
+        let has =
+            std::process::Command::new(py).args(["-c", "import meshio"]).output().is_ok_and(|o| o.status.success());
         if !has {
             println!("note: meshio not available for {py}; skipping independent-reader check");
             return;
@@ -919,18 +741,11 @@ mod tests {
         let p = d.join("fluid.0005.ply");
         write_particle_ply(&p, &sample()).unwrap();
         let out = std::process::Command::new(py)
-            .args([
-                "-c",
-                "import meshio,sys; print(len(meshio.read(sys.argv[1]).points))",
-            ])
+            .args(["-c", "import meshio,sys; print(len(meshio.read(sys.argv[1]).points))"])
             .arg(&p)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "3");
         fs::remove_dir_all(d).unwrap();
     }

@@ -34,10 +34,7 @@ pub struct State {
 #[derive(Debug, thiserror::Error)]
 pub enum StateError {
     #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: not a froth state file or damaged: {reason}")]
     Format { path: PathBuf, reason: String },
 }
@@ -75,10 +72,7 @@ pub fn encode(s: &State) -> Vec<u8> {
 }
 
 pub fn write(path: &Path, s: &State) -> Result<(), StateError> {
-    super::atomic::write_atomic(path, &encode(s)).map_err(|source| StateError::Io {
-        path: path.into(),
-        source,
-    })
+    super::atomic::write_atomic(path, &encode(s)).map_err(|source| StateError::Io { path: path.into(), source })
 }
 
 struct Cursor<'a> {
@@ -107,10 +101,7 @@ impl Cursor<'_> {
 const HEADER: usize = 8 + 4 + 64 + 4 + 8 + 8 + 8 + 8 + 8;
 
 pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
-    let bad = |reason: String| StateError::Format {
-        path: path.into(),
-        reason,
-    };
+    let bad = |reason: String| StateError::Format { path: path.into(), reason };
     if b.len() < HEADER + 32 || &b[..8] != MAGIC {
         return Err(bad(format!("{} bytes, no froth state header", b.len())));
     }
@@ -118,9 +109,7 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
     let mut c = Cursor { b: body, at: 8 };
     let version = c.u32();
     if version != VERSION {
-        return Err(bad(format!(
-            "version {version}, this froth reads {VERSION}"
-        )));
+        return Err(bad(format!("version {version}, this froth reads {VERSION}")));
     }
     let hash: [u8; 64] = c.take();
     let frame = c.u32();
@@ -140,8 +129,7 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
         return Err(bad("checksum mismatch (the file was altered or cut)".into()));
     }
     let n = n as usize;
-    let vec3 =
-        |c: &mut Cursor| -> Vec<[f64; 3]> { (0..n).map(|_| [c.f64(), c.f64(), c.f64()]).collect() };
+    let vec3 = |c: &mut Cursor| -> Vec<[f64; 3]> { (0..n).map(|_| [c.f64(), c.f64(), c.f64()]).collect() };
     let x = vec3(&mut c);
     let v = vec3(&mut c);
     let id = (0..n).map(|_| c.u32()).collect();
@@ -161,10 +149,7 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
 }
 
 pub fn read(path: &Path) -> Result<State, StateError> {
-    let b = std::fs::read(path).map_err(|source| StateError::Io {
-        path: path.into(),
-        source,
-    })?;
+    let b = std::fs::read(path).map_err(|source| StateError::Io { path: path.into(), source })?;
     decode(path, &b)
 }
 
@@ -198,16 +183,11 @@ mod tests {
     fn truncation_and_corruption_are_errors() {
         let b = encode(&sample());
         for cut in [0, 5, 50, HEADER, b.len() - 33, b.len() - 1] {
-            let e = decode(Path::new("s.bin"), &b[..cut])
-                .unwrap_err()
-                .to_string();
+            let e = decode(Path::new("s.bin"), &b[..cut]).unwrap_err().to_string();
             assert!(e.starts_with("s.bin:"), "{e}");
         }
         let mut c = b.clone();
         c[HEADER + 3] ^= 1;
-        assert!(decode(Path::new("s.bin"), &c)
-            .unwrap_err()
-            .to_string()
-            .contains("checksum"));
+        assert!(decode(Path::new("s.bin"), &c).unwrap_err().to_string().contains("checksum"));
     }
 }

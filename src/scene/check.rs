@@ -5,10 +5,7 @@ use super::schema::*;
 use super::SceneError;
 
 fn err(l: &Loaded, path: &str, message: String) -> SceneError {
-    SceneError::Invalid {
-        at: l.origin(path),
-        message: format!("{path}: {message}"),
-    }
+    SceneError::Invalid { at: l.origin(path), message: format!("{path}: {message}") }
 }
 
 fn is_identifier(s: &str) -> bool {
@@ -31,19 +28,11 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         }
     };
     if s.scene.name.is_empty() || s.scene.name.contains(['/', '\\']) {
-        return Err(err(
-            l,
-            "scene.name",
-            format!("`{}` is not usable as a folder name", s.scene.name),
-        ));
+        return Err(err(l, "scene.name", format!("`{}` is not usable as a folder name", s.scene.name)));
     }
     positive("scene.fps", s.scene.fps)?;
     if s.scene.frames < 1 {
-        return Err(err(
-            l,
-            "scene.frames",
-            "must be at least 1 (frame 1 is the initial state)".into(),
-        ));
+        return Err(err(l, "scene.frames", "must be at least 1 (frame 1 is the initial state)".into()));
     }
     if !finite3(&s.scene.gravity) {
         return Err(err(l, "scene.gravity", "must be finite".into()));
@@ -51,24 +40,13 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     let sv = &s.solver;
     positive("solver.spacing", sv.spacing)?;
     if !(1.2..=5.0).contains(&sv.support) {
-        return Err(err(
-            l,
-            "solver.support",
-            format!(
-                "{} spacings is outside the usable range 1.2 to 5",
-                sv.support
-            ),
-        ));
+        return Err(err(l, "solver.support", format!("{} spacings is outside the usable range 1.2 to 5", sv.support)));
     }
     if let Some(dt) = sv.dt {
         positive("solver.dt", dt)?;
     }
     if !(sv.cfl > 0.0 && sv.cfl <= 1.0) {
-        return Err(err(
-            l,
-            "solver.cfl",
-            format!("must be in (0, 1], got {}", sv.cfl),
-        ));
+        return Err(err(l, "solver.cfl", format!("must be in (0, 1], got {}", sv.cfl)));
     }
     if !(sv.artificial_viscosity >= 0.0 && sv.artificial_viscosity.is_finite()) {
         return Err(err(l, "solver.artificial_viscosity", "must be >= 0".into()));
@@ -77,46 +55,41 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         positive("solver.expected_speed", v)?;
     }
     if sv.max_steps_per_frame == 0 {
-        return Err(err(
-            l,
-            "solver.max_steps_per_frame",
-            "must be at least 1".into(),
-        ));
+        return Err(err(l, "solver.max_steps_per_frame", "must be at least 1".into()));
+    }
+    if let Some(pd) = &sv.periodic {
+        for a in 0..3 {
+            if pd.axes[a] {
+                let len = pd.max[a] - pd.min[a];
+                let need = 3.0 * sv.support * sv.spacing * (1.0 + crate::sph::solver::SKIN);
+                if !(len.is_finite() && len >= need) {
+                    return Err(err(
+                        l,
+                        "solver.periodic",
+                        format!(
+                            "axis {a} is {len} m long; a periodic axis needs at least 3 search radii ({need:.4} m)"
+                        ),
+                    ));
+                }
+            }
+        }
     }
     if let Some(b) = &sv.bounds {
         for a in 0..3 {
-            if !(b.min[a].is_finite() && b.max[a].is_finite() && b.max[a] - b.min[a] >= sv.spacing)
-            {
-                return Err(err(
-                    l,
-                    "solver.bounds",
-                    format!("axis {a}: max must exceed min by at least the spacing"),
-                ));
+            if !(b.min[a].is_finite() && b.max[a].is_finite() && b.max[a] - b.min[a] >= sv.spacing) {
+                return Err(err(l, "solver.bounds", format!("axis {a}: max must exceed min by at least the spacing")));
             }
         }
     }
     if s.fluids.is_empty() {
-        return Err(SceneError::Invalid {
-            at: l.file.clone(),
-            message: "the scene has no [[fluid]]".into(),
-        });
+        return Err(SceneError::Invalid { at: l.file.clone(), message: "the scene has no [[fluid]]".into() });
     }
     if s.fluids.len() > 255 {
-        return Err(SceneError::Invalid {
-            at: l.file.clone(),
-            message: "at most 255 fluids".into(),
-        });
+        return Err(SceneError::Invalid { at: l.file.clone(), message: "at most 255 fluids".into() });
     }
     let mut names = std::collections::BTreeSet::new();
     for (i, f) in s.fluids.iter().enumerate() {
-        let p = format!(
-            "fluid.{}",
-            if f.name.is_empty() {
-                i.to_string()
-            } else {
-                f.name.clone()
-            }
-        );
+        let p = format!("fluid.{}", if f.name.is_empty() { i.to_string() } else { f.name.clone() });
         if !is_identifier(&f.name) {
             return Err(err(
                 l,
@@ -125,29 +98,27 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             ));
         }
         if !names.insert(f.name.clone()) {
-            return Err(err(
-                l,
-                &format!("{p}.name"),
-                format!("a second fluid named `{}`", f.name),
-            ));
+            return Err(err(l, &format!("{p}.name"), format!("a second fluid named `{}`", f.name)));
         }
         positive(&format!("{p}.density"), f.density)?;
         if !(f.viscosity >= 0.0 && f.viscosity.is_finite()) {
+            return Err(err(l, &format!("{p}.viscosity"), format!("must be >= 0 Pa s, got {}", f.viscosity)));
+        }
+        if f.polarity != 1 && f.polarity != -1 {
             return Err(err(
                 l,
-                &format!("{p}.viscosity"),
-                format!("must be >= 0 Pa s, got {}", f.viscosity),
+                &format!("{p}.polarity"),
+                format!("must be 1 (polar) or -1 (non-polar), got {}", f.polarity),
             ));
+        }
+        if !(f.diffusion >= 0.0 && f.diffusion.is_finite()) {
+            return Err(err(l, &format!("{p}.diffusion"), format!("must be >= 0 kg/(m s), got {}", f.diffusion)));
         }
         if let Some(c) = f.speed_of_sound {
             positive(&format!("{p}.speed_of_sound"), c)?;
         }
         if !(1..=15).contains(&f.gamma) {
-            return Err(err(
-                l,
-                &format!("{p}.gamma"),
-                format!("must be 1 to 15, got {}", f.gamma),
-            ));
+            return Err(err(l, &format!("{p}.gamma"), format!("must be 1 to 15, got {}", f.gamma)));
         }
         match (f.eos, f.stiffness) {
             (EosKind::Linear, None) => {
@@ -164,11 +135,7 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             return Err(err(l, &format!("{p}.velocity"), "must be finite".into()));
         }
         if f.boxes.is_empty() && f.spheres.is_empty() {
-            return Err(err(
-                l,
-                &p,
-                "has no initial volume ([[fluid.box]] or [[fluid.sphere]])".into(),
-            ));
+            return Err(err(l, &p, "has no initial volume ([[fluid.box]] or [[fluid.sphere]])".into()));
         }
         for (k, b) in f.boxes.iter().enumerate() {
             for a in 0..3 {
@@ -177,11 +144,7 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
                     return Err(err(
                         l,
                         &format!("{p}.box"),
-                        format!(
-                            "box {} axis {a} is {ext} m across, less than the spacing {} m",
-                            k + 1,
-                            sv.spacing
-                        ),
+                        format!("box {} axis {a} is {ext} m across, less than the spacing {} m", k + 1, sv.spacing),
                     ));
                 }
             }
@@ -191,39 +154,20 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
                 return Err(err(
                     l,
                     &format!("{p}.sphere"),
-                    format!(
-                        "sphere {} radius {} m is smaller than half the spacing",
-                        k + 1,
-                        sp.radius
-                    ),
+                    format!("sphere {} radius {} m is smaller than half the spacing", k + 1, sp.radius),
                 ));
             }
         }
     }
     let mut snames = std::collections::BTreeSet::new();
     for (i, so) in s.solids.iter().enumerate() {
-        let p = format!(
-            "solid.{}",
-            if so.name.is_empty() {
-                i.to_string()
-            } else {
-                so.name.clone()
-            }
-        );
+        let p = format!("solid.{}", if so.name.is_empty() { i.to_string() } else { so.name.clone() });
         if !is_identifier(&so.name) || !snames.insert(so.name.clone()) {
-            return Err(err(
-                l,
-                &format!("{p}.name"),
-                format!("`{}` must be a unique identifier", so.name),
-            ));
+            return Err(err(l, &format!("{p}.name"), format!("`{}` must be a unique identifier", so.name)));
         }
         for a in 0..3 {
             if !(so.min[a].is_finite() && so.max[a].is_finite() && so.max[a] > so.min[a]) {
-                return Err(err(
-                    l,
-                    &p,
-                    format!("axis {a}: max must be greater than min"),
-                ));
+                return Err(err(l, &p, format!("axis {a}: max must be greater than min")));
             }
         }
     }

@@ -86,6 +86,11 @@ pub struct Solver {
     /// Optional domain bounds; particles that leave them are removed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bounds: Option<Bounds>,
+    /// Periodic axes (for analytic tests and tileable effects): particles
+    /// leaving `[min, max)` on a periodic axis re-enter on the other side,
+    /// and neighbours are found across it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodic: Option<Periodic>,
     /// Upper bound on solver steps in one frame (a guard against a scene
     /// that would run for ever).
     #[serde(default = "default_max_steps")]
@@ -122,6 +127,7 @@ impl Default for Solver {
             artificial_viscosity: default_alpha(),
             expected_speed: None,
             bounds: None,
+            periodic: None,
             max_steps_per_frame: default_max_steps(),
         }
     }
@@ -132,6 +138,15 @@ impl Default for Solver {
 pub struct Bounds {
     pub min: [f64; 3],
     pub max: [f64; 3],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Periodic {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    /// Which of x, y, z wrap around.
+    pub axes: [bool; 3],
 }
 
 /// Equation of state.
@@ -153,6 +168,15 @@ pub struct Fluid {
     /// Dynamic viscosity in Pa s.
     #[serde(default = "default_viscosity")]
     pub viscosity: f64,
+    /// `1` polar, `-1` non-polar. Fluids of one polarity are miscible and
+    /// mix by diffusion; fluids of opposite polarity never mix.
+    #[serde(default = "default_polarity")]
+    pub polarity: i8,
+    /// Self-diffusion coefficient `D` of the LLSPH model, kg m^-1 s^-1
+    /// (`rho dC/dt = D lap C`: the diffusivity is `D / rho`, m^2/s).
+    /// 0 switches mixing off for this fluid.
+    #[serde(default)]
+    pub diffusion: f64,
     #[serde(default = "default_eos")]
     pub eos: EosKind,
     /// Tait speed of sound in m/s; absent means 10x the expected top speed.
@@ -178,6 +202,9 @@ fn is_zero3(v: &[f64; 3]) -> bool {
 }
 fn default_viscosity() -> f64 {
     1e-3
+}
+fn default_polarity() -> i8 {
+    1
 }
 fn default_eos() -> EosKind {
     EosKind::Tait

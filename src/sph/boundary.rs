@@ -19,19 +19,13 @@ use nalgebra::Vector3;
 /// A solid's geometry.
 #[derive(Debug, Clone)]
 pub enum Shape {
-    Box {
-        min: Vector3<f64>,
-        max: Vector3<f64>,
-    },
+    Box { min: Vector3<f64>, max: Vector3<f64> },
 }
 
 impl Shape {
     pub fn from_scene(s: &Solid) -> Shape {
         match s.shape {
-            ShapeKind::Box => Shape::Box {
-                min: Vector3::from(s.min),
-                max: Vector3::from(s.max),
-            },
+            ShapeKind::Box => Shape::Box { min: Vector3::from(s.min), max: Vector3::from(s.max) },
         }
     }
 
@@ -100,20 +94,14 @@ impl Boundary {
     /// of overlapping walls get one clean shell.
     pub fn sample(solids: &[Solid], dx: f64, depth: f64, lattice_volume: f64) -> Boundary {
         let shapes: Vec<Shape> = solids.iter().map(Shape::from_scene).collect();
-        let mut b = Boundary {
-            shapes: shapes.clone(),
-            ..Default::default()
-        };
+        let mut b = Boundary { shapes: shapes.clone(), ..Default::default() };
         let mut grid = super::hash::SpatialHash::new(0.5 * dx);
         for (si, shape) in shapes.iter().enumerate() {
             let pts = shape.sample_shell(dx, depth);
             grid.build(&b.x);
             let mut added = Vec::new();
             for p in pts {
-                let buried = shapes
-                    .iter()
-                    .enumerate()
-                    .any(|(o, s)| o != si && s.distance(&p) < -depth);
+                let buried = shapes.iter().enumerate().any(|(o, s)| o != si && s.distance(&p) < -depth);
                 if buried {
                     continue;
                 }
@@ -143,10 +131,7 @@ impl Boundary {
 
     /// Signed distance to the nearest solid (infinite without solids).
     pub fn distance(&self, p: &Vector3<f64>) -> f64 {
-        self.shapes
-            .iter()
-            .map(|s| s.distance(p))
-            .fold(f64::INFINITY, f64::min)
+        self.shapes.iter().map(|s| s.distance(p)).fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -156,10 +141,7 @@ mod tests {
 
     #[test]
     fn box_distance() {
-        let s = Shape::Box {
-            min: Vector3::new(0.0, 0.0, 0.0),
-            max: Vector3::new(1.0, 2.0, 3.0),
-        };
+        let s = Shape::Box { min: Vector3::new(0.0, 0.0, 0.0), max: Vector3::new(1.0, 2.0, 3.0) };
         assert!((s.distance(&Vector3::new(0.5, 1.0, 1.5)) + 0.5).abs() < 1e-12);
         assert!((s.distance(&Vector3::new(2.0, 1.0, 1.5)) - 1.0).abs() < 1e-12);
         assert!((s.distance(&Vector3::new(2.0, 3.0, 1.5)) - 2f64.sqrt()).abs() < 1e-12);
@@ -167,23 +149,14 @@ mod tests {
 
     #[test]
     fn overlapping_walls_give_one_shell() {
-        let wall = |min: [f64; 3], max: [f64; 3], name: &str| Solid {
-            name: name.into(),
-            shape: ShapeKind::Box,
-            min,
-            max,
-        };
-        let solids = vec![
-            wall([-0.1, -0.1, 0.0], [1.0, 0.0, 0.1], "floor"),
-            wall([-0.1, -0.1, 0.0], [0.0, 1.0, 0.1], "left"),
-        ];
+        let wall =
+            |min: [f64; 3], max: [f64; 3], name: &str| Solid { name: name.into(), shape: ShapeKind::Box, min, max };
+        let solids =
+            vec![wall([-0.1, -0.1, 0.0], [1.0, 0.0, 0.1], "floor"), wall([-0.1, -0.1, 0.0], [0.0, 1.0, 0.1], "left")];
         let b = Boundary::sample(&solids, 0.02, 0.05, 1.0);
         for i in 0..b.len() {
             for j in 0..i {
-                assert!(
-                    (b.x[i] - b.x[j]).norm() >= 0.01 - 1e-12,
-                    "duplicate boundary particles"
-                );
+                assert!((b.x[i] - b.x[j]).norm() >= 0.01 - 1e-12, "duplicate boundary particles");
             }
         }
         // Floor: 0.1 m thick, 0.05 m shell -> 3 layers of 55 x 5.

@@ -25,23 +25,11 @@ pub struct Eos {
 impl Eos {
     pub fn tait(rho0: f64, c0: f64, gamma: u32) -> Eos {
         let g = gamma as i32;
-        Eos {
-            kind: EosKind::Tait,
-            rho0,
-            stiffness: rho0 * c0 * c0 / g as f64,
-            gamma: g,
-            c0,
-        }
+        Eos { kind: EosKind::Tait, rho0, stiffness: rho0 * c0 * c0 / g as f64, gamma: g, c0 }
     }
 
     pub fn linear(rho0: f64, k: f64) -> Eos {
-        Eos {
-            kind: EosKind::Linear,
-            rho0,
-            stiffness: k,
-            gamma: 1,
-            c0: k.sqrt(),
-        }
+        Eos { kind: EosKind::Linear, rho0, stiffness: k, gamma: 1, c0: k.sqrt() }
     }
 
     #[inline(always)]

@@ -34,13 +34,14 @@
 #[inline]
 pub fn boundary_pressure(
     kernel: &Kernel,
+    dom: &Domain,
     gravity: &Vector3<f64>,
     xb: &Vector3<f64>,
     fluid: impl Iterator<Item = (Vector3<f64>, f64, f64)>,
 ) -> f64 {
     let (mut pw, mut hw, mut w) = (0.0, 0.0, 0.0);
     for (xf, pf, rhof) in fluid {
-        let d = xb - xf;
+        let d = dom.delta(xb, &xf);
         let wf = kernel.w2(d.norm_squared());
         pw += pf * wf;
         hw += rhof * gravity.dot(&d) * wf;
@@ -53,6 +54,7 @@ pub fn boundary_pressure(
     }
 }
 
+use super::domain::Domain;
 use super::kernel::{Kernel, PAPER};
 use nalgebra::Vector3;
 
@@ -80,6 +82,7 @@ pub struct ForceParams {
     pub alpha: f64,
     pub laminar: bool,
     pub gravity: Vector3<f64>,
+    pub domain: Domain,
 }
 
 /// Acceleration of particle `me` from one fluid neighbour `o` (`o != me`).
@@ -88,7 +91,7 @@ pub struct ForceParams {
 #[inline(always)]
 pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local) -> Vector3<f64> {
     let k = &fp.kernel;
-    let r = me.x - o.x;
+    let r = fp.domain.delta(&me.x, &o.x);
     let r2 = r.norm_squared();
     let rr = r2.sqrt();
     // No early exit for pairs in the Verlet skin (f = 0 there): branch-free
@@ -136,7 +139,7 @@ pub fn boundary_pair<const K: u8>(
     pb: f64,
 ) -> Vector3<f64> {
     let k = &fp.kernel;
-    let r = me.x - xb;
+    let r = fp.domain.delta(&me.x, xb);
     let r2 = r.norm_squared();
     let rr = r2.sqrt();
     // Branch-free as in `fluid_pair`: f = 0 beyond the support.

@@ -12,6 +12,7 @@
 //! built in parallel with each chunk's buffer reused from step to step, and
 //! their order depends only on the particle order, never on threads.
 
+use super::domain::Domain;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -22,14 +23,53 @@ const P3: i64 = 83_492_791;
 /// Particles per neighbour-list chunk (the unit of parallel work).
 pub const CHUNK: usize = 256;
 
-#[inline(always)]
-fn cell_of(x: &Vector3<f64>, inv: f64) -> [i64; 3] {
-    // `as` saturates, so a particle thrown to 1e300 still gets a cell.
-    [
-        (x.x * inv).floor() as i64,
-        (x.y * inv).floor() as i64,
-        (x.z * inv).floor() as i64,
-    ]
+/// Cell geometry: cubes of the search radius on open axes; on a periodic
+/// axis, `n` cells that tile its length exactly (each at least the radius).
+#[derive(Debug, Clone, Copy, Default)]
+struct Cells {
+    inv: [f64; 3],
+    origin: [f64; 3],
+    /// Cells along each periodic axis; 0 on open axes.
+    wrap: [i64; 3],
+}
+
+impl Cells {
+    fn new(s: f64, dom: &Domain) -> Cells {
+        let mut c = Cells { inv: [1.0 / s; 3], origin: [0.0; 3], wrap: [0; 3] };
+        if dom.periodic {
+            for a in 0..3 {
+                if dom.axes[a] {
+                    let n = ((dom.len[a] / s).floor() as i64).max(1);
+                    c.wrap[a] = n;
+                    c.inv[a] = n as f64 / dom.len[a];
+                    c.origin[a] = dom.min[a];
+                }
+            }
+        }
+        c
+    }
+
+    #[inline(always)]
+    fn of(&self, x: &Vector3<f64>) -> [i64; 3] {
+        // `as` saturates, so a particle thrown to 1e300 still gets a cell.
+        let mut c = [0i64; 3];
+        for a in 0..3 {
+            c[a] = ((x[a] - self.origin[a]) * self.inv[a]).floor() as i64;
+            if self.wrap[a] > 0 {
+                c[a] = c[a].rem_euclid(self.wrap[a]);
+            }
+        }
+        c
+    }
+
+    #[inline(always)]
+    fn step(&self, c: i64, d: i64, a: usize) -> i64 {
+        if self.wrap[a] > 0 {
+            (c + d).rem_euclid(self.wrap[a])
+        } else {
+            c.wrapping_add(d)
+        }
+    }
 }
 
 #[inline(always)]
@@ -43,7 +83,8 @@ fn hash(c: [i64; 3], n: usize) -> usize {
 #[derive(Debug, Default, Clone)]
 pub struct SpatialHash {
     s: f64,
-    inv: f64,
+    cells: Cells,
+    dom: Domain,
     n: usize,
     keys: Vec<u32>,
     start: Vec<u32>,
@@ -53,11 +94,12 @@ pub struct SpatialHash {
 
 impl SpatialHash {
     pub fn new(support: f64) -> SpatialHash {
-        SpatialHash {
-            s: support,
-            inv: 1.0 / support,
-            ..Default::default()
-        }
+        Self::with_domain(support, Domain::default())
+    }
+
+    /// A hash over a domain that may be periodic.
+    pub fn with_domain(support: f64, dom: Domain) -> SpatialHash {
+        SpatialHash { s: support, cells: Cells::new(support, &dom), dom, ..Default::default() }
     }
 
     pub fn support(&self) -> f64 {
@@ -68,12 +110,9 @@ impl SpatialHash {
     pub fn build(&mut self, x: &[Vector3<f64>]) {
         let n = (2 * x.len()).max(64).next_power_of_two();
         self.n = n;
-        let inv = self.inv;
+        let cells = self.cells;
         self.keys.resize(x.len(), 0);
-        self.keys
-            .par_iter_mut()
-            .zip(x.par_iter())
-            .for_each(|(k, p)| *k = hash(cell_of(p, inv), n) as u32);
+        self.keys.par_iter_mut().zip(x.par_iter()).for_each(|(k, p)| *k = hash(cells.of(p), n) as u32);
         self.start.clear();
         self.start.resize(n + 1, 0);
         for &k in &self.keys {
@@ -96,37 +135,26 @@ impl SpatialHash {
     /// Call `visit(j, r2)` for every point `j` within the support of `p`,
     /// in a fixed order.
     #[inline]
-    pub fn for_each_near(
-        &self,
-        x: &[Vector3<f64>],
-        p: &Vector3<f64>,
-        mut visit: impl FnMut(usize, f64),
-    ) {
+    pub fn for_each_near(&self, x: &[Vector3<f64>], p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
         if self.n == 0 {
             return;
         }
-        let c = cell_of(p, self.inv);
+        let cl = &self.cells;
+        let c = cl.of(p);
         let s2 = self.s * self.s;
         let mut seen = [usize::MAX; 27];
         let mut nseen = 0;
         for dx in -1..=1i64 {
             for dy in -1..=1i64 {
                 for dz in -1..=1i64 {
-                    let b = hash(
-                        [
-                            c[0].wrapping_add(dx),
-                            c[1].wrapping_add(dy),
-                            c[2].wrapping_add(dz),
-                        ],
-                        self.n,
-                    );
+                    let b = hash([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)], self.n);
                     if seen[..nseen].contains(&b) {
                         continue;
                     }
                     seen[nseen] = b;
                     nseen += 1;
                     for &j in &self.sorted[self.start[b] as usize..self.start[b + 1] as usize] {
-                        let r2 = (p - x[j as usize]).norm_squared();
+                        let r2 = self.dom.delta(p, &x[j as usize]).norm_squared();
                         if r2 < s2 {
                             visit(j as usize, r2);
                         }
@@ -168,19 +196,16 @@ impl NeighborLists {
     pub fn build(&mut self, hash: &SpatialHash, x: &[Vector3<f64>], q: &[Vector3<f64>]) {
         let nchunks = q.len().div_ceil(CHUNK);
         self.chunks.resize_with(nchunks, ChunkList::default);
-        self.chunks
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(ci, chunk)| {
-                chunk.offsets.clear();
-                chunk.items.clear();
-                chunk.offsets.push(0);
-                let end = ((ci + 1) * CHUNK).min(q.len());
-                for p in &q[ci * CHUNK..end] {
-                    hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
-                    chunk.offsets.push(chunk.items.len() as u32);
-                }
-            });
+        self.chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
+            chunk.offsets.clear();
+            chunk.items.clear();
+            chunk.offsets.push(0);
+            let end = ((ci + 1) * CHUNK).min(q.len());
+            for p in &q[ci * CHUNK..end] {
+                hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
+                chunk.offsets.push(chunk.items.len() as u32);
+            }
+        });
     }
 }
 
@@ -189,24 +214,40 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn periodic_matches_brute_force_minimum_image() {
+        let mut seed = 3;
+        let dom = Domain::new(Some(&crate::scene::Periodic {
+            min: [0.0, 0.0, 0.0],
+            max: [0.2, 0.5, 0.17],
+            axes: [true, false, true],
+        }));
+        let x: Vec<Vector3<f64>> = (0..1500)
+            .map(|_| Vector3::new(lcg(&mut seed) * 0.2, lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.17))
+            .collect();
+        let s = 0.05;
+        let mut h = SpatialHash::with_domain(s, dom);
+        h.build(&x);
+        let mut nl = NeighborLists::default();
+        nl.build(&h, &x, &x);
+        for i in 0..x.len() {
+            let mut got: Vec<u32> = nl.of(i).to_vec();
+            got.sort();
+            let want: Vec<u32> =
+                (0..x.len()).filter(|&j| dom.delta(&x[i], &x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
+            assert_eq!(got, want, "particle {i}");
+        }
     }
 
     #[test]
     fn matches_brute_force_including_far_and_negative() {
         let mut seed = 7;
-        let mut x: Vec<Vector3<f64>> = (0..2000)
-            .map(|_| {
-                Vector3::new(
-                    lcg(&mut seed) - 0.5,
-                    lcg(&mut seed) * 0.3,
-                    lcg(&mut seed) - 2.0,
-                )
-            })
-            .collect();
+        let mut x: Vec<Vector3<f64>> =
+            (0..2000).map(|_| Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) * 0.3, lcg(&mut seed) - 2.0)).collect();
         x.push(Vector3::new(1e6, -3e7, 42.0));
         x.push(Vector3::new(1e6, -3e7, 42.0)); // coincident
         x.push(Vector3::new(1e300, 0.0, 0.0)); // saturating cell
@@ -218,10 +259,8 @@ mod tests {
         for i in 0..x.len() {
             let mut got: Vec<u32> = nl.of(i).to_vec();
             got.sort();
-            let want: Vec<u32> = (0..x.len())
-                .filter(|&j| (x[i] - x[j]).norm_squared() < s * s)
-                .map(|j| j as u32)
-                .collect();
+            let want: Vec<u32> =
+                (0..x.len()).filter(|&j| (x[i] - x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
             assert_eq!(got, want, "particle {i}");
         }
     }

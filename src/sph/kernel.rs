@@ -49,23 +49,10 @@ impl Kernel {
             }
             KernelKind::Paper => {
                 let s6 = s.powi(6);
-                (
-                    315.0 / (64.0 * PI * s6 * s * s * s),
-                    45.0 / (PI * s6),
-                    45.0 / (PI * s6),
-                )
+                (315.0 / (64.0 * PI * s6 * s * s * s), 45.0 / (PI * s6), 45.0 / (PI * s6))
             }
         };
-        Kernel {
-            kind,
-            s,
-            h,
-            s2: s * s,
-            inv_h: 1.0 / h,
-            norm_w,
-            norm_f,
-            norm_lap,
-        }
+        Kernel { kind, s, h, s2: s * s, inv_h: 1.0 / h, norm_w, norm_f, norm_lap }
     }
 
     /// Density kernel at squared distance `r2`.
@@ -210,10 +197,7 @@ mod tests {
                 let e = 1e-7;
                 let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
                 let an = k.f(r) * r;
-                assert!(
-                    (fd - an).abs() < 1e-5 * k.w(0.0) / k.h,
-                    "{kind:?} r={r}: {fd} vs {an}"
-                );
+                assert!((fd - an).abs() < 1e-5 * k.w(0.0) / k.h, "{kind:?} r={r}: {fd} vs {an}");
             }
         }
         // The paper's spiky gradient is its own kernel's gradient, not poly6's.

@@ -2,6 +2,7 @@
 //! equations of state, forces and the time-stepping solver.
 
 pub mod boundary;
+pub mod domain;
 pub mod eos;
 pub mod forces;
 pub mod hash;

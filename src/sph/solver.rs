@@ -16,6 +16,7 @@
 //! so a run resumed from a frame's state continues bit for bit.
 
 use super::boundary::Boundary;
+use super::domain::Domain;
 use super::eos::Eos;
 use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
@@ -30,19 +31,9 @@ pub enum SimError {
     #[error("{0}")]
     Setup(String),
     #[error("frame {frame}, step {step}: particle id {id} has a non-finite {what}; the run is stopped and nothing of this frame is written (try a smaller solver.cfl or solver.dt)")]
-    NonFinite {
-        frame: u32,
-        step: u64,
-        id: u32,
-        what: &'static str,
-    },
+    NonFinite { frame: u32, step: u64, id: u32, what: &'static str },
     #[error("frame {frame}: solver.dt = {dt} s exceeds the {limit_name} stability limit {limit:.3e} s (--strict makes this an error; without it the step is sub-stepped)")]
-    StepLimit {
-        frame: u32,
-        dt: f64,
-        limit: f64,
-        limit_name: &'static str,
-    },
+    StepLimit { frame: u32, dt: f64, limit: f64, limit_name: &'static str },
     #[error("frame {frame}: more than solver.max_steps_per_frame = {max} steps (dt fell to {dt:.3e} s); the scene is too stiff or unstable")]
     TooManySteps { frame: u32, max: u64, dt: f64 },
 }
@@ -211,11 +202,7 @@ pub fn expected_speed(scene: &Scene) -> Option<f64> {
             vmax = vmax.max(s.velocity.map(|v| Vector3::from(v).norm()).unwrap_or(v0));
         }
     }
-    let fall = if hi > lo {
-        (2.0 * g * (hi - lo)).sqrt()
-    } else {
-        0.0
-    };
+    let fall = if hi > lo { (2.0 * g * (hi - lo)).sqrt() } else { 0.0 };
     let v = fall.max(vmax);
     (v > 0.0).then_some(v)
 }
@@ -257,14 +244,7 @@ pub fn fluid_params(scene: &Scene, kernel: &Kernel) -> Result<Vec<FluidParams>, 
 /// the weight `rho0 g (H - eta)` per unit area (mass is conserved), so its
 /// compressed height is `y(eta) = int_0^eta rho0 / rho(p(eta')) d eta'`
 /// (trapezoid rule on a fine table, interpolated).
-fn hydrostatic_compress(
-    pts: &mut [Vector3<f64>],
-    eos: &Eos,
-    g: f64,
-    up: &Vector3<f64>,
-    bottom: f64,
-    height: f64,
-) {
+fn hydrostatic_compress(pts: &mut [Vector3<f64>], eos: &Eos, g: f64, up: &Vector3<f64>, bottom: f64, height: f64) {
     const N: usize = 512;
     let ratio = |eta: f64| eos.rho0 / eos.density_at(eos.rho0 * g * (height - eta).max(0.0));
     let d = height / N as f64;
@@ -347,14 +327,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
                     hydrostatic_compress(pts, &params[fi].eos, gnorm, &up, lo, hi - lo);
                 }
             };
-            push(
-                &mut p,
-                &mut grid,
-                pts,
-                b.velocity.map(Vector3::from).unwrap_or(v0),
-                fi as u8,
-                &compress,
-            );
+            push(&mut p, &mut grid, pts, b.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &compress);
         }
         for s in &f.spheres {
             let c = Vector3::from(s.center);
@@ -370,14 +343,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
                     }
                 }
             }
-            push(
-                &mut p,
-                &mut grid,
-                pts,
-                s.velocity.map(Vector3::from).unwrap_or(v0),
-                fi as u8,
-                &|_| {},
-            );
+            push(&mut p, &mut grid, pts, s.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &|_| {});
         }
     }
     p
@@ -413,8 +379,7 @@ impl Solver {
         let p = sample_fluid(scene, &boundary, &fluids);
         if p.is_empty() {
             return Err(SimError::Setup(
-                "the fluid volumes hold no particles (inside solids, or smaller than the spacing)"
-                    .into(),
+                "the fluid volumes hold no particles (inside solids, or smaller than the spacing)".into(),
             ));
         }
         let laminar = scene.fluids.iter().any(|f| f.viscosity > 0.0);
@@ -423,19 +388,18 @@ impl Solver {
             alpha: sv.artificial_viscosity,
             laminar,
             gravity: Vector3::from(scene.scene.gravity),
+            domain: Domain::new(sv.periodic.as_ref()),
         };
         let settings = StepSettings {
             cfl: sv.cfl,
             fixed_dt: sv.dt,
             strict,
             max_steps_per_frame: sv.max_steps_per_frame,
-            bounds: sv
-                .bounds
-                .as_ref()
-                .map(|b| (Vector3::from(b.min), Vector3::from(b.max))),
+            bounds: sv.bounds.as_ref().map(|b| (Vector3::from(b.min), Vector3::from(b.max))),
         };
         let skin = SKIN * kernel.s;
-        let mut bgrid = SpatialHash::new(kernel.s + skin);
+        let domain = Domain::new(sv.periodic.as_ref());
+        let mut bgrid = SpatialHash::with_domain(kernel.s + skin, domain);
         bgrid.build(&boundary.x);
         Ok(Solver {
             kernel,
@@ -461,7 +425,7 @@ impl Solver {
             bvals: Vec::new(),
             bpress: Vec::new(),
             acc: Vec::new(),
-            grid: SpatialHash::new(kernel.s + skin),
+            grid: SpatialHash::with_domain(kernel.s + skin, domain),
             skin,
             built_at: Vec::new(),
             lists_valid: false,
@@ -490,8 +454,7 @@ impl Solver {
         let mut keys: Vec<(u64, u32, u32)> = (0..n)
             .map(|i| {
                 let x = &self.p.x[i];
-                let c = [0, 1, 2]
-                    .map(|a| (((x[a] - lo[a]) * inv).floor().clamp(0.0, 2_097_151.0)) as u64);
+                let c = [0, 1, 2].map(|a| (((x[a] - lo[a]) * inv).floor().clamp(0.0, 2_097_151.0)) as u64);
                 (morton(c), self.p.id[i], i as u32)
             })
             .collect();
@@ -534,28 +497,18 @@ impl Solver {
     /// Boundary pressures (Adami et al. 2012) of the boundary particles
     /// that have fluid in reach, from the current fluid pressures.
     fn compute_boundary_pressure(&mut self) {
-        let (k, g) = (&self.kernel, &self.forces.gravity);
-        let (x, p, rho, bx, bc, brev) = (
-            &self.p.x,
-            &self.pressure,
-            &self.rho,
-            &self.boundary.x,
-            &self.bcount,
-            &self.brev,
-        );
+        let (k, g, dom) = (&self.kernel, &self.forces.gravity, self.forces.domain);
+        let (x, p, rho, bx, bc, brev) =
+            (&self.p.x, &self.pressure, &self.rho, &self.boundary.x, &self.bcount, &self.brev);
         self.bvals.resize(self.bactive.len(), 0.0);
-        self.bvals
-            .par_iter_mut()
-            .zip(self.bactive.par_iter())
-            .with_min_len(CHUNK)
-            .for_each(|(out, &b)| {
-                let b = b as usize;
-                let fl = brev[bc[b] as usize..bc[b + 1] as usize].iter().map(|&f| {
-                    let f = f as usize;
-                    (x[f], p[f], rho[f])
-                });
-                *out = boundary_pressure(k, g, &bx[b], fl);
+        self.bvals.par_iter_mut().zip(self.bactive.par_iter()).with_min_len(CHUNK).for_each(|(out, &b)| {
+            let b = b as usize;
+            let fl = brev[bc[b] as usize..bc[b + 1] as usize].iter().map(|&f| {
+                let f = f as usize;
+                (x[f], p[f], rho[f])
             });
+            *out = boundary_pressure(k, &dom, g, &bx[b], fl);
+        });
         for (&b, &v) in self.bactive.iter().zip(&self.bvals) {
             self.bpress[b as usize] = v;
         }
@@ -566,12 +519,13 @@ impl Solver {
     fn update_lists(&mut self) {
         if self.lists_valid && self.built_at.len() == self.p.len() {
             let half = 0.5 * self.skin;
+            let dom = self.forces.domain;
             let moved = self
                 .p
                 .x
                 .par_iter()
                 .zip(self.built_at.par_iter())
-                .map(|(x, b)| (x - b).norm_squared())
+                .map(|(x, b)| dom.delta(x, b).norm_squared())
                 .reduce(|| 0.0, f64::max);
             if moved <= half * half {
                 return;
@@ -589,32 +543,27 @@ impl Solver {
     /// Fluid density sums and boundary volume sums, per particle.
     fn density_sums<const K: u8>(&mut self) {
         let (k, x, fl, fluids) = (&self.kernel, &self.p.x, &self.p.fluid, &self.fluids);
-        let (nbr, bnbr, bx, bvol) = (
-            &self.nbr,
-            &self.bnbr,
-            &self.boundary.x,
-            &self.boundary.volume,
-        );
-        self.rho
-            .par_iter_mut()
-            .zip(self.bsum.par_iter_mut())
-            .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, (rho, bs))| {
+        let (nbr, bnbr, bx, bvol) = (&self.nbr, &self.bnbr, &self.boundary.x, &self.boundary.volume);
+        let dom = self.forces.domain;
+        self.rho.par_iter_mut().zip(self.bsum.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(
+            |(i, (rho, bs))| {
                 let xi = x[i];
+                // Number density (Solenthaler & Pajarola 2008): rho_i =
+                // m_i sum_j W_ij, so an interface between fluids of
+                // different rest density has no spurious pressure jump.
                 let mut sum = 0.0;
                 for &j in nbr.of(i) {
-                    let j = j as usize;
-                    sum += fluids[fl[j] as usize].mass * k.w2k::<K>((xi - x[j]).norm_squared());
+                    sum += k.w2k::<K>(dom.delta(&xi, &x[j as usize]).norm_squared());
                 }
-                *rho = sum;
+                *rho = fluids[fl[i] as usize].mass * sum;
                 let mut b = 0.0;
                 for &j in bnbr.of(i) {
                     let j = j as usize;
-                    b += bvol[j] * k.w2k::<K>((xi - bx[j]).norm_squared());
+                    b += bvol[j] * k.w2k::<K>(dom.delta(&xi, &bx[j]).norm_squared());
                 }
                 *bs = b;
-            });
+            },
+        );
     }
 
     /// Neighbour lists, density, pressure and sound speed at the current
@@ -677,31 +626,28 @@ impl Solver {
     fn accelerations<const K: u8>(&self, acc: &mut [Vector3<f64>]) {
         let fp = self.forces;
         let this = self;
-        acc.par_iter_mut()
-            .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, a)| {
-                let me = this.local[i];
-                let mut sum = fp.gravity;
-                for &j in this.nbr.of(i) {
-                    let j = j as usize;
-                    if j != i {
-                        sum += fluid_pair::<K>(&fp, &me, &this.local[j]);
-                    }
+        acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
+            let me = this.local[i];
+            let mut sum = fp.gravity;
+            for &j in this.nbr.of(i) {
+                let j = j as usize;
+                if j != i {
+                    sum += fluid_pair::<K>(&fp, &me, &this.local[j]);
                 }
-                for &b in this.bnbr.of(i) {
-                    let b = b as usize;
-                    sum += boundary_pair::<K>(
-                        &fp,
-                        &me,
-                        &this.boundary.x[b],
-                        &this.boundary.v[b],
-                        this.boundary.volume[b],
-                        this.bpress[b],
-                    );
-                }
-                *a = sum;
-            });
+            }
+            for &b in this.bnbr.of(i) {
+                let b = b as usize;
+                sum += boundary_pair::<K>(
+                    &fp,
+                    &me,
+                    &this.boundary.x[b],
+                    &this.boundary.v[b],
+                    this.boundary.volume[b],
+                    this.bpress[b],
+                );
+            }
+            *a = sum;
+        });
     }
 
     /// Accelerations from the current density; returns the step limits.
@@ -720,36 +666,15 @@ impl Solver {
         self.timing.forces += t0.elapsed();
         self.acc = acc;
         // Maxima are exact whatever the reduction order.
-        let vmax = self
-            .p
-            .v
-            .par_iter()
-            .map(|v| v.norm())
-            .reduce(|| 0.0, f64::max);
-        let amax = self
-            .acc
-            .par_iter()
-            .map(|a| a.norm())
-            .reduce(|| 0.0, f64::max);
+        let vmax = self.p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
+        let amax = self.acc.par_iter().map(|a| a.norm()).reduce(|| 0.0, f64::max);
         let cmax = self.sound.par_iter().copied().reduce(|| 0.0, f64::max);
-        let nu = self
-            .fluids
-            .iter()
-            .map(|f| f.mu / f.eos.rho0)
-            .fold(0.0, f64::max);
+        let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(0.0, f64::max);
         let h = self.kernel.h;
         Limits {
             cfl: self.settings.cfl * h / (cmax + vmax).max(1e-300),
-            force: if amax > 0.0 {
-                0.25 * (h / amax).sqrt()
-            } else {
-                f64::INFINITY
-            },
-            viscous: if nu > 0.0 && fp.laminar {
-                0.125 * h * h / nu
-            } else {
-                f64::INFINITY
-            },
+            force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
+            viscous: if nu > 0.0 && fp.laminar { 0.125 * h * h / nu } else { f64::INFINITY },
         }
     }
 
@@ -757,12 +682,7 @@ impl Solver {
         let bad = |what: &'static str, v: &[Vector3<f64>]| -> Option<SimError> {
             v.par_iter()
                 .position_first(|x| !(x.x.is_finite() && x.y.is_finite() && x.z.is_finite()))
-                .map(|i| SimError::NonFinite {
-                    frame,
-                    step: self.step,
-                    id: self.p.id[i],
-                    what,
-                })
+                .map(|i| SimError::NonFinite { frame, step: self.step, id: self.p.id[i], what })
         };
         if let Some(e) = bad("position", &self.p.x).or_else(|| bad("velocity", &self.p.v)) {
             return Err(e);
@@ -777,10 +697,7 @@ impl Solver {
         frame: u32,
         mut on_step: impl FnMut(&Solver),
     ) -> Result<FrameReport, SimError> {
-        let mut rep = FrameReport {
-            min_dt: f64::INFINITY,
-            ..Default::default()
-        };
+        let mut rep = FrameReport { min_dt: f64::INFINITY, ..Default::default() };
         let mut steps = 0u64;
         while self.time < t_end {
             if self.p.is_empty() {
@@ -793,30 +710,17 @@ impl Solver {
             }
             self.compute_density();
             let limits = self.compute_forces();
-            if let Some((i, what)) = self
-                .acc
-                .iter()
-                .position(|a| !a.iter().all(|c| c.is_finite()))
-                .map(|i| (i, "acceleration"))
+            if let Some((i, what)) =
+                self.acc.iter().position(|a| !a.iter().all(|c| c.is_finite())).map(|i| (i, "acceleration"))
             {
-                return Err(SimError::NonFinite {
-                    frame,
-                    step: self.step,
-                    id: self.p.id[i],
-                    what,
-                });
+                return Err(SimError::NonFinite { frame, step: self.step, id: self.p.id[i], what });
             }
             let (limit, name) = limits.min();
             let mut dt = match self.settings.fixed_dt {
                 Some(fixed) => {
                     if fixed > limit {
                         if self.settings.strict {
-                            return Err(SimError::StepLimit {
-                                frame,
-                                dt: fixed,
-                                limit,
-                                limit_name: name,
-                            });
+                            return Err(SimError::StepLimit { frame, dt: fixed, limit, limit_name: name });
                         }
                         rep.substepped += 1;
                         rep.limit_name = name;
@@ -835,15 +739,12 @@ impl Solver {
                 dt = 0.5 * remaining;
             }
             let acc = &self.acc;
-            self.p
-                .v
-                .par_iter_mut()
-                .zip(self.p.x.par_iter_mut())
-                .zip(acc.par_iter())
-                .for_each(|((v, x), a)| {
-                    *v += a * dt;
-                    *x += *v * dt;
-                });
+            let dom = self.forces.domain;
+            self.p.v.par_iter_mut().zip(self.p.x.par_iter_mut()).zip(acc.par_iter()).for_each(|((v, x), a)| {
+                *v += a * dt;
+                *x += *v * dt;
+                dom.wrap(x);
+            });
             self.time = if last { t_end } else { self.time + dt };
             self.step += 1;
             self.last_dt = dt;
@@ -864,11 +765,7 @@ impl Solver {
             }
             on_step(self);
             if steps >= self.settings.max_steps_per_frame && self.time < t_end {
-                return Err(SimError::TooManySteps {
-                    frame,
-                    max: self.settings.max_steps_per_frame,
-                    dt,
-                });
+                return Err(SimError::TooManySteps { frame, max: self.settings.max_steps_per_frame, dt });
             }
         }
         rep.steps = steps;
@@ -885,12 +782,7 @@ impl Solver {
             .v
             .par_chunks(CHUNK)
             .zip(self.p.fluid.par_chunks(CHUNK))
-            .map(|(v, f)| {
-                v.iter()
-                    .zip(f)
-                    .map(|(v, &f)| 0.5 * self.fluids[f as usize].mass * v.norm_squared())
-                    .sum()
-            })
+            .map(|(v, f)| v.iter().zip(f).map(|(v, &f)| 0.5 * self.fluids[f as usize].mass * v.norm_squared()).sum())
             .collect();
         parts.iter().sum()
     }
@@ -902,12 +794,7 @@ impl Solver {
             .v
             .par_chunks(CHUNK)
             .zip(self.p.fluid.par_chunks(CHUNK))
-            .map(|(v, f)| {
-                v.iter()
-                    .zip(f)
-                    .map(|(v, &f)| v * self.fluids[f as usize].mass)
-                    .sum()
-            })
+            .map(|(v, f)| v.iter().zip(f).map(|(v, &f)| v * self.fluids[f as usize].mass).sum())
             .collect();
         parts.iter().sum()
     }

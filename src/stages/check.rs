@@ -20,67 +20,33 @@ pub fn check_report(loaded: &Loaded) -> Result<String, StageError> {
     let _ = writeln!(s, "\n# particles");
     for (fi, f) in solver.fluids.iter().enumerate() {
         let n = solver.p.fluid.iter().filter(|&&x| x as usize == fi).count();
-        let _ = writeln!(
-            s,
-            "fluid {:<12} {n:>9}  mass {:.4e} kg  speed of sound {:.3} m/s",
-            f.name, f.mass, f.eos.c0
-        );
+        let _ = writeln!(s, "fluid {:<12} {n:>9}  mass {:.4e} kg  speed of sound {:.3} m/s", f.name, f.mass, f.eos.c0);
     }
-    let _ = writeln!(
-        s,
-        "boundary          {:>9}  ({} solids)",
-        solver.boundary.len(),
-        scene.solids.len()
-    );
+    let _ = writeln!(s, "boundary          {:>9}  ({} solids)", solver.boundary.len(), scene.solids.len());
     let h = solver.kernel.h;
     let v = expected_speed(scene).unwrap_or(0.0);
     let c = solver.fluids.iter().map(|f| f.eos.c0).fold(0.0, f64::max);
     let g = Vector3::from(scene.scene.gravity).norm();
-    let nu = scene
-        .fluids
-        .iter()
-        .map(|f| f.viscosity / f.density)
-        .fold(0.0, f64::max);
+    let nu = scene.fluids.iter().map(|f| f.viscosity / f.density).fold(0.0, f64::max);
     let cfl = scene.solver.cfl * h / (c + v);
-    let force = if g > 0.0 {
-        0.25 * (h / g).sqrt()
-    } else {
-        f64::INFINITY
-    };
-    let visc = if nu > 0.0 {
-        0.125 * h * h / nu
-    } else {
-        f64::INFINITY
-    };
-    let _ = writeln!(
-        s,
-        "\n# time step (smoothing length h = {h:.4e} m, expected top speed {v:.3} m/s)"
-    );
-    let _ = writeln!(
-        s,
-        "CFL limit      {cfl:.3e} s  (cfl {} h / (c + v))",
-        scene.solver.cfl
-    );
-    let _ = writeln!(
-        s,
-        "force limit    {force:.3e} s  (0.25 sqrt(h / |g|), at rest)"
-    );
+    let force = if g > 0.0 { 0.25 * (h / g).sqrt() } else { f64::INFINITY };
+    let visc = if nu > 0.0 { 0.125 * h * h / nu } else { f64::INFINITY };
+    let _ = writeln!(s, "\n# time step (smoothing length h = {h:.4e} m, expected top speed {v:.3} m/s)");
+    let _ = writeln!(s, "CFL limit      {cfl:.3e} s  (cfl {} h / (c + v))", scene.solver.cfl);
+    let _ = writeln!(s, "force limit    {force:.3e} s  (0.25 sqrt(h / |g|), at rest)");
     let _ = writeln!(s, "viscous limit  {visc:.3e} s  (0.125 h^2 / nu)");
     let lim = cfl.min(force).min(visc);
     match scene.solver.dt {
         Some(dt) if dt > lim => {
-            let _ = writeln!(s, "fixed dt       {dt:.3e} s  EXCEEDS the limit: it will be sub-stepped (--strict: error)");
+            let _ =
+                writeln!(s, "fixed dt       {dt:.3e} s  EXCEEDS the limit: it will be sub-stepped (--strict: error)");
         }
         Some(dt) => {
             let _ = writeln!(s, "fixed dt       {dt:.3e} s");
         }
         None => {
             let frame = 1.0 / scene.scene.fps;
-            let _ = writeln!(
-                s,
-                "adaptive dt    about {lim:.3e} s, {:.0} steps per frame",
-                (frame / lim).ceil()
-            );
+            let _ = writeln!(s, "adaptive dt    about {lim:.3e} s, {:.0} steps per frame", (frame / lim).ceil());
         }
     }
     let n = solver.p.len() as f64;
@@ -89,13 +55,8 @@ pub fn check_report(loaded: &Loaded) -> Result<String, StageError> {
     // x, v, acc (72) + rho, p, c (24) + id, fluid (5) + hash (12) + neighbour lists.
     let per = 72.0 + 24.0 + 5.0 + 12.0 + 4.0 * (neigh + 1.0) * 1.5;
     let bytes = n * per + nb * 60.0;
-    let _ = writeln!(
-        s,
-        "\n# memory estimate  {:.1} MiB ({:.0} fluid, {:.0} boundary particles)",
-        bytes / 1048576.0,
-        n,
-        nb
-    );
+    let _ =
+        writeln!(s, "\n# memory estimate  {:.1} MiB ({:.0} fluid, {:.0} boundary particles)", bytes / 1048576.0, n, nb);
     let _ = writeln!(s, "scene hash {}", scene.sim_hash());
     Ok(s)
 }

@@ -15,11 +15,7 @@ pub fn frame_path(out: &Path, kind: &str, name: &str, frame: u32, ext: &str) -> 
 
 /// Parse `A-B` or `A` into an inclusive range within `1..=last`.
 pub fn parse_range(spec: &str, last: u32) -> Result<(u32, u32), String> {
-    let parse = |s: &str| {
-        s.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("--frames {spec}: `{s}` is not a frame number"))
-    };
+    let parse = |s: &str| s.trim().parse::<u32>().map_err(|_| format!("--frames {spec}: `{s}` is not a frame number"));
     let (a, b) = match spec.split_once('-') {
         Some((a, b)) => (parse(a)?, parse(b)?),
         None => {
@@ -31,9 +27,7 @@ pub fn parse_range(spec: &str, last: u32) -> Result<(u32, u32), String> {
         return Err(format!("--frames {spec}: expected A-B with 1 <= A <= B"));
     }
     if b > last {
-        return Err(format!(
-            "--frames {spec}: the scene ends at frame {last} (scene.frames)"
-        ));
+        return Err(format!("--frames {spec}: the scene ends at frame {last} (scene.frames)"));
     }
     Ok((a, b))
 }
@@ -60,13 +54,7 @@ impl Progress {
             );
             b
         });
-        Progress {
-            bar,
-            start: Instant::now(),
-            first,
-            last,
-            last_tick: Instant::now(),
-        }
+        Progress { bar, start: Instant::now(), first, last, last_tick: Instant::now() }
     }
 
     /// Within a frame: update the message at most a few times a second.
@@ -91,10 +79,7 @@ impl Progress {
             }
             None => {
                 let eta = el / done * (total - done);
-                eprintln!(
-                    "frame {frame}/{} {line} elapsed {el:.1}s ETA {eta:.1}s",
-                    self.last
-                );
+                eprintln!("frame {frame}/{} {line} elapsed {el:.1}s ETA {eta:.1}s", self.last);
             }
         }
     }
@@ -123,9 +108,7 @@ mod tests {
         assert_eq!(parse_range("7", 25), Ok((7, 7)));
         assert!(parse_range("0-3", 25).is_err());
         assert!(parse_range("5-3", 25).is_err());
-        assert!(parse_range("1-30", 25)
-            .unwrap_err()
-            .contains("scene.frames"));
+        assert!(parse_range("1-30", 25).unwrap_err().contains("scene.frames"));
         assert!(parse_range("a-3", 25).is_err());
         assert_eq!(
             frame_path(Path::new("out/x"), "particles", "fluid", 7, "ply"),

@@ -12,28 +12,19 @@ pub enum StageError {
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
     #[error("{file}: {source}")]
-    Sim {
-        file: String,
-        source: crate::sph::SimError,
-    },
+    Sim { file: String, source: crate::sph::SimError },
     #[error(transparent)]
     Ply(#[from] crate::formats::particles::PlyError),
     #[error(transparent)]
     State(#[from] crate::formats::state::StateError),
     #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{file}: made from {what}; run with --force to replace the cache")]
     Stale { file: PathBuf, what: String },
 }
 
 impl StageError {
     pub fn sim(file: &str, source: crate::sph::SimError) -> StageError {
-        StageError::Sim {
-            file: file.to_string(),
-            source,
-        }
+        StageError::Sim { file: file.to_string(), source }
     }
 }

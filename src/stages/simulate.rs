@@ -62,16 +62,10 @@ fn resume_point(out: &Path, last: u32, hash: &str) -> Result<u32, StageError> {
         }
         let (frame, h, _) = read_particle_header(&pp)?;
         if h != hash {
-            return Err(StageError::Stale {
-                file: pp,
-                what: "a different scene (its settings hash differs)".into(),
-            });
+            return Err(StageError::Stale { file: pp, what: "a different scene (its settings hash differs)".into() });
         }
         if frame != f {
-            return Err(StageError::Stale {
-                file: pp,
-                what: format!("frame {frame}, not {f}"),
-            });
+            return Err(StageError::Stale { file: pp, what: format!("frame {frame}, not {f}") });
         }
         done = f;
     }
@@ -94,17 +88,11 @@ fn to_state(s: &Solver, hash: &str, frame: u32) -> State {
 }
 
 fn restore(s: &mut Solver, st: State, path: &Path) -> Result<(), StageError> {
-    let bad =
-        st.x.iter()
-            .zip(&st.v)
-            .position(|(x, v)| !x.iter().chain(v.iter()).all(|c| c.is_finite()));
+    let bad = st.x.iter().zip(&st.v).position(|(x, v)| !x.iter().chain(v.iter()).all(|c| c.is_finite()));
     if let Some(i) = bad {
         return Err(StageError::Stale {
             file: path.to_path_buf(),
-            what: format!(
-                "a broken run: particle id {} has a non-finite position or velocity",
-                st.id[i]
-            ),
+            what: format!("a broken run: particle id {} has a non-finite position or velocity", st.id[i]),
         });
     }
     if !(st.time.is_finite() && st.fluid.iter().all(|&f| (f as usize) < s.fluids.len())) {
@@ -136,10 +124,7 @@ fn write_frame(solver: &mut Solver, out: &Path, frame: u32, hash: &str) -> Resul
         time: solver.time,
         spacing: solver.spacing,
         scene_hash: hash.to_string(),
-        extra_comments: vec![
-            format!("step {}", solver.step),
-            format!("removed {}", solver.removed),
-        ],
+        extra_comments: vec![format!("step {}", solver.step), format!("removed {}", solver.removed)],
         x: solver.p.x.iter().map(f32v).collect(),
         v: solver.p.v.iter().map(f32v).collect(),
         density: solver.rho[..n].iter().map(|&r| r as f32).collect(),
@@ -162,41 +147,28 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
     let out = &opts.out;
     for kind in ["particles", "state"] {
         let d = out.join(kind);
-        std::fs::create_dir_all(&d).map_err(|source| StageError::Io {
-            path: d.clone(),
-            source,
-        })?;
+        std::fs::create_dir_all(&d).map_err(|source| StageError::Io { path: d.clone(), source })?;
     }
     let t0 = Instant::now();
-    let mut summary = SimulateSummary {
-        last_frame: last,
-        ..Default::default()
-    };
+    let mut summary = SimulateSummary { last_frame: last, ..Default::default() };
     let done = if opts.force {
         0
     } else {
         match resume_point(out, last, &hash) {
             Err(StageError::Stale { file, what }) if opts.restart_stale => {
                 if !opts.quiet {
-                    eprintln!(
-                        "simulate: {} was made from {what}; starting again from frame 1",
-                        file.display()
-                    );
+                    eprintln!("simulate: {} was made from {what}; starting again from frame 1", file.display());
                 }
                 0
             }
             other => other?,
         }
     };
-    let mut solver =
-        Solver::new(scene, opts.strict).map_err(|e| StageError::sim(&loaded.file, e))?;
+    let mut solver = Solver::new(scene, opts.strict).map_err(|e| StageError::sim(&loaded.file, e))?;
     if done == last {
         summary.particles = solver.p.len();
         if !opts.quiet {
-            eprintln!(
-                "simulate: frames 1-{last} are up to date in {} (--force redoes them)",
-                out.display()
-            );
+            eprintln!("simulate: frames 1-{last} are up to date in {} (--force redoes them)", out.display());
         }
         return Ok(summary);
     }
@@ -204,10 +176,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         let sp = state_path(out, done);
         let st = state::read(&sp)?;
         if st.scene_hash != hash || st.frame != done {
-            return Err(StageError::Stale {
-                file: sp,
-                what: "a different scene or frame".into(),
-            });
+            return Err(StageError::Stale { file: sp, what: "a different scene or frame".into() });
         }
         restore(&mut solver, st, &sp)?;
     } else {
@@ -225,13 +194,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             .advance_to(t_end, f, |s| {
                 if !quiet {
                     progress.tick(|| {
-                        format!(
-                            "t={:.4}s step {} dt {:.2e} particles {}",
-                            s.time,
-                            s.step,
-                            s.last_dt,
-                            s.p.len()
-                        )
+                        format!("t={:.4}s step {} dt {:.2e} particles {}", s.time, s.step, s.last_dt, s.p.len())
                     });
                 }
             })
@@ -248,10 +211,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             summary.substepped += rep.substepped;
         }
         if rep.removed > 0 {
-            let w = format!(
-                "frame {f}: {} particles left solver.bounds and were removed",
-                rep.removed
-            );
+            let w = format!("frame {f}: {} particles left solver.bounds and were removed", rep.removed);
             if !opts.quiet {
                 progress.println(&format!("note: {w}"));
             }

@@ -9,12 +9,8 @@ use crate::sph::Solver;
 use std::time::Instant;
 
 /// Martin & Moyce, a = 2.25 in series (VALIDATION.md).
-pub const MM_T: [f64; 10] = [
-    0.832, 1.219, 1.997, 2.547, 3.345, 4.034, 4.418, 5.091, 5.685, 6.306,
-];
-pub const MM_Z: [f64; 10] = [
-    1.217, 1.474, 2.292, 2.995, 4.134, 4.944, 5.881, 6.980, 7.945, 8.966,
-];
+pub const MM_T: [f64; 10] = [0.832, 1.219, 1.997, 2.547, 3.345, 4.034, 4.418, 5.091, 5.685, 6.306];
+pub const MM_Z: [f64; 10] = [1.217, 1.474, 2.292, 2.995, 4.134, 4.944, 5.881, 6.980, 7.945, 8.966];
 
 pub const SCENE: &str = include_str!("../../pipeline/dambreak/scene.toml");
 
@@ -33,12 +29,7 @@ pub struct DamBreakResult {
 
 /// The front position over `a`: 99.9th percentile of x below y = a/2.
 pub fn front(s: &Solver, a: f64) -> f64 {
-    let mut xs: Vec<f64> =
-        s.p.x
-            .iter()
-            .filter(|p| p.y < 0.5 * a)
-            .map(|p| p.x)
-            .collect();
+    let mut xs: Vec<f64> = s.p.x.iter().filter(|p| p.y < 0.5 * a).map(|p| p.x).collect();
     if xs.is_empty() {
         return 0.0;
     }
@@ -71,12 +62,7 @@ pub fn run(spacing: f64, extra: &[String]) -> anyhow::Result<DamBreakResult> {
         s.advance_to(tt / tscale, i as u32 + 2, |_| {})?;
         points.push((tt, front(&s, a), ze));
     }
-    let rms = (points
-        .iter()
-        .map(|(_, z, ze)| ((z - ze) / ze).powi(2))
-        .sum::<f64>()
-        / points.len() as f64)
-        .sqrt();
+    let rms = (points.iter().map(|(_, z, ze)| ((z - ze) / ze).powi(2)).sum::<f64>() / points.len() as f64).sqrt();
     Ok(DamBreakResult {
         spacing,
         particles: s.p.len(),

@@ -84,19 +84,8 @@ max = [{wt}, {top}, {wt}]
     )
 }
 
-pub fn run(
-    spacing: f64,
-    height: f64,
-    width: f64,
-    settle: f64,
-    extra: &[String],
-) -> anyhow::Result<HydroResult> {
-    let loaded = crate::scene::load_str(
-        "hydrostatic.toml",
-        &scene_text(spacing, height, width),
-        None,
-        extra,
-    )?;
+pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String]) -> anyhow::Result<HydroResult> {
+    let loaded = crate::scene::load_str("hydrostatic.toml", &scene_text(spacing, height, width), None, extra)?;
     let scene = &loaded.scene;
     let t0 = Instant::now();
     let mut s = Solver::new(scene, false)?;

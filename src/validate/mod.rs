@@ -28,12 +28,7 @@ pub fn dambreak_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
     let mut rows = Vec::new();
     for &dx in spacings {
         let r = dambreak::run(dx, &[])?;
-        eprintln!(
-            "validate dambreak {}: RMS {:.2}% in {:.1} s",
-            mm(dx),
-            r.rms * 100.0,
-            r.wall_seconds
-        );
+        eprintln!("validate dambreak {}: RMS {:.2}% in {:.1} s", mm(dx), r.rms * 100.0, r.wall_seconds);
         let notes = r
             .points
             .iter()
@@ -67,9 +62,7 @@ pub fn hydrostatic_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
             r.density_error * 100.0,
             r.wall_seconds
         );
-        let ok = r.pressure_error <= HYDRO_PRESSURE
-            && r.density_error <= HYDRO_DENSITY
-            && r.ke_late < r.ke_mid;
+        let ok = r.pressure_error <= HYDRO_PRESSURE && r.density_error <= HYDRO_DENSITY && r.ke_late < r.ke_mid;
         rows.push(ResultRow {
             case: "hydrostatic".into(),
             resolution: mm(dx),
@@ -96,12 +89,7 @@ pub fn momentum_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
     let mut rows = Vec::new();
     for &dx in spacings {
         let r = momentum::run(dx, 0.1)?;
-        eprintln!(
-            "validate momentum {}: drift {:.2e} in {:.1} s",
-            mm(dx),
-            r.drift,
-            r.wall_seconds
-        );
+        eprintln!("validate momentum {}: drift {:.2e} in {:.1} s", mm(dx), r.drift, r.wall_seconds);
         rows.push(ResultRow {
             case: "momentum".into(),
             resolution: mm(dx),
@@ -120,33 +108,18 @@ pub fn momentum_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
 
 /// Run `cases` (all when empty) and write the report into `dir`.
 pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<ResultRow>> {
-    let cases: Vec<String> = if cases.is_empty() {
-        CASES.iter().map(|c| c.to_string()).collect()
-    } else {
-        cases.to_vec()
-    };
+    let cases: Vec<String> =
+        if cases.is_empty() { CASES.iter().map(|c| c.to_string()).collect() } else { cases.to_vec() };
     let mut rows = Vec::new();
     for c in &cases {
         let r = match c.as_str() {
-            "dambreak" => dambreak_rows(if quick {
-                &[0.01, 0.0075]
-            } else {
-                &[0.01, 0.0075, 0.005, 0.0035]
-            })?,
-            "hydrostatic" => hydrostatic_rows(if quick {
-                &[0.01]
-            } else {
-                &[0.01, 0.0075, 0.005]
-            })?,
+            "dambreak" => dambreak_rows(if quick { &[0.01, 0.0075] } else { &[0.01, 0.0075, 0.005, 0.0035] })?,
+            "hydrostatic" => hydrostatic_rows(if quick { &[0.01] } else { &[0.01, 0.0075, 0.005] })?,
             "momentum" => momentum_rows(if quick { &[0.01] } else { &[0.01, 0.005] })?,
             other => {
-                let hint = crate::scene::nearest(other, &CASES)
-                    .map(|n| format!("; did you mean `{n}`?"))
-                    .unwrap_or_default();
-                anyhow::bail!(
-                    "unknown validation case `{other}`{hint} (cases: {})",
-                    CASES.join(", ")
-                );
+                let hint =
+                    crate::scene::nearest(other, &CASES).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+                anyhow::bail!("unknown validation case `{other}`{hint} (cases: {})", CASES.join(", "));
             }
         };
         rows.extend(r);
@@ -156,17 +129,9 @@ pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<Resu
         cases.join(", "),
         rayon::current_num_threads()
     );
-    report::write_report(
-        dir,
-        "froth validate: error against wall time",
-        &rows,
-        &extra,
-    )?;
-    let failed: Vec<String> = rows
-        .iter()
-        .filter(|r| r.passed == Some(false))
-        .map(|r| format!("{} {}", r.case, r.resolution))
-        .collect();
+    report::write_report(dir, "froth validate: error against wall time", &rows, &extra)?;
+    let failed: Vec<String> =
+        rows.iter().filter(|r| r.passed == Some(false)).map(|r| format!("{} {}", r.case, r.resolution)).collect();
     eprintln!("validate: report in {}", dir.display());
     if !failed.is_empty() {
         anyhow::bail!("validation failed: {}", failed.join(", "));

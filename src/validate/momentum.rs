@@ -54,11 +54,5 @@ pub fn run(spacing: f64, duration: f64) -> anyhow::Result<MomentumResult> {
         s.advance_to(duration * k as f64 / n as f64, k + 1, |_| {})?;
         drift = drift.max((s.momentum() - p0).norm() / p0.norm());
     }
-    Ok(MomentumResult {
-        spacing,
-        particles: s.p.len(),
-        steps: s.step,
-        wall_seconds: t0.elapsed().as_secs_f64(),
-        drift,
-    })
+    Ok(MomentumResult { spacing, particles: s.p.len(), steps: s.step, wall_seconds: t0.elapsed().as_secs_f64(), drift })
 }

@@ -53,10 +53,7 @@ pub struct ResultRow {
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     #[error("cannot write {}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("cannot draw {}: {message}", path.display())]
     Plot { path: PathBuf, message: String },
     #[error(
@@ -68,16 +65,8 @@ pub enum ReportError {
 
 /// Writes `report.md`, `results.csv` and `error_vs_time.png` into `dir` (created if missing).
 /// `extra_markdown` is appended to `report.md` as is.
-pub fn write_report(
-    dir: &Path,
-    title: &str,
-    rows: &[ResultRow],
-    extra_markdown: &str,
-) -> Result<(), ReportError> {
-    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
-        path: dir.into(),
-        source,
-    })?;
+pub fn write_report(dir: &Path, title: &str, rows: &[ResultRow], extra_markdown: &str) -> Result<(), ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
     let rows: Vec<ResultRow> = rows.iter().map(note_clamping).collect();
 
     write_atomic(&dir.join("results.csv"), csv(&rows).as_bytes())?;
@@ -100,10 +89,7 @@ pub fn write_report(
     write_atomic(&dir.join("report.md"), md.as_bytes())?;
 
     let png = dir.join("error_vs_time.png");
-    ensure_font().map_err(|tried| ReportError::NoFont {
-        path: png.clone(),
-        tried,
-    })?;
+    ensure_font().map_err(|tried| ReportError::NoFont { path: png.clone(), tried })?;
     let tmp = dir.join(".error_vs_time.tmp.png"); // the encoder picks the format by extension
     let drawn = draw_plot(&tmp, title, &rows).map_err(|e| e.to_string());
     let result = drawn.and_then(|()| std::fs::rename(&tmp, &png).map_err(|e| e.to_string()));
@@ -163,26 +149,17 @@ fn count(rows: &[ResultRow], v: Option<bool>) -> usize {
 /// Adds a note to rows whose error or wall time must be raised to a floor for the log plot.
 fn note_clamping(r: &ResultRow) -> ResultRow {
     let mut r = r.clone();
-    for (name, v, floor) in [
-        ("error", r.error, ERROR_FLOOR),
-        ("wall time", r.wall_seconds, WALL_FLOOR),
-    ] {
+    for (name, v, floor) in [("error", r.error, ERROR_FLOOR), ("wall time", r.wall_seconds, WALL_FLOOR)] {
         if v <= 0.0 {
             let note = format!("{name} {v} <= 0: plotted at {floor:e}");
-            r.notes = if r.notes.is_empty() {
-                note
-            } else {
-                format!("{}; {note}", r.notes)
-            };
+            r.notes = if r.notes.is_empty() { note } else { format!("{}; {note}", r.notes) };
         }
     }
     r
 }
 
 fn csv(rows: &[ResultRow]) -> String {
-    let mut s = String::from(
-        "case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes\n",
-    );
+    let mut s = String::from("case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes\n");
     for r in rows {
         let fields = [
             csv_field(&r.case),
@@ -211,10 +188,7 @@ fn csv_field(s: &str) -> String {
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    crate::formats::atomic::write_atomic(path, bytes).map_err(|source| ReportError::Io {
-        path: path.into(),
-        source,
-    })
+    crate::formats::atomic::write_atomic(path, bytes).map_err(|source| ReportError::Io { path: path.into(), source })
 }
 
 /// Registers the first readable font of [`FONT_CANDIDATES`] as "sans-serif", once per process.
@@ -222,9 +196,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
 fn ensure_font() -> Result<(), String> {
     static FONT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
     let paths: Vec<&Path> = FONT_CANDIDATES.iter().map(Path::new).collect();
-    FONT.get_or_init(|| register_first_font(&paths))
-        .clone()
-        .map(|_| ())
+    FONT.get_or_init(|| register_first_font(&paths)).clone().map(|_| ())
 }
 
 fn register_first_font(paths: &[&Path]) -> Result<PathBuf, String> {
@@ -238,11 +210,7 @@ fn register_first_font(paths: &[&Path]) -> Result<PathBuf, String> {
             return Ok(p.to_path_buf());
         }
     }
-    Err(paths
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect::<Vec<_>>()
-        .join(", "))
+    Err(paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))
 }
 
 /// Plot points per case, in order of first appearance; NaN and infinite values are skipped.
@@ -257,9 +225,7 @@ fn series(rows: &[ResultRow]) -> Vec<(String, Vec<(f64, f64)>)> {
             }
         };
         if r.error.is_finite() && r.wall_seconds.is_finite() {
-            out[idx]
-                .1
-                .push((r.wall_seconds.max(WALL_FLOOR), r.error.max(ERROR_FLOOR)));
+            out[idx].1.push((r.wall_seconds.max(WALL_FLOOR), r.error.max(ERROR_FLOOR)));
         }
     }
     for (_, pts) in &mut out {
@@ -270,9 +236,7 @@ fn series(rows: &[ResultRow]) -> Vec<(String, Vec<(f64, f64)>)> {
 
 /// A log-axis range covering `values` with some margin; a default when there are none.
 fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
-    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
+    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if !lo.is_finite() {
         return 1e-3..1.0;
     }
@@ -289,11 +253,7 @@ fn tick(v: f64) -> String {
     }
 }
 
-fn draw_plot(
-    path: &Path,
-    title: &str,
-    rows: &[ResultRow],
-) -> Result<(), Box<dyn std::error::Error>> {
+fn draw_plot(path: &Path, title: &str, rows: &[ResultRow]) -> Result<(), Box<dyn std::error::Error>> {
     let data = series(rows);
     let pts = || data.iter().flat_map(|(_, p)| p.iter().copied());
     let (xr, yr) = (log_range(pts().map(|p| p.0)), log_range(pts().map(|p| p.1)));
@@ -370,42 +330,31 @@ mod tests {
         let out = dir.path().join("report");
         write_report(&out, "Validation", &sample(), "## Extra\nhello").unwrap();
 
-        let names: Vec<String> = std::fs::read_dir(&out)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
+        let names: Vec<String> =
+            std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         assert_eq!(names.len(), 3, "no temporary files left: {names:?}");
 
         let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
         let lines: Vec<&str> = csv.lines().collect();
-        assert_eq!(
-            lines[0],
-            "case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes"
-        );
+        assert_eq!(lines[0], "case,resolution,particles,steps,wall_seconds,metric,error,tolerance,passed,notes");
         assert_eq!(lines.len(), 1 + sample().len());
-        assert_eq!(lines[1], "dambreak,dx=10mm,1000,500,1.5,front RMS rel. error,0.08,0.05,false,\"T=0.83:+4.1%, T=1.2:-2%\"");
+        assert_eq!(
+            lines[1],
+            "dambreak,dx=10mm,1000,500,1.5,front RMS rel. error,0.08,0.05,false,\"T=0.83:+4.1%, T=1.2:-2%\""
+        );
         assert!(lines[2].ends_with(",0.03,0.05,true,\"say \"\"hi\"\"\""));
         assert!(lines[5].contains(",NaN,"));
         assert!(lines[6].ends_with("error 0 <= 0: plotted at 1e-9"));
 
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
         assert!(md.starts_with("# Validation\n"));
-        assert!(
-            md.contains("error_vs_time.png")
-                && md.contains("| NaN |")
-                && md.contains("## Extra\nhello")
-        );
+        assert!(md.contains("error_vs_time.png") && md.contains("| NaN |") && md.contains("## Extra\nhello"));
         assert!(md.contains("6 runs: 4 passed, 2 failed, 0 without a bound."));
 
-        let img = image::open(out.join("error_vs_time.png"))
-            .unwrap()
-            .to_rgb8();
+        let img = image::open(out.join("error_vs_time.png")).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), PLOT_SIZE);
         let first = *img.get_pixel(0, 0);
-        assert!(
-            img.pixels().any(|p| *p != first),
-            "plot is a uniform colour"
-        );
+        assert!(img.pixels().any(|p| *p != first), "plot is a uniform colour");
     }
 
     #[test]
@@ -419,10 +368,7 @@ mod tests {
 
     #[test]
     fn csv_and_markdown_escaping() {
-        assert_eq!(
-            (tick(100.0), tick(0.05), tick(2e-5)),
-            ("100".into(), "0.05".into(), "2e-5".into())
-        );
+        assert_eq!((tick(100.0), tick(0.05), tick(2e-5)), ("100".into(), "0.05".into(), "2e-5".into()));
         assert_eq!(csv_field("plain"), "plain");
         assert_eq!(csv_field("a,b"), "\"a,b\"");
         assert_eq!(csv_field("x\"y"), "\"x\"\"y\"");
@@ -439,13 +385,7 @@ mod tests {
         std::fs::write(&junk, b"not a font").unwrap();
         let tried = register_first_font(&[Path::new("/nonexistent/font.ttf"), &junk]).unwrap_err();
         assert!(tried.contains("/nonexistent/font.ttf") && tried.contains("junk.ttf"));
-        let e = ReportError::NoFont {
-            path: "r/error_vs_time.png".into(),
-            tried,
-        };
-        assert!(
-            e.to_string().contains("fonts-dejavu-core")
-                && e.to_string().contains("error_vs_time.png")
-        );
+        let e = ReportError::NoFont { path: "r/error_vs_time.png".into(), tried };
+        assert!(e.to_string().contains("fonts-dejavu-core") && e.to_string().contains("error_vs_time.png"));
     }
 }

@@ -13,23 +13,12 @@ pub fn dambreak(extra: &[&str]) -> Loaded {
 }
 
 pub fn opts(out: &Path, frames: Option<(u32, u32)>) -> SimulateOptions {
-    SimulateOptions {
-        out: out.to_path_buf(),
-        frames,
-        force: false,
-        restart_stale: false,
-        strict: false,
-        quiet: true,
-    }
+    SimulateOptions { out: out.to_path_buf(), frames, force: false, restart_stale: false, strict: false, quiet: true }
 }
 
 /// Run `f` on a rayon pool of `n` threads.
 pub fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
-        .install(f)
+    rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(f)
 }
 
 pub fn sim(l: &Loaded, o: &SimulateOptions) -> SimulateSummary {
@@ -37,22 +26,14 @@ pub fn sim(l: &Loaded, o: &SimulateOptions) -> SimulateSummary {
 }
 
 pub fn frame_files(out: &Path, f: u32) -> [PathBuf; 2] {
-    [
-        froth::stages::simulate::particles_path(out, f),
-        froth::stages::simulate::state_path(out, f),
-    ]
+    [froth::stages::simulate::particles_path(out, f), froth::stages::simulate::state_path(out, f)]
 }
 
 /// Both caches hold byte-identical particle and state files for `frames`.
 pub fn assert_same_frames(a: &Path, b: &Path, frames: std::ops::RangeInclusive<u32>) {
     for f in frames {
         for (pa, pb) in frame_files(a, f).iter().zip(frame_files(b, f).iter()) {
-            assert_eq!(
-                std::fs::read(pa).unwrap(),
-                std::fs::read(pb).unwrap(),
-                "{}",
-                pa.display()
-            );
+            assert_eq!(std::fs::read(pa).unwrap(), std::fs::read(pb).unwrap(), "{}", pa.display());
         }
     }
 }
