@@ -4,6 +4,7 @@
 //! files (`formats`) -> later stages. `main.rs` only parses arguments.
 
 pub mod formats;
+pub mod mixing;
 pub mod scene;
 pub mod sph;
 pub mod stages;

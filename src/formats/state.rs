@@ -5,8 +5,9 @@
 //!
 //! ```text
 //! magic "FROTHST1" | u32 version | 64 bytes scene hash (hex) | u32 frame
-//! f64 time | u64 step | f64 last dt | u64 removed | u64 n
+//! f64 time | u64 step | f64 last dt | u64 removed | u64 n | u32 nf
 //! n x 3 f64 positions | n x 3 f64 velocities | n u32 ids | n u8 fluids
+//! n x nf f64 mass fractions (nf = 0 when the scene does not mix)
 //! 32 bytes SHA-256 of everything before
 //! ```
 //! The checksum turns a truncated or altered file into a clear error.
@@ -15,7 +16,7 @@ use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"FROTHST1";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
@@ -29,6 +30,9 @@ pub struct State {
     pub v: Vec<[f64; 3]>,
     pub id: Vec<u32>,
     pub fluid: Vec<u8>,
+    /// Mass fractions, `nf` per particle.
+    pub nf: u32,
+    pub c: Vec<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -55,6 +59,7 @@ pub fn encode(s: &State) -> Vec<u8> {
     b.extend_from_slice(&s.last_dt.to_le_bytes());
     b.extend_from_slice(&s.removed.to_le_bytes());
     b.extend_from_slice(&(n as u64).to_le_bytes());
+    b.extend_from_slice(&s.nf.to_le_bytes());
     for arr in [&s.x, &s.v] {
         for p in arr.iter() {
             for c in p {
@@ -66,6 +71,9 @@ pub fn encode(s: &State) -> Vec<u8> {
         b.extend_from_slice(&i.to_le_bytes());
     }
     b.extend_from_slice(&s.fluid);
+    for c in &s.c {
+        b.extend_from_slice(&c.to_le_bytes());
+    }
     let digest = Sha256::digest(&b);
     b.extend_from_slice(&digest);
     b
@@ -98,7 +106,7 @@ impl Cursor<'_> {
     }
 }
 
-const HEADER: usize = 8 + 4 + 64 + 4 + 8 + 8 + 8 + 8 + 8;
+const HEADER: usize = 8 + 4 + 64 + 4 + 8 + 8 + 8 + 8 + 8 + 4;
 
 pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
     let bad = |reason: String| StateError::Format { path: path.into(), reason };
@@ -118,7 +126,8 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
     let last_dt = c.f64();
     let removed = c.u64();
     let n = c.u64();
-    let want = (n as u128) * 53 + HEADER as u128;
+    let nf = c.u32();
+    let want = (n as u128) * (53 + 8 * nf as u128) + HEADER as u128;
     if want != body.len() as u128 {
         return Err(bad(format!(
             "truncated: {n} particles need {want} bytes before the checksum, found {}",
@@ -134,6 +143,8 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
     let v = vec3(&mut c);
     let id = (0..n).map(|_| c.u32()).collect();
     let fluid = body[c.at..c.at + n].to_vec();
+    c.at += n;
+    let fr = (0..n * nf as usize).map(|_| c.f64()).collect();
     Ok(State {
         scene_hash: String::from_utf8_lossy(&hash).into_owned(),
         frame,
@@ -145,6 +156,8 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
         v,
         id,
         fluid,
+        nf,
+        c: fr,
     })
 }
 
@@ -169,6 +182,8 @@ mod tests {
             v: vec![[0.5, 0.25, 0.125], [9.0, 8.0, 7.0]],
             id: vec![7, 9],
             fluid: vec![0, 1],
+            nf: 2,
+            c: vec![0.25, 0.75, 1.0, 0.0],
         }
     }
 

@@ -16,6 +16,7 @@
 //! so a run resumed from a frame's state continues bit for bit.
 
 use super::boundary::Boundary;
+use crate::mixing::Mixing;
 use super::domain::Domain;
 use super::eos::Eos;
 use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
@@ -45,12 +46,14 @@ pub struct PhaseTimes {
     pub density: Duration,
     pub boundary_pressure: Duration,
     pub forces: Duration,
+    pub diffusion: Duration,
 }
 
 /// Per-fluid constants.
 #[derive(Debug, Clone)]
 pub struct FluidParams {
     pub name: String,
+    pub polarity: i8,
     pub mass: f64,
     pub mu: f64,
     pub eos: Eos,
@@ -63,6 +66,9 @@ pub struct Particles {
     pub v: Vec<Vector3<f64>>,
     pub id: Vec<u32>,
     pub fluid: Vec<u8>,
+    /// Mass fractions, `nf` per particle (empty when the scene does not mix).
+    pub c: Vec<f64>,
+    pub nf: usize,
 }
 
 impl Particles {
@@ -81,6 +87,11 @@ impl Particles {
         apply(&mut self.v, order);
         apply(&mut self.id, order);
         apply(&mut self.fluid, order);
+        if self.nf > 0 {
+            let nf = self.nf;
+            let c: Vec<f64> = order.iter().flat_map(|&i| self.c[i as usize * nf..(i as usize + 1) * nf].to_vec()).collect();
+            self.c = c;
+        }
     }
     fn retain(&mut self, keep: &[bool]) {
         fn apply<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
@@ -91,6 +102,17 @@ impl Particles {
         apply(&mut self.v, keep);
         apply(&mut self.id, keep);
         apply(&mut self.fluid, keep);
+        if self.nf > 0 {
+            let nf = self.nf;
+            let c: Vec<f64> = self
+                .c
+                .chunks(nf)
+                .zip(keep)
+                .filter(|(_, k)| **k)
+                .flat_map(|(c, _)| c.to_vec())
+                .collect();
+            self.c = c;
+        }
     }
 }
 
@@ -122,6 +144,8 @@ pub struct Limits {
     pub cfl: f64,
     pub force: f64,
     pub viscous: f64,
+    /// The LLSPH positivity bound (infinite without mixing).
+    pub diffusion: f64,
 }
 
 impl Limits {
@@ -132,6 +156,9 @@ impl Limits {
         }
         if self.viscous < best.0 {
             best = (self.viscous, "viscous");
+        }
+        if self.diffusion < best.0 {
+            best = (self.diffusion, "diffusion");
         }
         best
     }
@@ -177,6 +204,8 @@ pub struct Solver {
     pub rebuilds: u64,
     /// Wall time spent in each phase of the step.
     pub timing: PhaseTimes,
+    /// LLSPH mixing, when the scene mixes.
+    pub mix: Option<Mixing>,
     nbr: NeighborLists,
     bnbr: NeighborLists,
 }
@@ -232,7 +261,13 @@ pub fn fluid_params(scene: &Scene, kernel: &Kernel) -> Result<Vec<FluidParams>, 
                 }
                 EosKind::Linear => Eos::linear(f.density, f.stiffness.unwrap_or(1.0)),
             };
-            Ok(FluidParams { name: f.name.clone(), mass: f.density / lattice, mu: f.viscosity, eos })
+            Ok(FluidParams {
+                name: f.name.clone(),
+                polarity: f.polarity,
+                mass: f.density / lattice,
+                mu: f.viscosity,
+                eos,
+            })
         })
         .collect()
 }
@@ -349,6 +384,26 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
     p
 }
 
+/// A mixed particle's equation of state and viscosity: rest density,
+/// stiffness, speed of sound and viscosity weighted by its mass fractions
+/// (the mixture model; the Tait exponent is its own fluid's, and `check`
+/// requires one EOS kind and exponent per polarity group).
+#[inline]
+fn mixture(fluids: &[FluidParams], c: &[f64], own: &FluidParams) -> (Eos, f64) {
+    let mut e = own.eos;
+    let (mut rho0, mut k, mut c0, mut mu) = (0.0, 0.0, 0.0, 0.0);
+    for (ck, f) in c.iter().zip(fluids) {
+        rho0 += ck * f.eos.rho0;
+        k += ck * f.eos.stiffness;
+        c0 += ck * f.eos.c0;
+        mu += ck * f.mu;
+    }
+    e.rho0 = rho0;
+    e.stiffness = k;
+    e.c0 = c0;
+    (e, mu)
+}
+
 /// Verlet skin as a fraction of the support radius (measured in
 /// `benches/README.md`: the lists are then rebuilt every few steps).
 pub const SKIN: f64 = 0.15;
@@ -376,7 +431,12 @@ impl Solver {
         let fluids = fluid_params(scene, &kernel)?;
         let lattice_volume = 1.0 / kernel.lattice_sum(dx);
         let boundary = Boundary::sample(&scene.solids, dx, kernel.s, lattice_volume);
-        let p = sample_fluid(scene, &boundary, &fluids);
+        let mut p = sample_fluid(scene, &boundary, &fluids);
+        let mix = Mixing::new(scene);
+        if let Some(m) = &mix {
+            p.c = m.initial(&p.fluid);
+            p.nf = m.nf;
+        }
         if p.is_empty() {
             return Err(SimError::Setup(
                 "the fluid volumes hold no particles (inside solids, or smaller than the spacing)".into(),
@@ -431,6 +491,7 @@ impl Solver {
             lists_valid: false,
             rebuilds: 0,
             timing: PhaseTimes::default(),
+            mix,
             bgrid,
             nbr: NeighborLists::default(),
             bnbr: NeighborLists::default(),
@@ -585,7 +646,7 @@ impl Solver {
         self.pressure.resize(n, 0.0);
         self.sound.resize(n, 0.0);
         self.local.resize(n, Local::default());
-        let (v, bsum) = (&self.p.v, &self.bsum);
+        let (v, bsum, mix, cfr) = (&self.p.v, &self.bsum, self.mix.as_ref(), &self.p.c);
         self.rho
             .par_iter_mut()
             .zip(self.pressure.par_iter_mut())
@@ -595,7 +656,10 @@ impl Solver {
             .with_min_len(CHUNK)
             .for_each(|(i, (((rho, p), c), loc))| {
                 let f = &fluids[fl[i] as usize];
-                let eos = &f.eos;
+                let (eos, mu) = match mix {
+                    Some(m) => mixture(fluids, &cfr[i * m.nf..(i + 1) * m.nf], f),
+                    None => (f.eos, f.mu),
+                };
                 // Boundary particles count as fluid of this particle's own
                 // density: rho = rho_f + rho V_b-sum, so rho = rho_f / (1 - V);
                 // V is at most about 0.75 (a fluid particle in a corner).
@@ -611,7 +675,7 @@ impl Solver {
                     inv_rho: 1.0 / *rho,
                     c: *c,
                     mass: f.mass,
-                    mu: f.mu,
+                    mu,
                     rho0: eos.rho0,
                 };
             });
@@ -671,10 +735,31 @@ impl Solver {
         let cmax = self.sound.par_iter().copied().reduce(|| 0.0, f64::max);
         let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(0.0, f64::max);
         let h = self.kernel.h;
+        let diffusion = match self.mix.as_mut() {
+            Some(m) => {
+                let t0 = Instant::now();
+                let fluids = &self.fluids;
+                let fl = &self.p.fluid;
+                let lim = m.llsph_diffusion(
+                    &self.kernel,
+                    &fp.domain,
+                    &self.nbr,
+                    &self.p.x,
+                    &self.rho,
+                    |j| fluids[fl[j] as usize].mass,
+                    fl,
+                    &self.p.c,
+                );
+                self.timing.diffusion += t0.elapsed();
+                lim
+            }
+            None => f64::INFINITY,
+        };
         Limits {
             cfl: self.settings.cfl * h / (cmax + vmax).max(1e-300),
             force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
             viscous: if nu > 0.0 && fp.laminar { 0.125 * h * h / nu } else { f64::INFINITY },
+            diffusion,
         }
     }
 
@@ -745,6 +830,9 @@ impl Solver {
                 *x += *v * dt;
                 dom.wrap(x);
             });
+            if let Some(m) = &self.mix {
+                m.integrate(dt, &self.p.fluid, &mut self.p.c);
+            }
             self.time = if last { t_end } else { self.time + dt };
             self.step += 1;
             self.last_dt = dt;

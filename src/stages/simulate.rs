@@ -84,6 +84,8 @@ fn to_state(s: &Solver, hash: &str, frame: u32) -> State {
         v: s.p.v.iter().map(|v| [v.x, v.y, v.z]).collect(),
         id: s.p.id.clone(),
         fluid: s.p.fluid.clone(),
+        nf: s.p.nf as u32,
+        c: s.p.c.clone(),
     }
 }
 
@@ -109,7 +111,29 @@ fn restore(s: &mut Solver, st: State, path: &Path) -> Result<(), StageError> {
     s.p.v = st.v.into_iter().map(Vector3::from).collect();
     s.p.id = st.id;
     s.p.fluid = st.fluid;
+    if st.nf as usize != s.p.nf || st.c.len() != s.p.x.len() * s.p.nf {
+        return Err(StageError::Stale { file: path.to_path_buf(), what: "a scene with other mixing settings".into() });
+    }
+    s.p.c = st.c;
     Ok(())
+}
+
+/// `c_<fluid>` for every fluid: the particle's mass fraction of it (0 for
+/// fluids of the other polarity). Without mixing, 1 for its own fluid.
+fn fraction_columns(s: &Solver) -> Vec<(String, Vec<f32>)> {
+    let nf = s.p.nf;
+    s.fluids
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let col = if nf > 0 {
+                s.p.c.chunks(nf).map(|c| c[k] as f32).collect()
+            } else {
+                s.p.fluid.iter().map(|&fl| if fl as usize == k { 1.0 } else { 0.0 }).collect()
+            };
+            (format!("c_{}", f.name), col)
+        })
+        .collect()
 }
 
 fn write_frame(solver: &mut Solver, out: &Path, frame: u32, hash: &str) -> Result<(), StageError> {
@@ -131,8 +155,11 @@ fn write_frame(solver: &mut Solver, out: &Path, frame: u32, hash: &str) -> Resul
         pressure: solver.pressure[..n].iter().map(|&p| p as f32).collect(),
         id: solver.p.id.clone(),
         fluid: solver.p.fluid.clone(),
-        extra: vec![],
-        extra_i8: vec![],
+        extra: fraction_columns(solver),
+        extra_i8: vec![(
+            "polarity".to_string(),
+            solver.p.fluid.iter().map(|&f| solver.fluids[f as usize].polarity).collect(),
+        )],
     };
     // The state goes first: a frame counts as done only when its PLY exists.
     state::write(&state_path(out, frame), &to_state(solver, hash, frame))?;
