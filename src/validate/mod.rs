@@ -5,6 +5,7 @@
 //! wall time) into the report folder.
 
 pub mod dambreak;
+pub mod diffusion;
 pub mod hydrostatic;
 pub mod momentum;
 pub mod report;

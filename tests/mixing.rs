@@ -1,0 +1,105 @@
+//! LLSPH mixing against exact solutions, conservation, bounds, polarity.
+use froth::scene::load_str;
+use froth::sph::Solver;
+use froth::validate::diffusion;
+
+#[test]
+fn periodic_sine_decays_at_the_exact_rate() {
+    for dx in [0.01, 0.005] {
+        let r = diffusion::run(dx, "cubic").unwrap();
+        assert!(r.l2_error < 0.02, "dx {dx}: L2 error {:.3}", r.l2_error);
+        assert!((r.d_eff_ratio - 1.0).abs() < 0.02, "dx {dx}: D_eff / D = {:.4}", r.d_eff_ratio);
+        assert!(r.conservation < 1e-12, "dx {dx}: sum m C drifted {:.2e}", r.conservation);
+        assert!(r.c_min >= 0.0 && r.c_max <= 1.0, "dx {dx}: C in [{}, {}]", r.c_min, r.c_max);
+    }
+}
+
+#[test]
+fn the_paper_kernels_diffuse_about_five_percent_slow() {
+    // PHYSICS.md §2: with the spiky gradient D_eff / D is about 0.95 at h/dx = 2.
+    let r = diffusion::run(0.005, "paper").unwrap();
+    assert!((r.d_eff_ratio - 0.95).abs() < 0.02, "D_eff / D = {:.4}", r.d_eff_ratio);
+}
+
+const TWO: &str = r#"
+[scene]
+name = "mix"
+fps = 25
+frames = 3
+[solver]
+spacing = 0.01
+[[fluid]]
+name = "ink"
+density = 1000.0
+diffusion = 1.5
+[[fluid.box]]
+min = [0.0, 0.0, 0.0]
+max = [0.05, 0.1, 0.1]
+[[fluid]]
+name = "water"
+density = 1000.0
+diffusion = 1.5
+[[fluid.box]]
+min = [0.05, 0.0, 0.0]
+max = [0.1, 0.1, 0.1]
+[[fluid]]
+name = "oil"
+density = 850.0
+polarity = -1
+diffusion = 1.5
+[[fluid.box]]
+min = [0.0, 0.1, 0.0]
+max = [0.1, 0.15, 0.1]
+[[solid]]
+name = "floor"
+min = [-0.1, -0.03, -0.1]
+max = [0.2, 0.0, 0.2]
+"#;
+
+#[test]
+fn miscible_fluids_mix_and_immiscible_ones_never_do() {
+    let scene = load_str("mix.toml", TWO, None, &[]).unwrap().scene;
+    let mut s = Solver::new(&scene, false).unwrap();
+    let nf = s.p.nf;
+    assert_eq!(nf, 3);
+    let m0 = diffusion::fraction_mass(&s);
+    s.advance_to(0.1, 2, |_| {}).unwrap();
+    let m1 = diffusion::fraction_mass(&s);
+    for k in 0..3 {
+        assert!((m1[k] - m0[k]).abs() <= 1e-12 * m0[k], "fluid {k}: {} -> {}", m0[k], m1[k]);
+    }
+    let mut mixed = 0;
+    for (i, c) in s.p.c.chunks(nf).enumerate() {
+        assert!(c.iter().all(|&v| (-1e-15..=1.0 + 1e-15).contains(&v)), "{c:?}");
+        assert!((c.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        if s.p.fluid[i] == 2 {
+            assert_eq!(c[..2], [0.0, 0.0], "a polar fraction in an oil particle");
+        } else {
+            assert_eq!(c[2], 0.0, "an oil fraction in a polar particle");
+            if c[0] > 0.01 && c[1] > 0.01 {
+                mixed += 1;
+            }
+        }
+    }
+    assert!(mixed > 20, "ink and water mixed across their interface ({mixed} particles)");
+}
+
+#[test]
+fn mixing_costs_nothing_when_unused() {
+    let scene = load_str("mix.toml", TWO, None, &["fluid.ink.diffusion=0".into(), "fluid.water.diffusion=0".into(), "fluid.oil.diffusion=0".into()]).unwrap().scene;
+    let s = Solver::new(&scene, false).unwrap();
+    assert!(s.mix.is_none() && s.p.c.is_empty() && s.p.nf == 0);
+}
+
+#[test]
+fn a_fixed_step_past_the_diffusion_limit_is_substepped_or_refused() {
+    let sets = ["solver.dt=0.02".to_string(), "fluid.ink.diffusion=50".into(), "fluid.water.diffusion=50".into()];
+    let scene = load_str("mix.toml", TWO, None, &sets).unwrap().scene;
+    let mut s = Solver::new(&scene, false).unwrap();
+    let rep = s.advance_to(0.04, 2, |_| {}).unwrap();
+    assert!(rep.substepped > 0);
+    assert!(s.p.c.iter().all(|c| c.is_finite() && (-1e-15..=1.0 + 1e-15).contains(c)));
+    let mut s = Solver::new(&scene, true).unwrap();
+    let e = s.advance_to(0.04, 2, |_| {}).unwrap_err().to_string();
+    assert!(e.contains("frame 2") && e.contains("limit"), "{e}");
+}
