@@ -86,7 +86,14 @@ fn miscible_fluids_mix_and_immiscible_ones_never_do() {
 
 #[test]
 fn mixing_costs_nothing_when_unused() {
-    let scene = load_str("mix.toml", TWO, None, &["fluid.ink.diffusion=0".into(), "fluid.water.diffusion=0".into(), "fluid.oil.diffusion=0".into()]).unwrap().scene;
+    let scene = load_str(
+        "mix.toml",
+        TWO,
+        None,
+        &["fluid.ink.diffusion=0".into(), "fluid.water.diffusion=0".into(), "fluid.oil.diffusion=0".into()],
+    )
+    .unwrap()
+    .scene;
     let s = Solver::new(&scene, false).unwrap();
     assert!(s.mix.is_none() && s.p.c.is_empty() && s.p.nf == 0);
 }
@@ -102,4 +109,17 @@ fn a_fixed_step_past_the_diffusion_limit_is_substepped_or_refused() {
     let mut s = Solver::new(&scene, true).unwrap();
     let e = s.advance_to(0.04, 2, |_| {}).unwrap_err().to_string();
     assert!(e.contains("frame 2") && e.contains("limit"), "{e}");
+}
+
+#[test]
+fn a_gaussian_spreads_at_the_exact_rate() {
+    let g = diffusion::run_gaussian(0.006).unwrap();
+    assert!((g.d_eff_ratio - 1.0).abs() < 0.02, "Gaussian D_eff / D = {:.4}", g.d_eff_ratio);
+    assert!(g.l2_error < 0.02, "Gaussian field L2 error {:.4}", g.l2_error);
+}
+
+#[test]
+fn miscible_fluids_must_share_their_equation_of_state() {
+    let e = load_str("mix.toml", TWO, None, &["fluid.water.gamma=3".into()]).unwrap_err().to_string();
+    assert!(e.contains("fluid.water.eos") && e.contains("ink"), "{e}");
 }

@@ -108,37 +108,35 @@ impl Mixing {
         let mut dcdt = std::mem::take(&mut self.dcdt);
         let mut wsum = std::mem::take(&mut self.wsum);
         let this = &*self;
-        dcdt.par_chunks_mut(nf).zip(wsum.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(
-            |(i, (out, ws))| {
-                out.iter_mut().for_each(|v| *v = 0.0);
-                *ws = 0.0;
-                let ci = &c[i * nf..(i + 1) * nf];
-                let di = this.d_of(ci);
-                let pol = this.polarity[fluid[i] as usize];
-                for &j in nbr.of(i) {
-                    let j = j as usize;
-                    if j == i || this.polarity[fluid[j] as usize] != pol {
-                        continue;
-                    }
-                    let cj = &c[j * nf..(j + 1) * nf];
-                    let dj = this.d_of(cj);
-                    if di + dj <= 0.0 {
-                        continue;
-                    }
-                    let r = dom.delta(&x[i], &x[j]);
-                    let r2 = r.norm_squared();
-                    let f = kernel.f(r2.sqrt()) * r2 / (r2 + eta2);
-                    // w_ij >= 0: f is negative inside the support.
-                    let w = -mass(j) / (rho[i] * rho[j]) * (4.0 * di * dj / (di + dj)) * f;
-                    *ws += w;
-                    for k in 0..nf {
-                        if this.evolve[k] {
-                            out[k] += w * (cj[k] - ci[k]);
-                        }
+        dcdt.par_chunks_mut(nf).zip(wsum.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (out, ws))| {
+            out.iter_mut().for_each(|v| *v = 0.0);
+            *ws = 0.0;
+            let ci = &c[i * nf..(i + 1) * nf];
+            let di = this.d_of(ci);
+            let pol = this.polarity[fluid[i] as usize];
+            for &j in nbr.of(i) {
+                let j = j as usize;
+                if j == i || this.polarity[fluid[j] as usize] != pol {
+                    continue;
+                }
+                let cj = &c[j * nf..(j + 1) * nf];
+                let dj = this.d_of(cj);
+                if di + dj <= 0.0 {
+                    continue;
+                }
+                let r = dom.delta(&x[i], &x[j]);
+                let r2 = r.norm_squared();
+                let f = kernel.f(r2.sqrt()) * r2 / (r2 + eta2);
+                // w_ij >= 0: f is negative inside the support.
+                let w = -mass(j) / (rho[i] * rho[j]) * (4.0 * di * dj / (di + dj)) * f;
+                *ws += w;
+                for k in 0..nf {
+                    if this.evolve[k] {
+                        out[k] += w * (cj[k] - ci[k]);
                     }
                 }
-            },
-        );
+            }
+        });
         let wmax = wsum.par_iter().copied().reduce(|| 0.0, f64::max);
         self.dcdt = dcdt;
         self.wsum = wsum;

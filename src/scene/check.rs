@@ -159,6 +159,25 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             }
         }
     }
+    // Mixed particles interpolate their EOS parameters, so the fluids that
+    // can mix (one polarity, some diffusion) share the EOS kind and exponent.
+    for pol in [1i8, -1] {
+        let group: Vec<&Fluid> = s.fluids.iter().filter(|f| f.polarity == pol).collect();
+        if group.len() >= 2 && group.iter().any(|f| f.diffusion > 0.0) {
+            for f in &group[1..] {
+                if f.eos != group[0].eos || f.gamma != group[0].gamma {
+                    return Err(err(
+                        l,
+                        &format!("fluid.{}.eos", f.name),
+                        format!(
+                            "miscible with `{}`, so it needs the same eos and gamma ({:?}, {})",
+                            group[0].name, group[0].eos, group[0].gamma
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     let mut snames = std::collections::BTreeSet::new();
     for (i, so) in s.solids.iter().enumerate() {
         let p = format!("solid.{}", if so.name.is_empty() { i.to_string() } else { so.name.clone() });

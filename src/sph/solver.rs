@@ -16,12 +16,12 @@
 //! so a run resumed from a frame's state continues bit for bit.
 
 use super::boundary::Boundary;
-use crate::mixing::Mixing;
 use super::domain::Domain;
 use super::eos::Eos;
 use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
 use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
+use crate::mixing::Mixing;
 use crate::scene::{EosKind, KernelKind, Scene};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -89,7 +89,8 @@ impl Particles {
         apply(&mut self.fluid, order);
         if self.nf > 0 {
             let nf = self.nf;
-            let c: Vec<f64> = order.iter().flat_map(|&i| self.c[i as usize * nf..(i as usize + 1) * nf].to_vec()).collect();
+            let c: Vec<f64> =
+                order.iter().flat_map(|&i| self.c[i as usize * nf..(i as usize + 1) * nf].to_vec()).collect();
             self.c = c;
         }
     }
@@ -104,13 +105,7 @@ impl Particles {
         apply(&mut self.fluid, keep);
         if self.nf > 0 {
             let nf = self.nf;
-            let c: Vec<f64> = self
-                .c
-                .chunks(nf)
-                .zip(keep)
-                .filter(|(_, k)| **k)
-                .flat_map(|(c, _)| c.to_vec())
-                .collect();
+            let c: Vec<f64> = self.c.chunks(nf).zip(keep).filter(|(_, k)| **k).flat_map(|(c, _)| c.to_vec()).collect();
             self.c = c;
         }
     }

@@ -128,3 +128,65 @@ pub fn run(spacing: f64, kernel: &str) -> anyhow::Result<DiffusionResult> {
         c_max: cmax,
     })
 }
+
+#[derive(Debug, Clone)]
+pub struct GaussianResult {
+    pub spacing: f64,
+    pub particles: usize,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    /// Spreading rate over the exact one: `(sigma^2(t) - sigma^2(0)) / (2 (D/rho) t)`.
+    pub d_eff_ratio: f64,
+    /// Relative L2 error of the field against the exact Gaussian
+    /// `(sigma0^2 / sigma^2)^(3/2) exp(-r^2 / (2 sigma^2))`.
+    pub l2_error: f64,
+}
+
+/// A Gaussian blob of fluid `a` in `b`, `C = exp(-r^2 / (2 sigma0^2))`,
+/// spreading until its variance has doubled: `sigma^2 = sigma0^2 + 2 (D/rho) t`.
+pub fn run_gaussian(spacing: f64) -> anyhow::Result<GaussianResult> {
+    let side = 0.12;
+    let diffusion = 1.5;
+    let loaded = crate::scene::load_str("gaussian.toml", &scene_text(spacing, side, diffusion, "cubic"), None, &[])?;
+    let t0 = Instant::now();
+    let mut s = Solver::new(&loaded.scene, false)?;
+    let nf = s.p.nf;
+    let centre = nalgebra::Vector3::repeat(0.5 * side);
+    let sigma0 = 0.012;
+    for i in 0..s.p.len() {
+        let r2 = s.forces.domain.delta(&s.p.x[i], &centre).norm_squared();
+        let ca = (-r2 / (2.0 * sigma0 * sigma0)).exp();
+        s.p.c[i * nf] = ca;
+        s.p.c[i * nf + 1] = 1.0 - ca;
+    }
+    let variance = |s: &Solver| {
+        let (mut m0, mut m2) = (0.0, 0.0);
+        for i in 0..s.p.len() {
+            let c = s.p.c[i * nf];
+            m0 += c;
+            m2 += c * s.forces.domain.delta(&s.p.x[i], &centre).norm_squared();
+        }
+        m2 / (3.0 * m0)
+    };
+    let var0 = variance(&s);
+    let nu = diffusion / 1000.0;
+    let t_end = sigma0 * sigma0 / (2.0 * nu);
+    s.advance_to(t_end, 2, |_| {})?;
+    let var1 = variance(&s);
+    let sig2 = sigma0 * sigma0 + 2.0 * nu * t_end;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..s.p.len() {
+        let r2 = s.forces.domain.delta(&s.p.x[i], &centre).norm_squared();
+        let exact = (sigma0 * sigma0 / sig2).powf(1.5) * (-r2 / (2.0 * sig2)).exp();
+        num += (s.p.c[i * nf] - exact).powi(2);
+        den += exact * exact;
+    }
+    Ok(GaussianResult {
+        spacing,
+        particles: s.p.len(),
+        steps: s.step,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        d_eff_ratio: (var1 - var0) / (2.0 * nu * t_end),
+        l2_error: (num / den).sqrt(),
+    })
+}

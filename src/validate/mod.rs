@@ -13,13 +13,16 @@ pub mod report;
 use report::ResultRow;
 use std::path::Path;
 
-pub const CASES: [&str; 3] = ["dambreak", "hydrostatic", "momentum"];
+pub const CASES: [&str; 4] = ["dambreak", "hydrostatic", "momentum", "diffusion"];
 
 /// Pass bounds (the accuracy targets).
 pub const DAMBREAK_RMS: f64 = 0.12;
 pub const HYDRO_PRESSURE: f64 = 0.02;
 pub const HYDRO_DENSITY: f64 = 0.001;
 pub const MOMENTUM_DRIFT: f64 = 1e-12;
+pub const DIFFUSION_L2: f64 = 0.02;
+pub const DIFFUSION_DEFF: f64 = 0.02;
+pub const CONSERVATION: f64 = 1e-12;
 
 fn mm(dx: f64) -> String {
     format!("dx={}mm", dx * 1000.0)
@@ -107,6 +110,49 @@ pub fn momentum_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
     Ok(rows)
 }
 
+pub fn diffusion_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
+    let mut rows = Vec::new();
+    for &dx in spacings {
+        let r = diffusion::run(dx, "cubic")?;
+        let g = diffusion::run_gaussian(dx)?;
+        eprintln!(
+            "validate diffusion {}: sine L2 {:.2}%, D_eff/D {:.4}; Gaussian D_eff/D {:.4} in {:.1} s",
+            mm(dx),
+            r.l2_error * 100.0,
+            r.d_eff_ratio,
+            g.d_eff_ratio,
+            r.wall_seconds + g.wall_seconds
+        );
+        let ok = r.l2_error <= DIFFUSION_L2
+            && (r.d_eff_ratio - 1.0).abs() <= DIFFUSION_DEFF
+            && (g.d_eff_ratio - 1.0).abs() <= DIFFUSION_DEFF
+            && r.conservation <= CONSERVATION
+            && r.c_min >= 0.0
+            && r.c_max <= 1.0;
+        rows.push(ResultRow {
+            case: "diffusion".into(),
+            resolution: mm(dx),
+            particles: r.particles,
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            metric: "periodic sine: relative L2 error at amplitude 1/e".into(),
+            error: r.l2_error,
+            tolerance: Some(DIFFUSION_L2),
+            passed: Some(ok),
+            notes: format!(
+                "sine D_eff/D {:.4}; Gaussian D_eff/D {:.4}, L2 {:.2}%; sum m C drift {:.1e}; C in [{:.3}, {:.3}]",
+                r.d_eff_ratio,
+                g.d_eff_ratio,
+                g.l2_error * 100.0,
+                r.conservation,
+                r.c_min,
+                r.c_max
+            ),
+        });
+    }
+    Ok(rows)
+}
+
 /// Run `cases` (all when empty) and write the report into `dir`.
 pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<ResultRow>> {
     let cases: Vec<String> =
@@ -117,6 +163,7 @@ pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<Resu
             "dambreak" => dambreak_rows(if quick { &[0.01, 0.0075] } else { &[0.01, 0.0075, 0.005, 0.0035] })?,
             "hydrostatic" => hydrostatic_rows(if quick { &[0.01] } else { &[0.01, 0.0075, 0.005] })?,
             "momentum" => momentum_rows(if quick { &[0.01] } else { &[0.01, 0.005] })?,
+            "diffusion" => diffusion_rows(if quick { &[0.01] } else { &[0.01, 0.00625, 0.005] })?,
             other => {
                 let hint =
                     crate::scene::nearest(other, &CASES).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
