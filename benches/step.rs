@@ -34,6 +34,19 @@ max = [{}, 0.0, {}]
     froth::scene::load_str("bench.toml", &text, None, &[]).expect("bench scene").scene
 }
 
+fn two_fluid_tank(n_side: [u32; 3], diffusion: f64) -> froth::scene::Scene {
+    let mut scene = tank(n_side);
+    let mut ink = scene.fluids[0].clone();
+    let half = 0.5 * n_side[0] as f64 * 0.01;
+    scene.fluids[0].boxes[0].max[0] = half;
+    scene.fluids[0].diffusion = diffusion;
+    ink.name = "ink".into();
+    ink.diffusion = diffusion;
+    ink.boxes[0].min[0] = half;
+    scene.fluids.push(ink);
+    scene
+}
+
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("step");
     g.sample_size(10);
@@ -54,6 +67,24 @@ fn bench(c: &mut Criterion) {
     s.reorder();
     g.bench_function("density_10k", |b| b.iter(|| s.compute_density()));
     g.bench_function("forces_10k", |b| b.iter(|| s.compute_forces()));
+    g.finish();
+
+    // LLSPH mixing on and off on the same 100k block split between two
+    // miscible fluids: the overhead of mixing as a ratio.
+    let mut g = c.benchmark_group("mixing");
+    g.sample_size(10);
+    for (label, d) in [("off", 0.0), ("on", 1.5)] {
+        let scene = two_fluid_tank([50, 40, 50], d);
+        let mut s = Solver::new(&scene, false).unwrap();
+        assert_eq!(s.mix.is_some(), d > 0.0);
+        s.reorder();
+        g.bench_function(format!("step_100k_{label}"), |b| {
+            b.iter(|| {
+                let t = s.time + 1e-5;
+                s.advance_to(t, 2, |_| {}).unwrap();
+            })
+        });
+    }
     g.finish();
 }
 

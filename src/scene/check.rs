@@ -134,7 +134,16 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         if !finite3(&f.velocity) {
             return Err(err(l, &format!("{p}.velocity"), "must be finite".into()));
         }
-        if f.boxes.is_empty() && f.spheres.is_empty() {
+        for (k, c) in f.cylinders.iter().enumerate() {
+            if !(c.radius.is_finite() && 2.0 * c.radius >= sv.spacing && c.height >= sv.spacing && finite3(&c.center)) {
+                return Err(err(
+                    l,
+                    &format!("{p}.cylinder"),
+                    format!("cylinder {} must be at least one spacing across and high", k + 1),
+                ));
+            }
+        }
+        if f.boxes.is_empty() && f.spheres.is_empty() && f.cylinders.is_empty() {
             return Err(err(l, &p, "has no initial volume ([[fluid.box]] or [[fluid.sphere]])".into()));
         }
         for (k, b) in f.boxes.iter().enumerate() {
@@ -184,10 +193,43 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         if !is_identifier(&so.name) || !snames.insert(so.name.clone()) {
             return Err(err(l, &format!("{p}.name"), format!("`{}` must be a unique identifier", so.name)));
         }
-        for a in 0..3 {
-            if !(so.min[a].is_finite() && so.max[a].is_finite() && so.max[a] > so.min[a]) {
-                return Err(err(l, &p, format!("axis {a}: max must be greater than min")));
+        let (need, unused): (&[&str], &[&str]) = match so.shape {
+            ShapeKind::Box => (&["min", "max"], &["center", "radius", "height", "thickness"]),
+            ShapeKind::Cylinder => (&["center", "radius", "height"], &["min", "max", "thickness"]),
+            ShapeKind::Glass => (&["center", "radius", "height"], &["min", "max"]),
+        };
+        let has = |k: &str| match k {
+            "min" => so.min.is_some(),
+            "max" => so.max.is_some(),
+            "center" => so.center.is_some(),
+            "radius" => so.radius.is_some(),
+            "height" => so.height.is_some(),
+            _ => so.thickness.is_some(),
+        };
+        for k in need {
+            if !has(k) {
+                return Err(err(l, &p, format!("a {:?} solid needs `{k}`", so.shape).to_lowercase()));
             }
+        }
+        for k in unused {
+            if has(k) {
+                return Err(err(l, &format!("{p}.{k}"), format!("`{k}` is not used by a {:?} solid", so.shape).to_lowercase()));
+            }
+        }
+        if let (Some(min), Some(max)) = (so.min, so.max) {
+            for a in 0..3 {
+                if !(min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
+                    return Err(err(l, &p, format!("axis {a}: max must be greater than min")));
+                }
+            }
+        }
+        for (k, v) in [("radius", so.radius), ("height", so.height), ("thickness", so.thickness)] {
+            if let Some(v) = v {
+                positive(&format!("{p}.{k}"), v)?;
+            }
+        }
+        if so.center.is_some_and(|c| !finite3(&c)) {
+            return Err(err(l, &format!("{p}.center"), "must be finite".into()));
         }
     }
     Ok(())

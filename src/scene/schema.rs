@@ -195,6 +195,8 @@ pub struct Fluid {
     pub boxes: Vec<BoxVolume>,
     #[serde(default, rename = "sphere", skip_serializing_if = "Vec::is_empty")]
     pub spheres: Vec<SphereVolume>,
+    #[serde(default, rename = "cylinder", skip_serializing_if = "Vec::is_empty")]
+    pub cylinders: Vec<CylinderVolume>,
 }
 
 fn is_zero3(v: &[f64; 3]) -> bool {
@@ -242,13 +244,35 @@ pub struct SphereVolume {
     pub velocity: Option<[f64; 3]>,
 }
 
+/// An upright (y) cylinder of fluid: `center` of its base, `radius`, `height`
+/// (water standing in a glass).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderVolume {
+    pub center: [f64; 3],
+    pub radius: f64,
+    pub height: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 3]>,
+    /// Start at hydrostatic equilibrium, as for boxes.
+    #[serde(default = "yes")]
+    pub hydrostatic: bool,
+}
+
 /// Solid shape kinds. Each is sampled with boundary particles through its
 /// signed distance (see `sph::boundary`), so a new shape adds a variant and
 /// a distance function, nothing else.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum ShapeKind {
+    /// `min`, `max`.
     Box,
+    /// A solid upright cylinder: `center` of its base, `radius`, `height`.
+    Cylinder,
+    /// An open glass: a cylinder shell with a floor; `center` is the middle
+    /// of the inside floor, `radius` and `height` the inside, `thickness`
+    /// the wall and floor (default one support radius).
+    Glass,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -257,8 +281,18 @@ pub struct Solid {
     pub name: String,
     #[serde(default = "default_shape")]
     pub shape: ShapeKind,
-    pub min: [f64; 3],
-    pub max: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thickness: Option<f64>,
 }
 
 fn default_shape() -> ShapeKind {

@@ -20,12 +20,51 @@ use nalgebra::Vector3;
 #[derive(Debug, Clone)]
 pub enum Shape {
     Box { min: Vector3<f64>, max: Vector3<f64> },
+    /// Upright (y) cylinder from `base` up `height`.
+    Cylinder { base: Vector3<f64>, radius: f64, height: f64 },
+    /// Open glass: inside radius and height above the inside floor at
+    /// `floor`, walls and floor `thickness` thick.
+    Glass { floor: Vector3<f64>, radius: f64, height: f64, thickness: f64 },
+}
+
+/// Signed distance to an upright capped cylinder.
+fn cylinder_distance(p: &Vector3<f64>, base: &Vector3<f64>, radius: f64, y0: f64, y1: f64) -> f64 {
+    let dr = ((p.x - base.x).powi(2) + (p.z - base.z).powi(2)).sqrt() - radius;
+    let dy = (y0 - p.y).max(p.y - y1);
+    let outside = (dr.max(0.0).powi(2) + dy.max(0.0).powi(2)).sqrt();
+    outside + dr.max(dy).min(0.0)
 }
 
 impl Shape {
-    pub fn from_scene(s: &Solid) -> Shape {
+    /// The shape of a checked scene solid (`scene::check` guarantees the
+    /// fields its shape needs).
+    pub fn from_scene(s: &Solid, support: f64) -> Shape {
+        let v = |a: Option<[f64; 3]>| Vector3::from(a.unwrap_or_default());
         match s.shape {
-            ShapeKind::Box => Shape::Box { min: Vector3::from(s.min), max: Vector3::from(s.max) },
+            ShapeKind::Box => Shape::Box { min: v(s.min), max: v(s.max) },
+            ShapeKind::Cylinder => {
+                Shape::Cylinder { base: v(s.center), radius: s.radius.unwrap_or(0.0), height: s.height.unwrap_or(0.0) }
+            }
+            ShapeKind::Glass => Shape::Glass {
+                floor: v(s.center),
+                radius: s.radius.unwrap_or(0.0),
+                height: s.height.unwrap_or(0.0),
+                thickness: s.thickness.unwrap_or(support),
+            },
+        }
+    }
+
+    /// Bounding box (min, max).
+    fn bounds(&self) -> (Vector3<f64>, Vector3<f64>) {
+        match self {
+            Shape::Box { min, max } => (*min, *max),
+            Shape::Cylinder { base, radius, height } => {
+                (base - Vector3::new(*radius, 0.0, *radius), base + Vector3::new(*radius, *height, *radius))
+            }
+            Shape::Glass { floor, radius, height, thickness } => {
+                let r = radius + thickness;
+                (floor - Vector3::new(r, *thickness, r), floor + Vector3::new(r, *height, r))
+            }
         }
     }
 
@@ -38,6 +77,13 @@ impl Shape {
                 let d = (p - c).abs() - e;
                 let outside = Vector3::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm();
                 outside + d.max().min(0.0)
+            }
+            Shape::Cylinder { base, radius, height } => cylinder_distance(p, base, *radius, base.y, base.y + height),
+            Shape::Glass { floor, radius, height, thickness } => {
+                // The outer cylinder minus the inside (open at the top).
+                let outer = cylinder_distance(p, floor, radius + thickness, floor.y - thickness, floor.y + height);
+                let inner = cylinder_distance(p, floor, *radius, floor.y, floor.y + height + 2.0 * thickness);
+                outer.max(-inner)
             }
         }
     }
@@ -71,6 +117,21 @@ impl Shape {
                     }
                 }
             }
+            _ => {
+                let (lo, hi) = self.bounds();
+                let n = ((hi - lo) / dx).map(|v| v.ceil() as i64 + 1);
+                for i in 0..n.x {
+                    for j in 0..n.y {
+                        for k in 0..n.z {
+                            let p = lo + Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * dx;
+                            let d = self.distance(&p);
+                            if d <= 0.0 && d >= -depth {
+                                out.push(p);
+                            }
+                        }
+                    }
+                }
+            }
         }
         out
     }
@@ -93,7 +154,7 @@ impl Boundary {
     /// points closer than half a spacing to one already kept, so tanks made
     /// of overlapping walls get one clean shell.
     pub fn sample(solids: &[Solid], dx: f64, depth: f64, lattice_volume: f64) -> Boundary {
-        let shapes: Vec<Shape> = solids.iter().map(Shape::from_scene).collect();
+        let shapes: Vec<Shape> = solids.iter().map(|s| Shape::from_scene(s, depth)).collect();
         let mut b = Boundary { shapes: shapes.clone(), ..Default::default() };
         let mut grid = super::hash::SpatialHash::new(0.5 * dx);
         for (si, shape) in shapes.iter().enumerate() {
@@ -150,7 +211,16 @@ mod tests {
     #[test]
     fn overlapping_walls_give_one_shell() {
         let wall =
-            |min: [f64; 3], max: [f64; 3], name: &str| Solid { name: name.into(), shape: ShapeKind::Box, min, max };
+            |min: [f64; 3], max: [f64; 3], name: &str| Solid {
+                name: name.into(),
+                shape: ShapeKind::Box,
+                min: Some(min),
+                max: Some(max),
+                center: None,
+                radius: None,
+                height: None,
+                thickness: None,
+            };
         let solids =
             vec![wall([-0.1, -0.1, 0.0], [1.0, 0.0, 0.1], "floor"), wall([-0.1, -0.1, 0.0], [0.0, 1.0, 0.1], "left")];
         let b = Boundary::sample(&solids, 0.02, 0.05, 1.0);

@@ -225,6 +225,11 @@ pub fn expected_speed(scene: &Scene) -> Option<f64> {
             hi = hi.max(s.center[1] + s.radius);
             vmax = vmax.max(s.velocity.map(|v| Vector3::from(v).norm()).unwrap_or(v0));
         }
+        for c in &f.cylinders {
+            lo = lo.min(c.center[1]);
+            hi = hi.max(c.center[1] + c.height);
+            vmax = vmax.max(c.velocity.map(|v| Vector3::from(v).norm()).unwrap_or(v0));
+        }
     }
     let fall = if hi > lo { (2.0 * g * (hi - lo)).sqrt() } else { 0.0 };
     let v = fall.max(vmax);
@@ -293,7 +298,6 @@ fn hydrostatic_compress(pts: &mut [Vector3<f64>], eos: &Eos, g: f64, up: &Vector
 
 pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) -> Particles {
     let gvec = Vector3::from(scene.scene.gravity);
-    let gnorm = gvec.norm();
     let dx = scene.solver.spacing;
     let mut p = Particles::default();
     let mut grid = SpatialHash::new(0.5 * dx * 0.999);
@@ -341,20 +345,8 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
                 }
             }
             let compress = |pts: &mut [Vector3<f64>]| {
-                if b.hydrostatic && gnorm > 0.0 {
-                    let up = -gvec / gnorm;
-                    let heights: Vec<f64> = (0..8)
-                        .map(|c| {
-                            up.dot(&Vector3::new(
-                                if c & 1 == 0 { min.x } else { max.x },
-                                if c & 2 == 0 { min.y } else { max.y },
-                                if c & 4 == 0 { min.z } else { max.z },
-                            ))
-                        })
-                        .collect();
-                    let lo = heights.iter().copied().fold(f64::INFINITY, f64::min);
-                    let hi = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    hydrostatic_compress(pts, &params[fi].eos, gnorm, &up, lo, hi - lo);
+                if b.hydrostatic {
+                    compress_volume(pts, &params[fi].eos, &gvec, &min, &max);
                 }
             };
             push(&mut p, &mut grid, pts, b.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &compress);
@@ -375,8 +367,56 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
             }
             push(&mut p, &mut grid, pts, s.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &|_| {});
         }
+        for cy in &f.cylinders {
+            let base = Vector3::from(cy.center);
+            let n = (cy.radius / dx).ceil() as i64 + 1;
+            let ny = ((cy.height / dx) + 1e-9).floor().max(1.0) as i64;
+            let mut pts = Vec::new();
+            for i in -n..=n {
+                for j in 0..ny {
+                    for k in -n..=n {
+                        let q = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * dx;
+                        if q.x * q.x + q.z * q.z <= cy.radius * cy.radius {
+                            pts.push(base + q);
+                        }
+                    }
+                }
+            }
+            let (min, max) = (
+                base - Vector3::new(cy.radius, 0.0, cy.radius),
+                base + Vector3::new(cy.radius, cy.height, cy.radius),
+            );
+            let compress = |pts: &mut [Vector3<f64>]| {
+                if cy.hydrostatic {
+                    compress_volume(pts, &params[fi].eos, &gvec, &min, &max);
+                }
+            };
+            push(&mut p, &mut grid, pts, cy.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &compress);
+        }
     }
     p
+}
+
+/// Hydrostatic compression of a volume resting on its lowest point along
+/// gravity (the extent of its bounding box `min`..`max` along `-g`).
+fn compress_volume(pts: &mut [Vector3<f64>], eos: &Eos, gvec: &Vector3<f64>, min: &Vector3<f64>, max: &Vector3<f64>) {
+    let gnorm = gvec.norm();
+    if gnorm == 0.0 {
+        return;
+    }
+    let up = -gvec / gnorm;
+    let heights: Vec<f64> = (0..8)
+        .map(|c| {
+            up.dot(&Vector3::new(
+                if c & 1 == 0 { min.x } else { max.x },
+                if c & 2 == 0 { min.y } else { max.y },
+                if c & 4 == 0 { min.z } else { max.z },
+            ))
+        })
+        .collect();
+    let lo = heights.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    hydrostatic_compress(pts, eos, gnorm, &up, lo, hi - lo);
 }
 
 /// A mixed particle's equation of state and viscosity: rest density,
