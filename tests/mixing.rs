@@ -123,3 +123,93 @@ fn miscible_fluids_must_share_their_equation_of_state() {
     let e = load_str("mix.toml", TWO, None, &["fluid.water.gamma=3".into()]).unwrap_err().to_string();
     assert!(e.contains("fluid.water.eos") && e.contains("ink"), "{e}");
 }
+
+const POUR: &str = r#"
+[scene]
+name = "pour"
+fps = 25
+frames = 5
+[solver]
+spacing = 0.01
+[[fluid]]
+name = "water"
+density = 1000.0
+diffusion = 1.5
+[[fluid.cylinder]]
+center = [0.0, 0.0, 0.0]
+radius = 0.05
+height = 0.05
+[[fluid]]
+name = "ink"
+density = 1000.0
+diffusion = 1.5
+[[fluid.emitter]]
+position = [0.0, 0.15, 0.0]
+direction = [0.0, -1.0, 0.0]
+radius = 0.012
+speed = 1.0
+start = 0.02
+stop = 0.1
+[[solid]]
+name = "glass"
+shape = "glass"
+center = [0.0, 0.0, 0.0]
+radius = 0.06
+height = 0.2
+"#;
+
+#[test]
+fn an_emitter_pours_into_a_glass_conserving_every_fraction() {
+    let scene = load_str("pour.toml", POUR, None, &[]).unwrap().scene;
+    let mut s = Solver::new(&scene, false).unwrap();
+    let n0 = s.p.len();
+    let disk = s.emitters[0].disk.len();
+    assert!(disk >= 5, "{disk}");
+    s.advance_to(0.16, 2, |_| {}).unwrap();
+    // Layers every dx / speed = 0.01 s from 0.02 to 0.1: 9 layers.
+    assert_eq!(s.p.len(), n0 + 9 * disk);
+    let mut ids = s.p.id.clone();
+    ids.sort();
+    assert_eq!(ids, (0..s.p.len() as u32).collect::<Vec<_>>());
+    let m = diffusion::fraction_mass(&s);
+    let mass = s.fluids[0].mass;
+    assert!((m[0] - mass * n0 as f64).abs() <= 1e-12 * m[0]);
+    assert!((m[1] - mass * (9 * disk) as f64).abs() <= 1e-12 * m[1]);
+    // Nothing leaks into the glass deeper than half a spacing (its walls
+    // are a support radius, 2 cm, thick).
+    for x in &s.p.x {
+        assert!(x.y > -0.005 && (x.x * x.x + x.z * x.z).sqrt() < 0.065, "{x:?}");
+    }
+}
+
+#[test]
+fn an_emitter_inside_a_solid_is_an_error() {
+    let e = Solver::new(&load_str("pour.toml", POUR, None, &["fluid.ink.emitter=[{position = [0.0, -0.005, 0.0], direction = [0.0, -1.0, 0.0], radius = 0.01, speed = 1.0}]".into()]).unwrap().scene, false).err().unwrap().to_string();
+    assert!(e.contains("fluid.ink.emitter 1") && e.contains("inside a solid"), "{e}");
+}
+
+#[test]
+fn a_resumed_pour_gives_the_same_bytes() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let l = load_str("pour.toml", POUR, None, &[]).unwrap();
+    let o = |d: &std::path::Path, last| froth::stages::simulate::SimulateOptions {
+        out: d.to_path_buf(),
+        frames: Some((1, last)),
+        force: false,
+        restart_stale: false,
+        strict: false,
+        quiet: true,
+    };
+    froth::stages::simulate::simulate(&l, &o(a.path(), 5)).unwrap();
+    froth::stages::simulate::simulate(&l, &o(b.path(), 1)).unwrap();
+    froth::stages::simulate::simulate(&l, &o(b.path(), 3)).unwrap();
+    froth::stages::simulate::simulate(&l, &o(b.path(), 5)).unwrap();
+    for f in 1..=5 {
+        let pa = froth::stages::simulate::particles_path(a.path(), f);
+        let pb = froth::stages::simulate::particles_path(b.path(), f);
+        assert_eq!(std::fs::read(&pa).unwrap(), std::fs::read(&pb).unwrap(), "frame {f}");
+    }
+    let last = froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(a.path(), 5)).unwrap();
+    assert!(last.extra.iter().any(|(n, c)| n == "c_ink" && c.iter().any(|&v| v > 0.5)));
+    assert!(last.extra_i8.iter().any(|(n, _)| n == "polarity"));
+}

@@ -143,8 +143,21 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
                 ));
             }
         }
-        if f.boxes.is_empty() && f.spheres.is_empty() && f.cylinders.is_empty() {
-            return Err(err(l, &p, "has no initial volume ([[fluid.box]] or [[fluid.sphere]])".into()));
+        for (k, e) in f.emitters.iter().enumerate() {
+            let ep = format!("{p}.emitter");
+            let d = nalgebra::Vector3::from(e.direction).norm();
+            if !(finite3(&e.position) && d.is_finite() && d > 0.0) {
+                return Err(err(l, &ep, format!("emitter {}: position and a non-zero direction are required", k + 1)));
+            }
+            if !(e.radius.is_finite() && e.radius > 0.0 && e.speed.is_finite() && e.speed > 0.0) {
+                return Err(err(l, &ep, format!("emitter {}: radius and speed must be positive", k + 1)));
+            }
+            if !(e.start.is_finite() && e.start >= 0.0 && e.stop.is_none_or(|t| t.is_finite() && t > e.start)) {
+                return Err(err(l, &ep, format!("emitter {}: needs 0 <= start < stop", k + 1)));
+            }
+        }
+        if f.boxes.is_empty() && f.spheres.is_empty() && f.cylinders.is_empty() && f.emitters.is_empty() {
+            return Err(err(l, &p, "has no initial volume or emitter ([[fluid.box]], [[fluid.sphere]], [[fluid.cylinder]], [[fluid.emitter]])".into()));
         }
         for (k, b) in f.boxes.iter().enumerate() {
             for a in 0..3 {

@@ -197,6 +197,8 @@ pub struct Fluid {
     pub spheres: Vec<SphereVolume>,
     #[serde(default, rename = "cylinder", skip_serializing_if = "Vec::is_empty")]
     pub cylinders: Vec<CylinderVolume>,
+    #[serde(default, rename = "emitter", skip_serializing_if = "Vec::is_empty")]
+    pub emitters: Vec<Emitter>,
 }
 
 fn is_zero3(v: &[f64; 3]) -> bool {
@@ -242,6 +244,21 @@ pub struct SphereVolume {
     pub radius: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity: Option<[f64; 3]>,
+}
+
+/// A nozzle: a disk of `radius` at `position` facing `direction` that
+/// emits a lattice-spaced column of fluid at `speed` from `start` to `stop`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Emitter {
+    pub position: [f64; 3],
+    pub direction: [f64; 3],
+    pub radius: f64,
+    pub speed: f64,
+    #[serde(default)]
+    pub start: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop: Option<f64>,
 }
 
 /// An upright (y) cylinder of fluid: `center` of its base, `radius`, `height`

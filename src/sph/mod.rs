@@ -3,6 +3,7 @@
 
 pub mod boundary;
 pub mod domain;
+pub mod emitter;
 pub mod eos;
 pub mod forces;
 pub mod hash;

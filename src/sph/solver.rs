@@ -17,6 +17,7 @@
 
 use super::boundary::Boundary;
 use super::domain::Domain;
+use super::emitter::Emitter;
 use super::eos::Eos;
 use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
@@ -201,6 +202,10 @@ pub struct Solver {
     pub timing: PhaseTimes,
     /// LLSPH mixing, when the scene mixes.
     pub mix: Option<Mixing>,
+    pub emitters: Vec<Emitter>,
+    /// Particles sampled at the start, and the id the next emitted one gets.
+    pub initial_count: u32,
+    pub next_id: u32,
     nbr: NeighborLists,
     bnbr: NeighborLists,
 }
@@ -472,11 +477,31 @@ impl Solver {
             p.c = m.initial(&p.fluid);
             p.nf = m.nf;
         }
-        if p.is_empty() {
+        let emitters = Emitter::from_scene(scene);
+        if p.is_empty() && emitters.is_empty() {
             return Err(SimError::Setup(
                 "the fluid volumes hold no particles (inside solids, or smaller than the spacing)".into(),
             ));
         }
+        {
+            let mut k = 0;
+            for f in &scene.fluids {
+                for (j, _) in f.emitters.iter().enumerate() {
+                    let e = &emitters[k];
+                    let inside = e.disk.iter().any(|o| boundary.distance(&(e.position + o)) < 0.5 * dx);
+                    if inside {
+                        return Err(SimError::Setup(format!(
+                            "fluid.{}.emitter {}: the nozzle at {:?} is inside a solid (or within half a spacing of one)",
+                            f.name,
+                            j + 1,
+                            [e.position.x, e.position.y, e.position.z]
+                        )));
+                    }
+                    k += 1;
+                }
+            }
+        }
+        let initial_count = p.len() as u32;
         let laminar = scene.fluids.iter().any(|f| f.viscosity > 0.0);
         let forces = ForceParams {
             kernel,
@@ -527,6 +552,9 @@ impl Solver {
             rebuilds: 0,
             timing: PhaseTimes::default(),
             mix,
+            emitters,
+            initial_count,
+            next_id: initial_count,
             bgrid,
             nbr: NeighborLists::default(),
             bnbr: NeighborLists::default(),
@@ -821,8 +849,17 @@ impl Solver {
         let mut steps = 0u64;
         while self.time < t_end {
             if self.p.is_empty() {
-                self.time = t_end;
-                break;
+                // Nothing to step until an emitter starts.
+                let next = self.emitters.iter().map(|e| e.start).filter(|&t| t <= t_end).fold(f64::INFINITY, f64::min);
+                if !next.is_finite() {
+                    self.time = t_end;
+                    break;
+                }
+                if next > self.time {
+                    self.time = next;
+                }
+                self.emit();
+                continue;
             }
             if steps == 0 {
                 // Name the particle that brought a non-finite value in.
@@ -835,7 +872,14 @@ impl Solver {
             {
                 return Err(SimError::NonFinite { frame, step: self.step, id: self.p.id[i], what });
             }
-            let (limit, name) = limits.min();
+            let (mut limit, mut name) = limits.min();
+            // At most one emitted layer per step.
+            for e in &self.emitters {
+                if e.stop > self.time && e.spacing / e.speed < limit {
+                    limit = e.spacing / e.speed;
+                    name = "emitter";
+                }
+            }
             let mut dt = match self.settings.fixed_dt {
                 Some(fixed) => {
                     if fixed > limit {
@@ -875,6 +919,7 @@ impl Solver {
             rep.min_dt = rep.min_dt.min(dt);
             rep.max_dt = rep.max_dt.max(dt);
             self.check_finite(frame)?;
+            self.emit();
             if let Some((lo, hi)) = self.settings.bounds {
                 let inside = |x: &Vector3<f64>| (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a]);
                 let gone = self.p.x.iter().filter(|x| !inside(x)).count() as u64;
@@ -896,6 +941,42 @@ impl Solver {
             rep.min_dt = 0.0;
         }
         Ok(rep)
+    }
+
+    /// Release the emitters' due layers at the current time.
+    pub fn emit(&mut self) {
+        let mut pts = Vec::new();
+        for ei in 0..self.emitters.len() {
+            pts.clear();
+            let v = self.emitters[ei].release(self.time, &mut pts);
+            let fluid = self.emitters[ei].fluid;
+            for x in &pts {
+                self.p.x.push(*x);
+                self.p.v.push(v);
+                self.p.id.push(self.next_id);
+                self.p.fluid.push(fluid);
+                if self.p.nf > 0 {
+                    let base = self.p.c.len();
+                    self.p.c.resize(base + self.p.nf, 0.0);
+                    self.p.c[base + fluid as usize] = 1.0;
+                }
+                self.next_id += 1;
+            }
+            if !pts.is_empty() {
+                self.lists_valid = false;
+            }
+        }
+    }
+
+    /// After restoring a frame's state: the emitters' progress and the next
+    /// id follow from the time alone.
+    pub fn resume_emitters(&mut self) {
+        let mut next = self.initial_count;
+        for e in &mut self.emitters {
+            e.released = e.due(self.time);
+            next += (e.released * e.disk.len() as u64) as u32;
+        }
+        self.next_id = next;
     }
 
     /// Kinetic energy, summed in fixed chunks combined in order.

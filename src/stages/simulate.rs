@@ -115,6 +115,7 @@ fn restore(s: &mut Solver, st: State, path: &Path) -> Result<(), StageError> {
         return Err(StageError::Stale { file: path.to_path_buf(), what: "a scene with other mixing settings".into() });
     }
     s.p.c = st.c;
+    s.resume_emitters();
     Ok(())
 }
 
