@@ -88,9 +88,11 @@ impl Shape {
         }
     }
 
-    /// Lattice sample points (spacing `dx`) inside, within `depth` of the surface.
-    pub fn sample_shell(&self, dx: f64, depth: f64) -> Vec<Vector3<f64>> {
+    /// Lattice sample points (spacing about `dx`) inside, within `depth` of
+    /// the surface, and the volume of one lattice cell.
+    pub fn sample_shell(&self, dx: f64, depth: f64) -> (Vec<Vector3<f64>>, f64) {
         let mut out = Vec::new();
+        let mut cell = dx * dx * dx;
         match self {
             Shape::Box { min, max } => {
                 let n = ((max - min) / dx).map(|v| (v.round() as i64).max(1));
@@ -101,6 +103,7 @@ impl Shape {
                     (max.y - min.y) / n.y as f64,
                     (max.z - min.z) / n.z as f64,
                 );
+                cell = step.x * step.y * step.z;
                 for i in 0..n.x {
                     for j in 0..n.y {
                         for k in 0..n.z {
@@ -133,7 +136,7 @@ impl Shape {
                 }
             }
         }
-        out
+        (out, cell)
     }
 }
 
@@ -158,7 +161,10 @@ impl Boundary {
         let mut b = Boundary { shapes: shapes.clone(), ..Default::default() };
         let mut grid = super::hash::SpatialHash::new(0.5 * dx);
         for (si, shape) in shapes.iter().enumerate() {
-            let pts = shape.sample_shell(dx, depth);
+            // A box lattice stretched to fit the box exactly holds cells a
+            // little larger or smaller than dx^3; the volume follows.
+            let (pts, cell) = shape.sample_shell(dx, depth);
+            let volume = lattice_volume * cell / (dx * dx * dx);
             grid.build(&b.x);
             let mut added = Vec::new();
             for p in pts {
@@ -175,7 +181,7 @@ impl Boundary {
             for p in added {
                 b.x.push(p);
                 b.v.push(Vector3::zeros());
-                b.volume.push(lattice_volume);
+                b.volume.push(volume);
                 b.solid.push(si as u16);
             }
         }
