@@ -10,7 +10,7 @@
 
 FROTH ?= ../target/release/froth
 OUT ?= ../out
-SCENES := dambreak
+SCENES := dambreak ink
 VARIANT ?=
 SET ?=
 THREADS ?=

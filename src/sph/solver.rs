@@ -237,7 +237,14 @@ pub fn expected_speed(scene: &Scene) -> Option<f64> {
         }
     }
     let fall = if hi > lo { (2.0 * g * (hi - lo)).sqrt() } else { 0.0 };
-    let v = fall.max(vmax);
+    let mut v = fall.max(vmax);
+    // An emitted stream arrives with its speed plus its fall to the fluid.
+    for f in &scene.fluids {
+        for e in &f.emitters {
+            let drop = if lo.is_finite() { (e.position[1] - lo).max(0.0) } else { 0.0 };
+            v = v.max((e.speed * e.speed + 2.0 * g * drop).sqrt());
+        }
+    }
     (v > 0.0).then_some(v)
 }
 

@@ -22,6 +22,20 @@ pub fn check_report(loaded: &Loaded) -> Result<String, StageError> {
         let n = solver.p.fluid.iter().filter(|&&x| x as usize == fi).count();
         let _ = writeln!(s, "fluid {:<12} {n:>9}  mass {:.4e} kg  speed of sound {:.3} m/s", f.name, f.mass, f.eos.c0);
     }
+    for e in &solver.emitters {
+        let stop = if e.stop.is_finite() { e.stop } else { scene.frame_time(scene.scene.frames) };
+        let layers = e.due(stop + 1e-12 * stop.max(1.0));
+        let _ = writeln!(
+            s,
+            "emitter ({:<8}) {:>9}  ({} per layer, {} layers from {} s to {} s)",
+            solver.fluids[e.fluid as usize].name,
+            layers * e.disk.len() as u64,
+            e.disk.len(),
+            layers,
+            e.start,
+            stop
+        );
+    }
     let _ = writeln!(s, "boundary          {:>9}  ({} solids)", solver.boundary.len(), scene.solids.len());
     let h = solver.kernel.h;
     let v = expected_speed(scene).unwrap_or(0.0);
