@@ -42,9 +42,14 @@ pub struct Mixing {
     pub evolve: Vec<bool>,
     /// For each fluid, the last fluid of its polarity group.
     pub last_of_group: Vec<usize>,
+    /// The evolved fraction indices.
+    pub evolved: Vec<usize>,
     /// Buffers reused every step.
     pub dcdt: Vec<f64>,
     pub wsum: Vec<f64>,
+    /// Per-particle diffusion coefficient and polarity, gathered once a step.
+    pub d: Vec<f64>,
+    pub pol: Vec<i8>,
 }
 
 impl Mixing {
@@ -67,7 +72,19 @@ impl Mixing {
                 }
             }
         }
-        active.then_some(Mixing { nf, diffusion, polarity, evolve, last_of_group, dcdt: Vec::new(), wsum: Vec::new() })
+        let evolved = (0..nf).filter(|&k| evolve[k]).collect();
+        active.then_some(Mixing {
+            nf,
+            diffusion,
+            polarity,
+            evolve,
+            last_of_group,
+            evolved,
+            dcdt: Vec::new(),
+            wsum: Vec::new(),
+            d: Vec::new(),
+            pol: Vec::new(),
+        })
     }
 
     /// Initial fractions: 1 for the particle's own fluid.
@@ -89,7 +106,7 @@ impl Mixing {
     /// of every particle from its fluid neighbour list. Returns the
     /// diffusion limit `1 / max_i wsum_i` (infinite when nothing diffuses).
     #[allow(clippy::too_many_arguments)]
-    pub fn llsph_diffusion(
+    pub fn llsph_diffusion<const K: u8>(
         &mut self,
         kernel: &Kernel,
         dom: &Domain,
@@ -105,38 +122,45 @@ impl Mixing {
         self.dcdt.resize(n * nf, 0.0);
         self.wsum.resize(n, 0.0);
         let eta2 = 0.01 * kernel.h * kernel.h;
+        self.d.resize(n, 0.0);
+        self.pol.resize(n, 0);
+        let (mut d, mut pol) = (std::mem::take(&mut self.d), std::mem::take(&mut self.pol));
+        {
+            let this = &*self;
+            d.par_iter_mut().zip(pol.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (d, p))| {
+                *d = this.d_of(&c[i * nf..(i + 1) * nf]);
+                *p = this.polarity[fluid[i] as usize];
+            });
+        }
         let mut dcdt = std::mem::take(&mut self.dcdt);
         let mut wsum = std::mem::take(&mut self.wsum);
-        let this = &*self;
+        let (dd, pp, ev) = (&d, &pol, &self.evolved);
         dcdt.par_chunks_mut(nf).zip(wsum.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (out, ws))| {
             out.iter_mut().for_each(|v| *v = 0.0);
             *ws = 0.0;
             let ci = &c[i * nf..(i + 1) * nf];
-            let di = this.d_of(ci);
-            let pol = this.polarity[fluid[i] as usize];
+            let (di, pi) = (dd[i], pp[i]);
+            let inv_rho_i = 1.0 / rho[i];
             for &j in nbr.of(i) {
                 let j = j as usize;
-                if j == i || this.polarity[fluid[j] as usize] != pol {
-                    continue;
-                }
-                let cj = &c[j * nf..(j + 1) * nf];
-                let dj = this.d_of(cj);
-                if di + dj <= 0.0 {
+                let dj = dd[j];
+                if j == i || pp[j] != pi || di + dj <= 0.0 {
                     continue;
                 }
                 let r = dom.delta(&x[i], &x[j]);
                 let r2 = r.norm_squared();
-                let f = kernel.f(r2.sqrt()) * r2 / (r2 + eta2);
+                let f = kernel.fk::<K>(r2.sqrt()) * r2 / (r2 + eta2);
                 // w_ij >= 0: f is negative inside the support.
-                let w = -mass(j) / (rho[i] * rho[j]) * (4.0 * di * dj / (di + dj)) * f;
+                let w = -mass(j) * inv_rho_i / rho[j] * (4.0 * di * dj / (di + dj)) * f;
                 *ws += w;
-                for k in 0..nf {
-                    if this.evolve[k] {
-                        out[k] += w * (cj[k] - ci[k]);
-                    }
+                let cj = &c[j * nf..(j + 1) * nf];
+                for &k in ev {
+                    out[k] += w * (cj[k] - ci[k]);
                 }
             }
         });
+        self.d = d;
+        self.pol = pol;
         let wmax = wsum.par_iter().copied().reduce(|| 0.0, f64::max);
         self.dcdt = dcdt;
         self.wsum = wsum;

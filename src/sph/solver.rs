@@ -810,16 +810,13 @@ impl Solver {
                 let t0 = Instant::now();
                 let fluids = &self.fluids;
                 let fl = &self.p.fluid;
-                let lim = m.llsph_diffusion(
-                    &self.kernel,
-                    &fp.domain,
-                    &self.nbr,
-                    &self.p.x,
-                    &self.rho,
-                    |j| fluids[fl[j] as usize].mass,
-                    fl,
-                    &self.p.c,
-                );
+                let (k, nbr, x, rho, c) = (&self.kernel, &self.nbr, &self.p.x, &self.rho, &self.p.c);
+                let mass = |j: usize| fluids[fl[j] as usize].mass;
+                let lim = match k.kind {
+                    KernelKind::Cubic => m.llsph_diffusion::<CUBIC>(k, &fp.domain, nbr, x, rho, mass, fl, c),
+                    KernelKind::Wendland => m.llsph_diffusion::<WENDLAND>(k, &fp.domain, nbr, x, rho, mass, fl, c),
+                    KernelKind::Paper => m.llsph_diffusion::<PAPER>(k, &fp.domain, nbr, x, rho, mass, fl, c),
+                };
                 self.timing.diffusion += t0.elapsed();
                 lim
             }
