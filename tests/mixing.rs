@@ -209,7 +209,8 @@ fn a_resumed_pour_gives_the_same_bytes() {
         let pb = froth::stages::simulate::particles_path(b.path(), f);
         assert_eq!(std::fs::read(&pa).unwrap(), std::fs::read(&pb).unwrap(), "frame {f}");
     }
-    let last = froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(a.path(), 5)).unwrap();
+    let last =
+        froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(a.path(), 5)).unwrap();
     assert!(last.extra.iter().any(|(n, c)| n == "c_ink" && c.iter().any(|&v| v > 0.5)));
     assert!(last.extra_i8.iter().any(|(n, _)| n == "polarity"));
 }

@@ -23,11 +23,21 @@
 //! every step, is the diffusion limit of the adaptive step.
 
 use crate::scene::Scene;
-use crate::sph::domain::Domain;
-use crate::sph::hash::{NeighborLists, CHUNK};
-use crate::sph::kernel::Kernel;
-use nalgebra::Vector3;
+use crate::sph::hash::CHUNK;
 use rayon::prelude::*;
+
+/// `llsph_diffusion`'s pair weight `w_ij = m_j / (rho_i rho_j) D_ij |F_ij|`
+/// with `D_ij = 4 D_i D_j / (D_i + D_j)` and the guarded gradient factor
+/// `F_ij = r^2 f / (r^2 + eta^2)` (`f = W'(r) / r`, negative in the support):
+/// the fraction rate of `i` is `sum_j w_ij (C_j - C_i)`. The solver evaluates
+/// it inside its force loop, which already has `F_ij` for Morris viscosity,
+/// so mixing costs little more than reading the neighbour's fractions.
+#[inline(always)]
+pub fn llsph_weight(m_j: f64, inv_rho_i: f64, inv_rho_j: f64, d_i: f64, d_j: f64, f_ij: f64) -> f64 {
+    // Equal coefficients (the common case) need no division.
+    let d_ij = if d_i == d_j { 2.0 * d_i } else { 4.0 * d_i * d_j / (d_i + d_j) };
+    -m_j * inv_rho_i * inv_rho_j * d_ij * f_ij
+}
 
 /// Per-scene mixing constants, present only when some polarity group has
 /// two fluids and a non-zero diffusion coefficient (otherwise mixing costs
@@ -47,9 +57,6 @@ pub struct Mixing {
     /// Buffers reused every step.
     pub dcdt: Vec<f64>,
     pub wsum: Vec<f64>,
-    /// Per-particle diffusion coefficient and polarity, gathered once a step.
-    pub d: Vec<f64>,
-    pub pol: Vec<i8>,
 }
 
 impl Mixing {
@@ -82,8 +89,6 @@ impl Mixing {
             evolved,
             dcdt: Vec::new(),
             wsum: Vec::new(),
-            d: Vec::new(),
-            pol: Vec::new(),
         })
     }
 
@@ -98,77 +103,8 @@ impl Mixing {
 
     /// The particle's diffusion coefficient: the fraction-weighted mixture.
     #[inline(always)]
-    fn d_of(&self, c: &[f64]) -> f64 {
+    pub fn d_of(&self, c: &[f64]) -> f64 {
         c.iter().zip(&self.diffusion).map(|(c, d)| c * d).sum()
-    }
-
-    /// `llsph_diffusion`: fraction rates `dcdt` and the weight sums `wsum`
-    /// of every particle from its fluid neighbour list. Returns the
-    /// diffusion limit `1 / max_i wsum_i` (infinite when nothing diffuses).
-    #[allow(clippy::too_many_arguments)]
-    pub fn llsph_diffusion<const K: u8>(
-        &mut self,
-        kernel: &Kernel,
-        dom: &Domain,
-        nbr: &NeighborLists,
-        x: &[Vector3<f64>],
-        rho: &[f64],
-        mass: impl Fn(usize) -> f64 + Sync,
-        fluid: &[u8],
-        c: &[f64],
-    ) -> f64 {
-        let nf = self.nf;
-        let n = x.len();
-        self.dcdt.resize(n * nf, 0.0);
-        self.wsum.resize(n, 0.0);
-        let eta2 = 0.01 * kernel.h * kernel.h;
-        self.d.resize(n, 0.0);
-        self.pol.resize(n, 0);
-        let (mut d, mut pol) = (std::mem::take(&mut self.d), std::mem::take(&mut self.pol));
-        {
-            let this = &*self;
-            d.par_iter_mut().zip(pol.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (d, p))| {
-                *d = this.d_of(&c[i * nf..(i + 1) * nf]);
-                *p = this.polarity[fluid[i] as usize];
-            });
-        }
-        let mut dcdt = std::mem::take(&mut self.dcdt);
-        let mut wsum = std::mem::take(&mut self.wsum);
-        let (dd, pp, ev) = (&d, &pol, &self.evolved);
-        dcdt.par_chunks_mut(nf).zip(wsum.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (out, ws))| {
-            out.iter_mut().for_each(|v| *v = 0.0);
-            *ws = 0.0;
-            let ci = &c[i * nf..(i + 1) * nf];
-            let (di, pi) = (dd[i], pp[i]);
-            let inv_rho_i = 1.0 / rho[i];
-            for &j in nbr.of(i) {
-                let j = j as usize;
-                let dj = dd[j];
-                if j == i || pp[j] != pi || di + dj <= 0.0 {
-                    continue;
-                }
-                let r = dom.delta(&x[i], &x[j]);
-                let r2 = r.norm_squared();
-                let f = kernel.fk::<K>(r2.sqrt()) * r2 / (r2 + eta2);
-                // w_ij >= 0: f is negative inside the support.
-                let w = -mass(j) * inv_rho_i / rho[j] * (4.0 * di * dj / (di + dj)) * f;
-                *ws += w;
-                let cj = &c[j * nf..(j + 1) * nf];
-                for &k in ev {
-                    out[k] += w * (cj[k] - ci[k]);
-                }
-            }
-        });
-        self.d = d;
-        self.pol = pol;
-        let wmax = wsum.par_iter().copied().reduce(|| 0.0, f64::max);
-        self.dcdt = dcdt;
-        self.wsum = wsum;
-        if wmax > 0.0 {
-            1.0 / wmax
-        } else {
-            f64::INFINITY
-        }
     }
 
     /// `C += dt dC/dt` for the evolved fractions; the last of each group is

@@ -226,7 +226,11 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         }
         for k in unused {
             if has(k) {
-                return Err(err(l, &format!("{p}.{k}"), format!("`{k}` is not used by a {:?} solid", so.shape).to_lowercase()));
+                return Err(err(
+                    l,
+                    &format!("{p}.{k}"),
+                    format!("`{k}` is not used by a {:?} solid", so.shape).to_lowercase(),
+                ));
             }
         }
         if let (Some(min), Some(max)) = (so.min, so.max) {

@@ -19,12 +19,24 @@ use nalgebra::Vector3;
 /// A solid's geometry.
 #[derive(Debug, Clone)]
 pub enum Shape {
-    Box { min: Vector3<f64>, max: Vector3<f64> },
+    Box {
+        min: Vector3<f64>,
+        max: Vector3<f64>,
+    },
     /// Upright (y) cylinder from `base` up `height`.
-    Cylinder { base: Vector3<f64>, radius: f64, height: f64 },
+    Cylinder {
+        base: Vector3<f64>,
+        radius: f64,
+        height: f64,
+    },
     /// Open glass: inside radius and height above the inside floor at
     /// `floor`, walls and floor `thickness` thick.
-    Glass { floor: Vector3<f64>, radius: f64, height: f64, thickness: f64 },
+    Glass {
+        floor: Vector3<f64>,
+        radius: f64,
+        height: f64,
+        thickness: f64,
+    },
 }
 
 /// Signed distance to an upright capped cylinder.
@@ -216,17 +228,16 @@ mod tests {
 
     #[test]
     fn overlapping_walls_give_one_shell() {
-        let wall =
-            |min: [f64; 3], max: [f64; 3], name: &str| Solid {
-                name: name.into(),
-                shape: ShapeKind::Box,
-                min: Some(min),
-                max: Some(max),
-                center: None,
-                radius: None,
-                height: None,
-                thickness: None,
-            };
+        let wall = |min: [f64; 3], max: [f64; 3], name: &str| Solid {
+            name: name.into(),
+            shape: ShapeKind::Box,
+            min: Some(min),
+            max: Some(max),
+            center: None,
+            radius: None,
+            height: None,
+            thickness: None,
+        };
         let solids =
             vec![wall([-0.1, -0.1, 0.0], [1.0, 0.0, 0.1], "floor"), wall([-0.1, -0.1, 0.0], [0.0, 1.0, 0.1], "left")];
         let b = Boundary::sample(&solids, 0.02, 0.05, 1.0);

@@ -73,6 +73,9 @@ pub struct Local {
     pub mass: f64,
     pub mu: f64,
     pub rho0: f64,
+    /// LLSPH diffusion coefficient (mixture) and polarity.
+    pub d: f64,
+    pub pol: i8,
 }
 
 /// Switches and constants of the force sum.
@@ -89,7 +92,10 @@ pub struct ForceParams {
 /// Written for the hot loop: per-particle quotients come precomputed in
 /// `Local`, and one division per pair serves both viscosity terms.
 #[inline(always)]
-pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local) -> Vector3<f64> {
+/// Also returns `F_ij = r^2 f / (r^2 + eta^2)` (`f = W'(r)/r`,
+/// `eta^2 = 0.01 h^2`), the guarded gradient factor that Morris viscosity
+/// and LLSPH diffusion share.
+pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local) -> (Vector3<f64>, f64) {
     let k = &fp.kernel;
     let r = fp.domain.delta(&me.x, &o.x);
     let r2 = r.norm_squared();
@@ -114,16 +120,17 @@ pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local) -> Vecto
         g -= o.mass * pi;
     }
     let mut a = r * (g * f);
+    let ftil = r2 * f * inv_d;
     if fp.laminar {
         if K == PAPER {
             let mu = 0.5 * (me.mu + o.mu);
             a -= vij * (mu * o.mass * o.inv_rho * me.inv_rho * k.visc_lap(rr));
         } else {
-            let coef = o.mass * (me.mu + o.mu) * me.inv_rho * o.inv_rho * (r2 * f) * inv_d;
+            let coef = o.mass * (me.mu + o.mu) * me.inv_rho * o.inv_rho * ftil;
             a += vij * coef;
         }
     }
-    a
+    (a, ftil)
 }
 
 /// Acceleration of fluid particle `me` from a boundary particle at `xb`

@@ -394,10 +394,8 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
                     }
                 }
             }
-            let (min, max) = (
-                base - Vector3::new(cy.radius, 0.0, cy.radius),
-                base + Vector3::new(cy.radius, cy.height, cy.radius),
-            );
+            let (min, max) =
+                (base - Vector3::new(cy.radius, 0.0, cy.radius), base + Vector3::new(cy.radius, cy.height, cy.radius));
             let compress = |pts: &mut [Vector3<f64>]| {
                 if cy.hydrostatic {
                     compress_volume(pts, &params[fi].eos, &gvec, &min, &max);
@@ -747,6 +745,8 @@ impl Solver {
                     mass: f.mass,
                     mu,
                     rho0: eos.rho0,
+                    d: mix.map_or(0.0, |m| m.d_of(&cfr[i * m.nf..(i + 1) * m.nf])),
+                    pol: f.polarity,
                 };
             });
         let t2 = Instant::now();
@@ -757,31 +757,66 @@ impl Solver {
         self.timing.boundary_pressure += t2.elapsed();
     }
 
-    fn accelerations<const K: u8>(&self, acc: &mut [Vector3<f64>]) {
-        let fp = self.forces;
-        let this = self;
-        acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
-            let me = this.local[i];
-            let mut sum = fp.gravity;
-            for &j in this.nbr.of(i) {
-                let j = j as usize;
-                if j != i {
-                    sum += fluid_pair::<K>(&fp, &me, &this.local[j]);
+    /// Acceleration of particle `i`; with `MIX`, also its LLSPH fraction
+    /// rates into `dc` and weight sum into `ws`, in the same pass over the
+    /// neighbours (the pair terms share the distance and kernel gradient, so
+    /// mixing adds little beyond reading the neighbour's fractions).
+    #[inline(always)]
+    fn particle_accel<const K: u8, const MIX: bool>(&self, i: usize, dc: &mut [f64], ws: &mut f64) -> Vector3<f64> {
+        let fp = &self.forces;
+        let me = self.local[i];
+        let mut sum = fp.gravity;
+        let nf = self.p.nf;
+        for &j in self.nbr.of(i) {
+            let j = j as usize;
+            if j == i {
+                continue;
+            }
+            let o = &self.local[j];
+            let (a, ftil) = fluid_pair::<K>(fp, &me, o);
+            sum += a;
+            if MIX && o.pol == me.pol && me.d + o.d > 0.0 {
+                let w = crate::mixing::llsph_weight(o.mass, me.inv_rho, o.inv_rho, me.d, o.d, ftil);
+                *ws += w;
+                if let Some(m) = &self.mix {
+                    let (ci, cj) = (&self.p.c[i * nf..(i + 1) * nf], &self.p.c[j * nf..(j + 1) * nf]);
+                    for &k in &m.evolved {
+                        dc[k] += w * (cj[k] - ci[k]);
+                    }
                 }
             }
-            for &b in this.bnbr.of(i) {
-                let b = b as usize;
-                sum += boundary_pair::<K>(
-                    &fp,
-                    &me,
-                    &this.boundary.x[b],
-                    &this.boundary.v[b],
-                    this.boundary.volume[b],
-                    this.bpress[b],
-                );
-            }
-            *a = sum;
-        });
+        }
+        for &b in self.bnbr.of(i) {
+            let b = b as usize;
+            sum += boundary_pair::<K>(
+                fp,
+                &me,
+                &self.boundary.x[b],
+                &self.boundary.v[b],
+                self.boundary.volume[b],
+                self.bpress[b],
+            );
+        }
+        sum
+    }
+
+    fn accelerations<const K: u8>(&self, acc: &mut [Vector3<f64>], dcdt: &mut [f64], wsum: &mut [f64]) {
+        match &self.mix {
+            None => acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
+                *a = self.particle_accel::<K, false>(i, &mut [], &mut 0.0);
+            }),
+            Some(m) => acc
+                .par_iter_mut()
+                .zip(dcdt.par_chunks_mut(m.nf))
+                .zip(wsum.par_iter_mut())
+                .enumerate()
+                .with_min_len(CHUNK)
+                .for_each(|(i, ((a, dc), ws))| {
+                    dc.iter_mut().for_each(|v| *v = 0.0);
+                    *ws = 0.0;
+                    *a = self.particle_accel::<K, true>(i, dc, ws);
+                }),
+        }
     }
 
     /// Accelerations from the current density; returns the step limits.
@@ -790,38 +825,43 @@ impl Solver {
         self.acc.resize(n, Vector3::zeros());
         let fp = self.forces;
         let mut acc = std::mem::take(&mut self.acc);
+        let (mut dcdt, mut wsum) = match self.mix.as_mut() {
+            Some(m) => {
+                m.dcdt.resize(n * m.nf, 0.0);
+                m.wsum.resize(n, 0.0);
+                (std::mem::take(&mut m.dcdt), std::mem::take(&mut m.wsum))
+            }
+            None => (Vec::new(), Vec::new()),
+        };
         let this = &*self;
         let t0 = Instant::now();
         match self.kernel.kind {
-            KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc),
-            KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc),
-            KernelKind::Paper => this.accelerations::<PAPER>(&mut acc),
+            KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc, &mut dcdt, &mut wsum),
+            KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc, &mut dcdt, &mut wsum),
+            KernelKind::Paper => this.accelerations::<PAPER>(&mut acc, &mut dcdt, &mut wsum),
         }
         self.timing.forces += t0.elapsed();
         self.acc = acc;
+        // The LLSPH positivity bound from the weight sums (see `mixing`).
+        let diffusion = match self.mix.as_mut() {
+            Some(m) => {
+                let wmax = wsum.par_iter().copied().reduce(|| 0.0, f64::max);
+                m.dcdt = dcdt;
+                m.wsum = wsum;
+                if wmax > 0.0 {
+                    1.0 / wmax
+                } else {
+                    f64::INFINITY
+                }
+            }
+            None => f64::INFINITY,
+        };
         // Maxima are exact whatever the reduction order.
         let vmax = self.p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
         let amax = self.acc.par_iter().map(|a| a.norm()).reduce(|| 0.0, f64::max);
         let cmax = self.sound.par_iter().copied().reduce(|| 0.0, f64::max);
         let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(0.0, f64::max);
         let h = self.kernel.h;
-        let diffusion = match self.mix.as_mut() {
-            Some(m) => {
-                let t0 = Instant::now();
-                let fluids = &self.fluids;
-                let fl = &self.p.fluid;
-                let (k, nbr, x, rho, c) = (&self.kernel, &self.nbr, &self.p.x, &self.rho, &self.p.c);
-                let mass = |j: usize| fluids[fl[j] as usize].mass;
-                let lim = match k.kind {
-                    KernelKind::Cubic => m.llsph_diffusion::<CUBIC>(k, &fp.domain, nbr, x, rho, mass, fl, c),
-                    KernelKind::Wendland => m.llsph_diffusion::<WENDLAND>(k, &fp.domain, nbr, x, rho, mass, fl, c),
-                    KernelKind::Paper => m.llsph_diffusion::<PAPER>(k, &fp.domain, nbr, x, rho, mass, fl, c),
-                };
-                self.timing.diffusion += t0.elapsed();
-                lim
-            }
-            None => f64::INFINITY,
-        };
         Limits {
             cfl: self.settings.cfl * h / (cmax + vmax).max(1e-300),
             force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
