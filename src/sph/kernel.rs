@@ -134,6 +134,38 @@ impl Kernel {
         }
     }
 
+    /// Laplacian of the density kernel, `W'' + 2 W' / r` (the colour-field
+    /// curvature of surface tension). Cubic: `sigma/h^2 (-9 + 9q)` for
+    /// `q < 1`, `sigma/h^2 (1.5 (2-q) - 1.5 (2-q)^2 / q)` up to 2; Wendland
+    /// C2: `sigma/h^2 15 (1 - q/2)^2 (q - 1)`; poly6:
+    /// `-6 K (s^2 - r^2)(3 s^2 - 7 r^2)`.
+    #[inline(always)]
+    pub fn lap<const K: u8>(&self, r2: f64) -> f64 {
+        match K {
+            CUBIC => {
+                let q = r2.sqrt() * self.inv_h;
+                let c = self.norm_w * self.inv_h * self.inv_h;
+                if q < 1.0 {
+                    c * (-9.0 + 9.0 * q)
+                } else if q < 2.0 {
+                    let t = 2.0 - q;
+                    c * (1.5 * t - 1.5 * t * t / q)
+                } else {
+                    0.0
+                }
+            }
+            WENDLAND => {
+                let q = r2.sqrt() * self.inv_h;
+                let t = (1.0 - 0.5 * q).max(0.0);
+                self.norm_w * self.inv_h * self.inv_h * 15.0 * t * t * (q - 1.0)
+            }
+            _ => {
+                let d = (self.s2 - r2).max(0.0);
+                -6.0 * self.norm_w * d * (3.0 * self.s2 - 7.0 * r2)
+            }
+        }
+    }
+
     /// Laplacian of the paper's viscosity kernel, `45 / (pi s^6) (s - r)`.
     #[inline(always)]
     pub fn visc_lap(&self, r: f64) -> f64 {
@@ -206,6 +238,24 @@ mod tests {
         let spiky = -45.0 / (PI * 0.02f64.powi(6)) * (0.02 - r) * (0.02 - r);
         assert!((k.f(r) * r - spiky).abs() < 1e-9 * spiky.abs());
         assert_eq!(k.f(0.0), 0.0);
+    }
+
+    #[test]
+    fn laplacian_matches_finite_difference() {
+        fn check<const K: u8>(k: &Kernel) {
+            for i in 1..39 {
+                let r = k.s * i as f64 / 40.0;
+                let e = 1e-6 * k.s;
+                let w = |r: f64| k.w2k::<K>(r * r);
+                let fd = (w(r + e) - 2.0 * w(r) + w(r - e)) / (e * e) + 2.0 / r * (w(r + e) - w(r - e)) / (2.0 * e);
+                let an = k.lap::<K>(r * r);
+                let scale = k.w(0.0) / (k.h * k.h);
+                assert!((fd - an).abs() < 1e-3 * scale, "{:?} r={r}: {fd} vs {an}", k.kind);
+            }
+        }
+        check::<CUBIC>(&Kernel::new(KernelKind::Cubic, 0.02));
+        check::<WENDLAND>(&Kernel::new(KernelKind::Wendland, 0.02));
+        check::<PAPER>(&Kernel::new(KernelKind::Paper, 0.02));
     }
 
     #[test]
