@@ -177,10 +177,6 @@ pub struct Fluid {
     /// 0 switches mixing off for this fluid.
     #[serde(default)]
     pub diffusion: f64,
-    /// Surface tension coefficient `sigma`, N/m (Müller et al. 2003 colour
-    /// field, per polarity group). 0 switches it off.
-    #[serde(default)]
-    pub surface_tension: f64,
     #[serde(default = "default_eos")]
     pub eos: EosKind,
     /// Tait speed of sound in m/s; absent means 10x the expected top speed.

@@ -76,8 +76,6 @@ pub struct Local {
     /// LLSPH diffusion coefficient (mixture) and polarity.
     pub d: f64,
     pub pol: i8,
-    /// Surface tension coefficient (mixture), N/m.
-    pub sigma: f64,
 }
 
 /// Switches and constants of the force sum.
@@ -177,21 +175,4 @@ pub fn boundary_pair<const K: u8>(
         }
     }
     a
-}
-
-/// `surface_tension` (Müller et al. 2003, the model Liu et al. cite): with
-/// the colour field `c = sum_j m_j / rho_j W` of the particle's polarity
-/// group, its gradient `n = grad c` and Laplacian `lap c`, the force density
-/// is `f = -sigma lap(c) n / |n|` where `|n|` marks a surface
-/// (`|n| > 0.1 / h`); the acceleration is `f / rho`. Evaluated per group,
-/// it also pulls each group together at an immiscible interface (an
-/// interface tension of the two coefficients), so oil beads on water.
-#[inline(always)]
-pub fn surface_tension(sigma: f64, inv_rho: f64, n: &Vector3<f64>, lap: f64, h: f64) -> Vector3<f64> {
-    let nn = n.norm();
-    if nn > 0.1 / h {
-        n * (-sigma * lap * inv_rho / nn)
-    } else {
-        Vector3::zeros()
-    }
 }

@@ -134,8 +134,8 @@ impl Kernel {
         }
     }
 
-    /// Laplacian of the density kernel, `W'' + 2 W' / r` (the colour-field
-    /// curvature of surface tension). Cubic: `sigma/h^2 (-9 + 9q)` for
+    /// Laplacian of the density kernel, `W'' + 2 W' / r` (for colour-field
+    /// curvature; surface tension itself is still open, see the README). Cubic: `sigma/h^2 (-9 + 9q)` for
     /// `q < 1`, `sigma/h^2 (1.5 (2-q) - 1.5 (2-q)^2 / q)` up to 2; Wendland
     /// C2: `sigma/h^2 15 (1 - q/2)^2 (q - 1)`; poly6:
     /// `-6 K (s^2 - r^2)(3 s^2 - 7 r^2)`.

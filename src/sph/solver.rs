@@ -19,7 +19,7 @@ use super::boundary::Boundary;
 use super::domain::Domain;
 use super::emitter::Emitter;
 use super::eos::Eos;
-use super::forces::{boundary_pair, boundary_pressure, fluid_pair, surface_tension, ForceParams, Local};
+use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
 use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
 use crate::mixing::Mixing;
@@ -55,8 +55,6 @@ pub struct PhaseTimes {
 pub struct FluidParams {
     pub name: String,
     pub polarity: i8,
-    /// Surface tension coefficient, N/m.
-    pub sigma: f64,
     pub mass: f64,
     pub mu: f64,
     pub eos: Eos,
@@ -278,7 +276,6 @@ pub fn fluid_params(scene: &Scene, kernel: &Kernel) -> Result<Vec<FluidParams>, 
             Ok(FluidParams {
                 name: f.name.clone(),
                 polarity: f.polarity,
-                sigma: f.surface_tension,
                 mass: f.density / lattice,
                 mu: f.viscosity,
                 eos,
@@ -749,10 +746,6 @@ impl Solver {
                     mu,
                     rho0: eos.rho0,
                     d: mix.map_or(0.0, |m| m.d_of(&cfr[i * m.nf..(i + 1) * m.nf])),
-                    sigma: match mix {
-                        Some(m) => cfr[i * m.nf..(i + 1) * m.nf].iter().zip(fluids).map(|(c, f)| c * f.sigma).sum(),
-                        None => f.sigma,
-                    },
                     pol: f.polarity,
                 };
             });
@@ -774,13 +767,6 @@ impl Solver {
         let me = self.local[i];
         let mut sum = fp.gravity;
         let nf = self.p.nf;
-        let tension = me.sigma > 0.0;
-        // Colour field of the particle's polarity group (walls count as
-        // inside): its gradient n and Laplacian, for surface tension.
-        let (mut n, mut lap) = (Vector3::zeros(), 0.0);
-        if tension {
-            lap = me.mass * me.inv_rho * self.kernel.lap::<K>(0.0);
-        }
         for &j in self.nbr.of(i) {
             let j = j as usize;
             if j == i {
@@ -789,13 +775,7 @@ impl Solver {
             let o = &self.local[j];
             let (a, ftil) = fluid_pair::<K>(fp, &me, o);
             sum += a;
-            if tension && o.pol == me.pol {
-                let r = fp.domain.delta(&me.x, &o.x);
-                let r2 = r.norm_squared();
-                let vol = o.mass * o.inv_rho;
-                n += r * (vol * self.kernel.fk::<K>(r2.sqrt()));
-                lap += vol * self.kernel.lap::<K>(r2);
-            }
+
             if MIX && o.pol == me.pol && me.d + o.d > 0.0 {
                 let w = crate::mixing::llsph_weight(o.mass, me.inv_rho, o.inv_rho, me.d, o.d, ftil);
                 *ws += w;
@@ -817,16 +797,6 @@ impl Solver {
                 self.boundary.volume[b],
                 self.bpress[b],
             );
-            if tension {
-                let r = fp.domain.delta(&me.x, &self.boundary.x[b]);
-                let r2 = r.norm_squared();
-                let vol = self.boundary.volume[b];
-                n += r * (vol * self.kernel.fk::<K>(r2.sqrt()));
-                lap += vol * self.kernel.lap::<K>(r2);
-            }
-        }
-        if tension {
-            sum += surface_tension(me.sigma, me.inv_rho, &n, lap, self.kernel.h);
         }
         sum
     }
