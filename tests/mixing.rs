@@ -214,3 +214,87 @@ fn a_resumed_pour_gives_the_same_bytes() {
     assert!(last.extra.iter().any(|(n, c)| n == "c_ink" && c.iter().any(|&v| v > 0.5)));
     assert!(last.extra_i8.iter().any(|(n, _)| n == "polarity"));
 }
+
+/// Water under a layer of oil (850 kg/m^3, the other polarity) in a tank,
+/// settling from rest: no mixing across the interface, and the spurious
+/// currents the interface drives stay small.
+const LAYERS: &str = r#"
+[scene]
+name = "layers"
+fps = 25
+frames = 2
+[solver]
+spacing = 0.01
+[[fluid]]
+name = "water"
+density = 1000.0
+diffusion = 1.5
+[[fluid.box]]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, 0.1]
+[[fluid]]
+name = "oil"
+density = 850.0
+polarity = -1
+diffusion = 1.5
+[[fluid.box]]
+min = [0.0, 0.1, 0.0]
+max = [0.1, 0.14, 0.1]
+[[solid]]
+name = "floor"
+min = [-0.03, -0.03, -0.03]
+max = [0.13, 0.0, 0.13]
+[[solid]]
+name = "x0"
+min = [-0.03, -0.03, -0.03]
+max = [0.0, 0.3, 0.13]
+[[solid]]
+name = "x1"
+min = [0.1, -0.03, -0.03]
+max = [0.13, 0.3, 0.13]
+[[solid]]
+name = "z0"
+min = [-0.03, -0.03, -0.03]
+max = [0.13, 0.3, 0.0]
+[[solid]]
+name = "z1"
+min = [-0.03, -0.03, 0.1]
+max = [0.13, 0.3, 0.13]
+"#;
+
+#[test]
+fn a_resting_oil_layer_stays_apart_with_small_spurious_currents() {
+    let scene = load_str("layers.toml", LAYERS, None, &[]).unwrap().scene;
+    let mut s = Solver::new(&scene, false).unwrap();
+    let (mut late, mut peak) = (0.0f64, 0.0f64);
+    for k in 1..=20 {
+        s.advance_to(0.05 * k as f64, k + 1, |_| {}).unwrap();
+        let vmax = s.p.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        peak = peak.max(vmax);
+        if k > 15 {
+            late = late.max(vmax);
+        }
+    }
+    // Measured 2026-12-13 at 1 cm: the fastest particle peaks near 0.2 m/s
+    // at 0.3 s and is back to 0.09-0.115 m/s by 0.8-1.0 s (sqrt(g H) = 1.2 m/s).
+    assert!(late < 0.15, "spurious currents {late} m/s after 0.75 s");
+    assert!(late < 0.75 * peak, "the currents must decay: {late} of a peak {peak}");
+    // Oil stays on top.
+    let top_water = (0..s.p.len()).filter(|&i| s.p.fluid[i] == 0).map(|i| s.p.x[i].y).fold(0.0, f64::max);
+    let low_oil = (0..s.p.len()).filter(|&i| s.p.fluid[i] == 1).map(|i| s.p.x[i].y).fold(1.0, f64::min);
+    assert!(low_oil > top_water - 0.02, "oil sank: lowest oil {low_oil}, highest water {top_water}");
+    for (i, c) in s.p.c.chunks(2).enumerate() {
+        let own = s.p.fluid[i] as usize;
+        assert_eq!(c[own], 1.0, "immiscible fractions never change");
+    }
+}
+
+#[test]
+fn a_density_ratio_of_1000_ends_cleanly() {
+    let sets = ["fluid.oil.density=1.0".to_string(), "fluid.oil.speed_of_sound=50.0".into()];
+    let scene = load_str("layers.toml", LAYERS, None, &sets).unwrap().scene;
+    let mut s = Solver::new(&scene, false).unwrap();
+    s.advance_to(0.1, 2, |_| {}).unwrap();
+    assert!(s.p.x.iter().chain(s.p.v.iter()).all(|v| v.iter().all(|c| c.is_finite())));
+    assert!(s.rho.iter().all(|r| r.is_finite() && *r > 0.0));
+}
