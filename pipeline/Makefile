@@ -10,7 +10,7 @@
 
 FROTH ?= ../target/release/froth
 OUT ?= ../out
-SCENES := dambreak ink
+SCENES := dambreak ink immiscible three_fluids oil_spill
 VARIANT ?=
 SET ?=
 THREADS ?=
