@@ -27,6 +27,15 @@ pub struct DiffusionResult {
 }
 
 pub fn scene_text(spacing: f64, side: f64, diffusion: f64, kernel: &str) -> String {
+    // Fluid `b` fills the same box as `a`, so the sampler keeps none of its
+    // particles: every particle is an `a` particle whose fractions the case
+    // then sets.
+    let fluid = |name: &str| {
+        format!(
+            "[[fluid]]\nname = \"{name}\"\ndensity = 1000.0\ndiffusion = {diffusion}\nspeed_of_sound = 1.0\n\
+             [[fluid.box]]\nmin = [0.0, 0.0, 0.0]\nmax = [{side}, {side}, {side}]\nhydrostatic = false\n"
+        )
+    };
     format!(
         r#"
 [scene]
@@ -38,25 +47,9 @@ gravity = [0.0, 0.0, 0.0]
 spacing = {spacing}
 kernel = "{kernel}"
 periodic = {{ min = [0.0, 0.0, 0.0], max = [{side}, {side}, {side}], axes = [true, true, true] }}
-[[fluid]]
-name = "a"
-density = 1000.0
-diffusion = {diffusion}
-speed_of_sound = 1.0
-[[fluid.box]]
-min = [0.0, 0.0, 0.0]
-max = [{side}, {side}, {side}]
-hydrostatic = false
-[[fluid]]
-name = "b"
-density = 1000.0
-diffusion = {diffusion}
-speed_of_sound = 1.0
-[[fluid.box]]
-min = [0.0, 0.0, 0.0]
-max = [{side}, {side}, {side}]
-hydrostatic = false
-"#
+{}{}"#,
+        fluid("a"),
+        fluid("b")
     )
 }
 
