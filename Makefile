@@ -3,8 +3,9 @@
 
 CARGO ?= cargo
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
-# Debian packages the tests use: the plot font of `froth validate`.
-DEB_PACKAGES := fonts-dejavu-core
+# Debian packages the tests use: the plot font of `froth validate`, and
+# meshio (read by /usr/bin/python3) to check the cache with a real reader.
+DEB_PACKAGES := fonts-dejavu-core python3-meshio
 
 .PHONY: all build demo test test-all deps bench validate clean
 

@@ -252,6 +252,21 @@ pub fn encode_particle_ply(frame: &ParticleFrame) -> Result<Vec<u8>, PlyError> {
 
     let mut out = Vec::new();
     Writer::new().write_ply(&mut out, &mut ply).map_err(|e| invalid(format!("ply-rs: {e}")))?;
+    // ply-rs names int8 `char`, which meshio does not read; `int8` is the
+    // same type in the PLY spec and has the same length, so the body and
+    // every offset stay as they are.
+    if let Some(end) = out.windows(11).position(|w| w == b"end_header\n") {
+        let pat = b"property char ";
+        let mut k = 0;
+        while k + pat.len() <= end {
+            if &out[k..k + pat.len()] == pat {
+                out[k + 9..k + 13].copy_from_slice(b"int8");
+                k += pat.len();
+            } else {
+                k += 1;
+            }
+        }
+    }
     Ok(out)
 }
 
@@ -588,7 +603,7 @@ mod tests {
             want.push(format!("property float {p}"));
         }
         want.extend(["property uint id", "property uchar fluid"].map(String::from));
-        want.extend(["property float c_ink", "property float temp", "property char polarity"].map(String::from));
+        want.extend(["property float c_ink", "property float temp", "property int8 polarity"].map(String::from));
         want.push("end_header".into());
         assert_eq!(lines, want);
         // time comment round-trips exactly
@@ -686,7 +701,7 @@ mod tests {
         let h = head.replace("property float temp", "property float c_ink");
         assert!(assert_read_fails(&p, &with(h)).contains("duplicate"));
         // unsupported extra type
-        assert_read_fails(&p, &with(head.replace("property char polarity", "property uchar polarity")));
+        assert_read_fails(&p, &with(head.replace("property int8 polarity", "property uchar polarity")));
         fs::remove_dir_all(d).unwrap();
     }
 
