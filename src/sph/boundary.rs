@@ -159,8 +159,6 @@ pub struct Boundary {
     pub x: Vec<Vector3<f64>>,
     pub v: Vec<Vector3<f64>>,
     pub volume: Vec<f64>,
-    /// Index of the solid each particle samples.
-    pub solid: Vec<u16>,
 }
 
 impl Boundary {
@@ -194,7 +192,6 @@ impl Boundary {
                 b.x.push(p);
                 b.v.push(Vector3::zeros());
                 b.volume.push(volume);
-                b.solid.push(si as u16);
             }
         }
         b

@@ -102,10 +102,6 @@ impl SpatialHash {
         SpatialHash { s: support, cells: Cells::new(support, &dom), dom, ..Default::default() }
     }
 
-    pub fn support(&self) -> f64 {
-        self.s
-    }
-
     /// Bucket the points; reuses every buffer.
     pub fn build(&mut self, x: &[Vector3<f64>]) {
         let n = (2 * x.len()).max(64).next_power_of_two();
@@ -184,11 +180,6 @@ impl NeighborLists {
         let c = &self.chunks[i / CHUNK];
         let k = i % CHUNK;
         &c.items[c.offsets[k] as usize..c.offsets[k + 1] as usize]
-    }
-
-    /// Total number of stored pairs.
-    pub fn pairs(&self) -> usize {
-        self.chunks.iter().map(|c| c.items.len()).sum()
     }
 
     /// Fill the lists: for each query point `q[i]`, the points of `hash`

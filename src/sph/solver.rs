@@ -145,6 +145,18 @@ pub struct Limits {
 }
 
 impl Limits {
+    /// The limits for smoothing length `h`, Courant number `cfl`, a signal
+    /// speed `c + v`, a top acceleration, a top kinematic viscosity and the
+    /// diffusion bound: `cfl h / (c + v)`, `0.25 sqrt(h / a)`, `0.125 h^2 / nu`.
+    pub fn new(cfl: f64, h: f64, speed: f64, accel: f64, nu: f64, diffusion: f64) -> Limits {
+        Limits {
+            cfl: cfl * h / speed.max(1e-300),
+            force: if accel > 0.0 { 0.25 * (h / accel).sqrt() } else { f64::INFINITY },
+            viscous: if nu > 0.0 { 0.125 * h * h / nu } else { f64::INFINITY },
+            diffusion,
+        }
+    }
+
     pub fn min(&self) -> (f64, &'static str) {
         let mut best = (self.cfl, "CFL");
         if self.force < best.0 {
@@ -824,7 +836,6 @@ impl Solver {
     pub fn compute_forces(&mut self) -> Limits {
         let n = self.p.len();
         self.acc.resize(n, Vector3::zeros());
-        let fp = self.forces;
         let mut acc = std::mem::take(&mut self.acc);
         let (mut dcdt, mut wsum) = match self.mix.as_mut() {
             Some(m) => {
@@ -863,12 +874,7 @@ impl Solver {
         let cmax = self.sound.par_iter().copied().reduce(|| 0.0, f64::max);
         let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(0.0, f64::max);
         let h = self.kernel.h;
-        Limits {
-            cfl: self.settings.cfl * h / (cmax + vmax).max(1e-300),
-            force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
-            viscous: if nu > 0.0 && fp.laminar { 0.125 * h * h / nu } else { f64::INFINITY },
-            diffusion,
-        }
+        Limits::new(self.settings.cfl, h, cmax + vmax, amax, nu, diffusion)
     }
 
     fn check_finite(&self, frame: u32) -> Result<(), SimError> {
@@ -1046,17 +1052,6 @@ impl Solver {
             .map(|(v, f)| v.iter().zip(f).map(|(v, &f)| v * self.fluids[f as usize].mass).sum())
             .collect();
         parts.iter().sum()
-    }
-
-    /// Number of fluid-fluid neighbour pairs stored (for reports).
-    pub fn pair_count(&self) -> usize {
-        self.nbr.pairs()
-    }
-
-    /// The step limits at the current state (density and forces recomputed).
-    pub fn limits_now(&mut self) -> Limits {
-        self.compute_density();
-        self.compute_forces()
     }
 }
 

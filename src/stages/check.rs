@@ -3,7 +3,7 @@
 
 use super::StageError;
 use crate::scene::Loaded;
-use crate::sph::solver::expected_speed;
+use crate::sph::solver::{expected_speed, Limits};
 use crate::sph::Solver;
 use nalgebra::Vector3;
 use std::fmt::Write;
@@ -42,9 +42,8 @@ pub fn check_report(loaded: &Loaded) -> Result<String, StageError> {
     let c = solver.fluids.iter().map(|f| f.eos.c0).fold(0.0, f64::max);
     let g = Vector3::from(scene.scene.gravity).norm();
     let nu = scene.fluids.iter().map(|f| f.viscosity / f.density).fold(0.0, f64::max);
-    let cfl = scene.solver.cfl * h / (c + v);
-    let force = if g > 0.0 { 0.25 * (h / g).sqrt() } else { f64::INFINITY };
-    let visc = if nu > 0.0 { 0.125 * h * h / nu } else { f64::INFINITY };
+    // The solver's limits at the expected top speed, with gravity alone.
+    let Limits { cfl, force, viscous: visc, .. } = Limits::new(scene.solver.cfl, h, c + v, g, nu, f64::INFINITY);
     let _ = writeln!(s, "\n# time step (smoothing length h = {h:.4e} m, expected top speed {v:.3} m/s)");
     let _ = writeln!(s, "CFL limit      {cfl:.3e} s  (cfl {} h / (c + v))", scene.solver.cfl);
     let _ = writeln!(s, "force limit    {force:.3e} s  (0.25 sqrt(h / |g|), at rest)");
