@@ -86,6 +86,25 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
+
+    // Surface tension (pairwise, water's 0.0728 N/m) on and off on the 100k
+    // block: the overhead of tension as a ratio.
+    let mut g = c.benchmark_group("tension");
+    g.sample_size(10);
+    for (label, sigma) in [("off", 0.0), ("on", 0.0728)] {
+        let mut scene = tank([50, 40, 50]);
+        scene.fluids[0].surface_tension = sigma;
+        let mut s = Solver::new(&scene, false).unwrap();
+        assert_eq!(s.tension.is_some(), sigma > 0.0);
+        s.reorder();
+        g.bench_function(format!("step_100k_{label}"), |b| {
+            b.iter(|| {
+                let t = s.time + 1e-5;
+                s.advance_to(t, 2, |_| {}).unwrap();
+            })
+        });
+    }
+    g.finish();
 }
 
 criterion_group!(benches, bench);

@@ -298,3 +298,19 @@ fn a_density_ratio_of_1000_ends_cleanly() {
     assert!(s.p.x.iter().chain(s.p.v.iter()).all(|v| v.iter().all(|c| c.is_finite())));
     assert!(s.rho.iter().all(|r| r.is_finite() && *r > 0.0));
 }
+
+#[test]
+fn flux_is_continuous_across_a_tenfold_and_hundredfold_jump_in_diffusivity() {
+    use froth::validate::slabs::{run, Mean};
+    for ratio in [10.0, 100.0] {
+        let r = run(ratio, 400, Mean::Harmonic);
+        eprintln!("{r:?}");
+        assert!(r.flux_error.abs() < 0.02, "ratio {ratio}: carried matter off by {:+.2}%", r.flux_error * 100.0);
+        assert!(r.l2_error < 0.01, "ratio {ratio}: profile L2 {:.3}%", r.l2_error * 100.0);
+        assert!((r.c_star / r.c_star_expected - 1.0).abs() < 0.03, "ratio {ratio}: C* {} vs {}", r.c_star, r.c_star_expected);
+    }
+    // The control: an arithmetic-mean coefficient overshoots the flux, and
+    // the same test catches it.
+    let r = run(100.0, 400, Mean::Arithmetic);
+    assert!(r.flux_error > 0.1, "{r:?}");
+}

@@ -54,6 +54,9 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     if let Some(v) = sv.expected_speed {
         positive("solver.expected_speed", v)?;
     }
+    if !(s.interface.tension >= 0.0 && s.interface.tension.is_finite()) {
+        return Err(err(l, "interface.tension", format!("must be >= 0 N/m, got {}", s.interface.tension)));
+    }
     if sv.max_steps_per_frame == 0 {
         return Err(err(l, "solver.max_steps_per_frame", "must be at least 1".into()));
     }
@@ -113,6 +116,9 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         }
         if !(f.diffusion >= 0.0 && f.diffusion.is_finite()) {
             return Err(err(l, &format!("{p}.diffusion"), format!("must be >= 0 kg/(m s), got {}", f.diffusion)));
+        }
+        if !(f.surface_tension >= 0.0 && f.surface_tension.is_finite()) {
+            return Err(err(l, &format!("{p}.surface_tension"), format!("must be >= 0 N/m, got {}", f.surface_tension)));
         }
         if let Some(c) = f.speed_of_sound {
             positive(&format!("{p}.speed_of_sound"), c)?;

@@ -18,6 +18,9 @@ pub struct Scene {
     pub fluids: Vec<Fluid>,
     #[serde(default, rename = "solid")]
     pub solids: Vec<Solid>,
+    /// The interface between the polar and the non-polar group.
+    #[serde(default, skip_serializing_if = "Interface::is_default")]
+    pub interface: Interface,
     /// Named override tables, applied by `--variant NAME`; kept raw here and
     /// emptied once applied.
     #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
@@ -95,6 +98,43 @@ pub struct Solver {
     /// that would run for ever).
     #[serde(default = "default_max_steps")]
     pub max_steps_per_frame: u64,
+    /// Curvature model of surface and interface tension.
+    #[serde(default, skip_serializing_if = "TensionModel::is_default")]
+    pub tension_model: TensionModel,
+}
+
+/// Curvature model of the colour-field tension force (`sph::tension`).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum TensionModel {
+    /// Pairwise cohesion calibrated to `sigma` (free surfaces, interfaces
+    /// and triple lines in one model).
+    #[default]
+    Pairwise,
+    /// Müller et al. 2003 as in Liu et al. 2011: `kappa = -lap c / |n|`.
+    Paper,
+}
+
+impl TensionModel {
+    fn is_default(&self) -> bool {
+        *self == TensionModel::Pairwise
+    }
+}
+
+/// Properties of the polar / non-polar interface.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Interface {
+    /// Interface tension between the two polarity groups, N/m (oil-water
+    /// is about 0.03); 0 switches it off.
+    #[serde(default)]
+    pub tension: f64,
+}
+
+impl Interface {
+    fn is_default(&self) -> bool {
+        *self == Interface::default()
+    }
 }
 
 fn default_spacing() -> f64 {
@@ -129,6 +169,7 @@ impl Default for Solver {
             bounds: None,
             periodic: None,
             max_steps_per_frame: default_max_steps(),
+            tension_model: TensionModel::Pairwise,
         }
     }
 }
@@ -177,6 +218,9 @@ pub struct Fluid {
     /// 0 switches mixing off for this fluid.
     #[serde(default)]
     pub diffusion: f64,
+    /// Surface tension against air, N/m (water 0.0728); 0 switches it off.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub surface_tension: f64,
     #[serde(default = "default_eos")]
     pub eos: EosKind,
     /// Tait speed of sound in m/s; absent means 10x the expected top speed.
@@ -199,6 +243,10 @@ pub struct Fluid {
     pub cylinders: Vec<CylinderVolume>,
     #[serde(default, rename = "emitter", skip_serializing_if = "Vec::is_empty")]
     pub emitters: Vec<Emitter>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn is_zero3(v: &[f64; 3]) -> bool {

@@ -134,8 +134,31 @@ impl Kernel {
         }
     }
 
-    /// Laplacian of the density kernel, `W'' + 2 W' / r` (for colour-field
-    /// curvature; surface tension itself is still open, see the README). Cubic: `sigma/h^2 (-9 + 9q)` for
+    /// `W'(r) / r` of the density kernel at squared distance `r2` (the
+    /// colour-field gradient): `fk` for the spline kernels, poly6's
+    /// `-6 K (s^2 - r^2)^2` for the paper's.
+    #[inline(always)]
+    pub fn fwk<const K: u8>(&self, r2: f64) -> f64 {
+        match K {
+            CUBIC | WENDLAND => self.fk::<K>(r2.sqrt()),
+            _ => {
+                let d = (self.s2 - r2).max(0.0);
+                -6.0 * self.norm_w * d * d
+            }
+        }
+    }
+
+    /// `fwk` for the kernel's own family.
+    pub fn fw(&self, r2: f64) -> f64 {
+        match self.kind {
+            KernelKind::Cubic => self.fwk::<CUBIC>(r2),
+            KernelKind::Wendland => self.fwk::<WENDLAND>(r2),
+            KernelKind::Paper => self.fwk::<PAPER>(r2),
+        }
+    }
+
+    /// Laplacian of the density kernel, `W'' + 2 W' / r` (the colour-field
+    /// curvature of `tension`'s paper model). Cubic: `sigma/h^2 (-9 + 9q)` for
     /// `q < 1`, `sigma/h^2 (1.5 (2-q) - 1.5 (2-q)^2 / q)` up to 2; Wendland
     /// C2: `sigma/h^2 15 (1 - q/2)^2 (q - 1)`; poly6:
     /// `-6 K (s^2 - r^2)(3 s^2 - 7 r^2)`.

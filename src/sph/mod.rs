@@ -1,5 +1,5 @@
 //! Weakly compressible SPH: kernels, spatial hashing, boundary particles,
-//! equations of state, forces and the time-stepping solver.
+//! equations of state, forces, surface tension and the time-stepping solver.
 
 pub mod boundary;
 pub mod domain;
@@ -9,5 +9,6 @@ pub mod forces;
 pub mod hash;
 pub mod kernel;
 pub mod solver;
+pub mod tension;
 
 pub use solver::{SimError, Solver};

@@ -22,6 +22,7 @@ use super::eos::Eos;
 use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
 use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
+use super::tension::{Inputs, Tension};
 use crate::mixing::Mixing;
 use crate::scene::{EosKind, KernelKind, Scene};
 use nalgebra::Vector3;
@@ -48,6 +49,7 @@ pub struct PhaseTimes {
     pub boundary_pressure: Duration,
     pub forces: Duration,
     pub diffusion: Duration,
+    pub tension: Duration,
 }
 
 /// Per-fluid constants.
@@ -142,6 +144,8 @@ pub struct Limits {
     pub viscous: f64,
     /// The LLSPH positivity bound (infinite without mixing).
     pub diffusion: f64,
+    /// The capillary wave limit (infinite without tension).
+    pub capillary: f64,
 }
 
 impl Limits {
@@ -154,6 +158,7 @@ impl Limits {
             force: if accel > 0.0 { 0.25 * (h / accel).sqrt() } else { f64::INFINITY },
             viscous: if nu > 0.0 { 0.125 * h * h / nu } else { f64::INFINITY },
             diffusion,
+            capillary: f64::INFINITY,
         }
     }
 
@@ -167,6 +172,9 @@ impl Limits {
         }
         if self.diffusion < best.0 {
             best = (self.diffusion, "diffusion");
+        }
+        if self.capillary < best.0 {
+            best = (self.capillary, "capillary");
         }
         best
     }
@@ -214,6 +222,8 @@ pub struct Solver {
     pub timing: PhaseTimes,
     /// LLSPH mixing, when the scene mixes.
     pub mix: Option<Mixing>,
+    /// Surface and interface tension, when the scene has any.
+    pub tension: Option<Tension>,
     pub emitters: Vec<Emitter>,
     /// Particles sampled at the start, and the id the next emitted one gets.
     pub initial_count: u32,
@@ -494,6 +504,7 @@ impl Solver {
             p.c = m.initial(&p.fluid);
             p.nf = m.nf;
         }
+        let tension = Tension::new(scene, &kernel, dx);
         let emitters = Emitter::from_scene(scene);
         if p.is_empty() && emitters.is_empty() {
             return Err(SimError::Setup(
@@ -569,6 +580,7 @@ impl Solver {
             rebuilds: 0,
             timing: PhaseTimes::default(),
             mix,
+            tension,
             emitters,
             initial_count,
             next_id: initial_count,
@@ -853,6 +865,16 @@ impl Solver {
             KernelKind::Paper => this.accelerations::<PAPER>(&mut acc, &mut dcdt, &mut wsum),
         }
         self.timing.forces += t0.elapsed();
+        let mut capillary = f64::INFINITY;
+        if let Some(mut t) = self.tension.take() {
+            let t1 = Instant::now();
+            t.compute(&self.tension_inputs());
+            acc.par_iter_mut().zip(t.acc.par_iter()).for_each(|(a, t)| *a += t);
+            let rho_min = self.fluids.iter().map(|f| f.eos.rho0).fold(f64::INFINITY, f64::min);
+            capillary = t.limit(self.kernel.h, rho_min);
+            self.tension = Some(t);
+            self.timing.tension += t1.elapsed();
+        }
         self.acc = acc;
         // The LLSPH positivity bound from the weight sums (see `mixing`).
         let diffusion = match self.mix.as_mut() {
@@ -874,7 +896,25 @@ impl Solver {
         let cmax = self.sound.par_iter().copied().reduce(|| 0.0, f64::max);
         let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(0.0, f64::max);
         let h = self.kernel.h;
-        Limits::new(self.settings.cfl, h, cmax + vmax, amax, nu, diffusion)
+        let mut limits = Limits::new(self.settings.cfl, h, cmax + vmax, amax, nu, diffusion);
+        limits.capillary = capillary;
+        limits
+    }
+
+    /// What the tension passes read (after `compute_density`).
+    pub fn tension_inputs(&self) -> Inputs<'_> {
+        Inputs {
+            kernel: &self.kernel,
+            domain: self.forces.domain,
+            local: &self.local,
+            fluid: &self.p.fluid,
+            c: &self.p.c,
+            nf: self.p.nf,
+            nbr: &self.nbr,
+            bnbr: &self.bnbr,
+            bx: &self.boundary.x,
+            bvol: &self.boundary.volume,
+        }
     }
 
     fn check_finite(&self, frame: u32) -> Result<(), SimError> {

@@ -48,7 +48,13 @@ pub fn check_report(loaded: &Loaded) -> Result<String, StageError> {
     let _ = writeln!(s, "CFL limit      {cfl:.3e} s  (cfl {} h / (c + v))", scene.solver.cfl);
     let _ = writeln!(s, "force limit    {force:.3e} s  (0.25 sqrt(h / |g|), at rest)");
     let _ = writeln!(s, "viscous limit  {visc:.3e} s  (0.125 h^2 / nu)");
-    let lim = cfl.min(force).min(visc);
+    let mut lim = cfl.min(force).min(visc);
+    if let Some(t) = &solver.tension {
+        let rho = solver.fluids.iter().map(|f| f.eos.rho0).fold(f64::INFINITY, f64::min);
+        let cap = t.limit(h, rho);
+        let _ = writeln!(s, "capillary limit {cap:.3e} s  (0.25 sqrt(rho h^3 / (2 pi sigma)), sigma {} N/m)", t.sigma_max());
+        lim = lim.min(cap);
+    }
     match scene.solver.dt {
         Some(dt) if dt > lim => {
             let _ =

@@ -7,8 +7,10 @@
 pub mod dambreak;
 pub mod diffusion;
 pub mod hydrostatic;
+pub mod laplace;
 pub mod momentum;
 pub mod report;
+pub mod slabs;
 
 use report::ResultRow;
 use std::path::Path;
