@@ -307,7 +307,12 @@ fn flux_is_continuous_across_a_tenfold_and_hundredfold_jump_in_diffusivity() {
         eprintln!("{r:?}");
         assert!(r.flux_error.abs() < 0.02, "ratio {ratio}: carried matter off by {:+.2}%", r.flux_error * 100.0);
         assert!(r.l2_error < 0.01, "ratio {ratio}: profile L2 {:.3}%", r.l2_error * 100.0);
-        assert!((r.c_star / r.c_star_expected - 1.0).abs() < 0.03, "ratio {ratio}: C* {} vs {}", r.c_star, r.c_star_expected);
+        assert!(
+            (r.c_star / r.c_star_expected - 1.0).abs() < 0.03,
+            "ratio {ratio}: C* {} vs {}",
+            r.c_star,
+            r.c_star_expected
+        );
     }
     // The control: an arithmetic-mean coefficient overshoots the flux, and
     // the same test catches it.

@@ -106,7 +106,8 @@ fn the_capillary_limit_joins_the_step() {
 
 #[test]
 fn negative_tensions_are_errors_naming_the_key() {
-    let text = "[scene]\nname = \"t\"\nframes = 2\n[[fluid]]\nname = \"water\"\ndensity = 1000.0\nsurface_tension = -1.0\n";
+    let text =
+        "[scene]\nname = \"t\"\nframes = 2\n[[fluid]]\nname = \"water\"\ndensity = 1000.0\nsurface_tension = -1.0\n";
     let e = froth::scene::load_str("t.toml", text, None, &[]).unwrap_err().to_string();
     assert!(e.contains("fluid.water.surface_tension") && e.contains("t.toml:7"), "{e}");
     let text = "[scene]\nname = \"t\"\nframes = 2\n[interface]\ntension = -0.1\n";

@@ -118,7 +118,11 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             return Err(err(l, &format!("{p}.diffusion"), format!("must be >= 0 kg/(m s), got {}", f.diffusion)));
         }
         if !(f.surface_tension >= 0.0 && f.surface_tension.is_finite()) {
-            return Err(err(l, &format!("{p}.surface_tension"), format!("must be >= 0 N/m, got {}", f.surface_tension)));
+            return Err(err(
+                l,
+                &format!("{p}.surface_tension"),
+                format!("must be >= 0 N/m, got {}", f.surface_tension),
+            ));
         }
         if let Some(c) = f.speed_of_sound {
             positive(&format!("{p}.speed_of_sound"), c)?;

@@ -274,7 +274,8 @@ impl Tension {
                 *lapi = li * v;
             });
         let thr = PAPER_THRESHOLD / k.s;
-        let (nn, nni, lapc, lapci, sig, sig_i) = (&self.n, &self.ni, &self.lapc, &self.lapci, &self.sig, self.interface);
+        let (nn, nni, lapc, lapci, sig, sig_i) =
+            (&self.n, &self.ni, &self.lapc, &self.lapci, &self.sig, self.interface);
         self.acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
             let mut acc = Vector3::zeros();
             let m = nn[i].norm();
@@ -352,9 +353,8 @@ mod tests {
         let s = 1.0;
         let n = 20000;
         let dr = s / n as f64;
-        let cont: f64 = (0..n).map(|k| (k as f64 + 0.5) * dr).map(|r| r.powi(4) * cohesion(r, s) * dr).sum::<f64>()
-            * PI
-            / 4.0;
+        let cont: f64 =
+            (0..n).map(|k| (k as f64 + 0.5) * dr).map(|r| r.powi(4) * cohesion(r, s) * dr).sum::<f64>() * PI / 4.0;
         let (w, _) = half_space(s, s / 12.0);
         let dx: f64 = s / 12.0;
         let w = w * dx.powi(6);

@@ -52,7 +52,11 @@ pub fn check_report(loaded: &Loaded) -> Result<String, StageError> {
     if let Some(t) = &solver.tension {
         let rho = solver.fluids.iter().map(|f| f.eos.rho0).fold(f64::INFINITY, f64::min);
         let cap = t.limit(h, rho);
-        let _ = writeln!(s, "capillary limit {cap:.3e} s  (0.25 sqrt(rho h^3 / (2 pi sigma)), sigma {} N/m)", t.sigma_max());
+        let _ = writeln!(
+            s,
+            "capillary limit {cap:.3e} s  (0.25 sqrt(rho h^3 / (2 pi sigma)), sigma {} N/m)",
+            t.sigma_max()
+        );
         lim = lim.min(cap);
     }
     match scene.solver.dt {

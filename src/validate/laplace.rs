@@ -138,7 +138,8 @@ pub fn run(
     settle: f64,
     extra: &[String],
 ) -> anyhow::Result<LaplaceResult> {
-    let text = if inclusion { inclusion_text(spacing, radius, sigma) } else { droplet_text(spacing, radius, sigma, start) };
+    let text =
+        if inclusion { inclusion_text(spacing, radius, sigma) } else { droplet_text(spacing, radius, sigma, start) };
     let loaded = crate::scene::load_str("laplace.toml", &text, None, extra)?;
     let t0 = Instant::now();
     let mut s = Solver::new(&loaded.scene, false)?;

@@ -15,7 +15,7 @@ pub mod slabs;
 use report::ResultRow;
 use std::path::Path;
 
-pub const CASES: [&str; 4] = ["dambreak", "hydrostatic", "momentum", "diffusion"];
+pub const CASES: [&str; 6] = ["dambreak", "hydrostatic", "momentum", "diffusion", "slabs", "tension"];
 
 /// Pass bounds (the accuracy targets).
 pub const DAMBREAK_RMS: f64 = 0.12;
@@ -25,6 +25,8 @@ pub const MOMENTUM_DRIFT: f64 = 1e-12;
 pub const DIFFUSION_L2: f64 = 0.02;
 pub const DIFFUSION_DEFF: f64 = 0.02;
 pub const CONSERVATION: f64 = 1e-12;
+pub const SLAB_FLUX: f64 = 0.02;
+pub const RAYLEIGH_PERIOD: f64 = 0.03;
 
 fn mm(dx: f64) -> String {
     format!("dx={}mm", dx * 1000.0)
@@ -155,6 +157,77 @@ pub fn diffusion_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
     Ok(rows)
 }
 
+pub fn slab_rows(cells: &[usize]) -> anyhow::Result<Vec<ResultRow>> {
+    let mut rows = Vec::new();
+    for &n in cells {
+        for ratio in [10.0, 100.0] {
+            let r = slabs::run(ratio, n, slabs::Mean::Harmonic);
+            eprintln!("validate slabs ratio {ratio} dx=1/{n}: carried matter {:+.2}%", r.flux_error * 100.0);
+            rows.push(ResultRow {
+                case: format!("slabs D2/D1={ratio}"),
+                resolution: format!("dx=L/{n}"),
+                particles: r.particles,
+                steps: r.steps,
+                wall_seconds: r.wall_seconds,
+                metric: "matter carried across the jump, rel. error".into(),
+                error: r.flux_error.abs(),
+                tolerance: Some(SLAB_FLUX),
+                passed: Some(r.flux_error.abs() <= SLAB_FLUX),
+                notes: format!(
+                    "profile L2 {:.2}%; interface C {:.4} (exact {:.4})",
+                    r.l2_error * 100.0,
+                    r.c_star,
+                    r.c_star_expected
+                ),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+pub fn tension_rows(spacings: &[f64], quick: bool) -> anyhow::Result<Vec<ResultRow>> {
+    let mut rows = Vec::new();
+    for &dx in spacings {
+        let r = laplace::oscillation(dx, 0.008, 0.0728, 0.6, &[])?;
+        eprintln!("validate tension {}: Rayleigh period {:+.2}% in {:.1} s", mm(dx), r.error * 100.0, r.wall_seconds);
+        rows.push(ResultRow {
+            case: "tension: droplet l=2 period".into(),
+            resolution: mm(dx),
+            particles: r.particles,
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            metric: "half period vs Rayleigh, rel. error".into(),
+            error: r.error.abs(),
+            tolerance: Some(RAYLEIGH_PERIOD),
+            passed: Some(r.error.abs() <= RAYLEIGH_PERIOD),
+            notes: format!("R = {:.2} mm, sigma 0.0728 N/m, pairwise model", r.radius * 1000.0),
+        });
+    }
+    // Laplace's jump: measured and reported, not yet met (see the README).
+    let cases: &[(&str, bool, f64)] =
+        if quick { &[("droplet", false, 0.008)] } else { &[("droplet", false, 0.008), ("inclusion", true, 0.006)] };
+    for &(name, inclusion, radius) in cases {
+        let r = laplace::run(0.001, radius, 0.0728, laplace::Start::Sphere, inclusion, 0.15, &[])?;
+        eprintln!("validate tension {name}: Laplace {:+.1}%", r.error * 100.0);
+        rows.push(ResultRow {
+            case: format!("tension: Laplace {name}"),
+            resolution: mm(0.001),
+            particles: r.particles,
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            metric: "pressure jump vs 2 sigma / R, rel. error".into(),
+            error: r.error.abs(),
+            tolerance: None,
+            passed: None,
+            notes: format!(
+                "measured {:.1} Pa, 2 sigma/R {:.1} Pa, bulk cohesive pressure subtracted {:.1} Pa",
+                r.measured, r.expected, r.offset
+            ),
+        });
+    }
+    Ok(rows)
+}
+
 /// Run `cases` (all when empty) and write the report into `dir`.
 pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<ResultRow>> {
     let cases: Vec<String> =
@@ -166,6 +239,8 @@ pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<Resu
             "hydrostatic" => hydrostatic_rows(if quick { &[0.01] } else { &[0.01, 0.0075, 0.005] })?,
             "momentum" => momentum_rows(if quick { &[0.01] } else { &[0.01, 0.005] })?,
             "diffusion" => diffusion_rows(if quick { &[0.01] } else { &[0.01, 0.00625, 0.005] })?,
+            "slabs" => slab_rows(if quick { &[400] } else { &[200, 400, 800] })?,
+            "tension" => tension_rows(if quick { &[0.001] } else { &[0.0015, 0.001, 0.00075] }, quick)?,
             other => {
                 let hint =
                     crate::scene::nearest(other, &CASES).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();

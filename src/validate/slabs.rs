@@ -169,11 +169,12 @@ pub fn run(ratio: f64, cells: usize, mean: Mean) -> SlabResult {
     // Matter carried into the right slab near the middle interface (the
     // half nearer to it: the other interface at x = 0 feeds the far half).
     let area = ly * ly;
-    let carried: f64 = x.iter().zip(&c).filter(|(p, _)| p.x > half && p.x < half + 0.25 * lx).map(|(_, c)| c).sum::<f64>()
-        * dx
-        * dx
-        * dx
-        / area;
+    let carried: f64 =
+        x.iter().zip(&c).filter(|(p, _)| p.x > half && p.x < half + 0.25 * lx).map(|(_, c)| c).sum::<f64>()
+            * dx
+            * dx
+            * dx
+            / area;
     let carried_exact = 2.0 * cs * (a2 * t_end / std::f64::consts::PI).sqrt();
     let (mut num, mut den) = (0.0, 0.0);
     for (p, ci) in x.iter().zip(&c) {
@@ -213,7 +214,13 @@ mod tests {
     #[test]
     fn erf_reference_values() {
         // Values from Abramowitz & Stegun table 7.1.
-        for (x, e) in [(0.1, 0.1124629160182849), (0.5, 0.5204998778130465), (1.0, 0.8427007929497149), (2.0, 0.9953222650189527), (3.0, 0.9999779095030014)] {
+        for (x, e) in [
+            (0.1, 0.1124629160182849),
+            (0.5, 0.5204998778130465),
+            (1.0, 0.8427007929497149),
+            (2.0, 0.9953222650189527),
+            (3.0, 0.9999779095030014),
+        ] {
             assert!((erf(x) - e).abs() < 1e-14, "erf({x}) = {} vs {e}", erf(x));
             assert!((erf(-x) + e).abs() < 1e-14);
         }
