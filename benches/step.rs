@@ -74,16 +74,9 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("mixing");
     g.sample_size(10);
     for (label, d) in [("off", 0.0), ("on", 1.5)] {
-        let scene = two_fluid_tank([50, 40, 50], d);
-        let mut s = Solver::new(&scene, false).unwrap();
+        let s = Solver::new(&two_fluid_tank([50, 40, 50], d), false).unwrap();
         assert_eq!(s.mix.is_some(), d > 0.0);
-        s.reorder();
-        g.bench_function(format!("step_100k_{label}"), |b| {
-            b.iter(|| {
-                let t = s.time + 1e-5;
-                s.advance_to(t, 2, |_| {}).unwrap();
-            })
-        });
+        step_bench(&mut g, &format!("step_100k_{label}"), s);
     }
     g.finish();
 
@@ -94,17 +87,22 @@ fn bench(c: &mut Criterion) {
     for (label, sigma) in [("off", 0.0), ("on", 0.0728)] {
         let mut scene = tank([50, 40, 50]);
         scene.fluids[0].surface_tension = sigma;
-        let mut s = Solver::new(&scene, false).unwrap();
+        let s = Solver::new(&scene, false).unwrap();
         assert_eq!(s.tension.is_some(), sigma > 0.0);
-        s.reorder();
-        g.bench_function(format!("step_100k_{label}"), |b| {
-            b.iter(|| {
-                let t = s.time + 1e-5;
-                s.advance_to(t, 2, |_| {}).unwrap();
-            })
-        });
+        step_bench(&mut g, &format!("step_100k_{label}"), s);
     }
     g.finish();
+}
+
+/// One solver step of `s` (reordered first), as benchmark `name`.
+fn step_bench(g: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>, name: &str, mut s: Solver) {
+    s.reorder();
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            let t = s.time + 1e-5;
+            s.advance_to(t, 2, |_| {}).unwrap();
+        })
+    });
 }
 
 criterion_group!(benches, bench);

@@ -148,15 +148,6 @@ impl Kernel {
         }
     }
 
-    /// `fwk` for the kernel's own family.
-    pub fn fw(&self, r2: f64) -> f64 {
-        match self.kind {
-            KernelKind::Cubic => self.fwk::<CUBIC>(r2),
-            KernelKind::Wendland => self.fwk::<WENDLAND>(r2),
-            KernelKind::Paper => self.fwk::<PAPER>(r2),
-        }
-    }
-
     /// Laplacian of the density kernel, `W'' + 2 W' / r` (the colour-field
     /// curvature of `tension`'s paper model). Cubic: `sigma/h^2 (-9 + 9q)` for
     /// `q < 1`, `sigma/h^2 (1.5 (2-q) - 1.5 (2-q)^2 / q)` up to 2; Wendland

@@ -51,7 +51,10 @@ pub enum Start {
     Cube,
 }
 
-fn droplet_text(spacing: f64, radius: f64, sigma: f64, start: Start) -> String {
+/// Viscosity of the settling cases: damps the shape oscillation within the run.
+const SETTLING_VISCOSITY: f64 = 0.02;
+
+fn droplet_text(spacing: f64, radius: f64, sigma: f64, viscosity: f64, start: Start) -> String {
     let shape = match start {
         Start::Sphere => format!("[[fluid.sphere]]\ncenter = [0.0, 0.0, 0.0]\nradius = {radius}\n"),
         Start::Cube => {
@@ -59,7 +62,6 @@ fn droplet_text(spacing: f64, radius: f64, sigma: f64, start: Start) -> String {
             format!("[[fluid.box]]\nmin = [{m}, {m}, {m}]\nmax = [{a}, {a}, {a}]\n", m = -a)
         }
     };
-    // Viscosity damps the shape oscillation within the run.
     let c0 = sound(spacing, radius, sigma);
     format!(
         r#"
@@ -73,7 +75,7 @@ spacing = {spacing}
 [[fluid]]
 name = "water"
 density = 1000.0
-viscosity = 0.02
+viscosity = {viscosity}
 speed_of_sound = {c0}
 surface_tension = {sigma}
 {shape}"#
@@ -138,15 +140,18 @@ pub fn run(
     settle: f64,
     extra: &[String],
 ) -> anyhow::Result<LaplaceResult> {
-    let text =
-        if inclusion { inclusion_text(spacing, radius, sigma) } else { droplet_text(spacing, radius, sigma, start) };
+    let text = if inclusion {
+        inclusion_text(spacing, radius, sigma)
+    } else {
+        droplet_text(spacing, radius, sigma, SETTLING_VISCOSITY, start)
+    };
     let loaded = crate::scene::load_str("laplace.toml", &text, None, extra)?;
     let t0 = Instant::now();
     let mut s = Solver::new(&loaded.scene, false)?;
     let drop: Vec<bool> = s.p.fluid.iter().map(|&f| f == 0).collect();
     let nd = drop.iter().filter(|&&d| d).count();
     let r_eq = (3.0 * nd as f64 / (4.0 * std::f64::consts::PI)).cbrt() * spacing;
-    let initial_asphericity = asphericity(&s, spacing);
+    let initial_asphericity = asphericity(&s);
     let n_out = 40;
     let (mut sum, mut count) = (0.0, 0);
     for k in 1..=n_out {
@@ -165,7 +170,7 @@ pub fn run(
     };
     let measured = sum / count as f64 - offset;
     let expected = 2.0 * sigma / r_eq;
-    let asphericity = asphericity(&s, spacing);
+    let asphericity = asphericity(&s);
     let vmax = s.p.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
     Ok(LaplaceResult {
         spacing,
@@ -216,7 +221,7 @@ fn pressure_jump(s: &Solver, r: f64) -> f64 {
 /// RMS deviation of the outermost droplet particles' distances from the
 /// centre (those within two spacings of the farthest in their direction
 /// are approximated by those beyond the 80th percentile radius).
-fn asphericity(s: &Solver, _dx: f64) -> f64 {
+fn asphericity(s: &Solver) -> f64 {
     let c = centre(s);
     let mut d: Vec<f64> = s.p.x.iter().zip(&s.p.fluid).filter(|(_, &f)| f == 0).map(|(x, _)| (x - c).norm()).collect();
     d.sort_by(f64::total_cmp);
@@ -257,29 +262,7 @@ pub fn oscillation(
     extra: &[String],
 ) -> anyhow::Result<OscillationResult> {
     let rho = 1000.0;
-    // Speed of sound: the bulk's cohesive pressure compresses the liquid by
-    // at most about 1%.
-    let c0 = sound(spacing, radius, sigma);
-    let text = format!(
-        r#"
-[scene]
-name = "oscillation"
-fps = 100
-frames = 2
-gravity = [0.0, 0.0, 0.0]
-[solver]
-spacing = {spacing}
-[[fluid]]
-name = "water"
-density = {rho}
-viscosity = 1.0e-3
-speed_of_sound = {c0}
-surface_tension = {sigma}
-[[fluid.sphere]]
-center = [0.0, 0.0, 0.0]
-radius = {radius}
-"#
-    );
+    let text = droplet_text(spacing, radius, sigma, 1.0e-3, Start::Sphere);
     let loaded = crate::scene::load_str("oscillation.toml", &text, None, extra)?;
     let t0 = Instant::now();
     let mut s = Solver::new(&loaded.scene, false)?;
@@ -304,11 +287,6 @@ radius = {radius}
         let t = periods * period * k as f64 / samples as f64;
         s.advance_to(t, k as u32 + 1, |_| {})?;
         series.push((t, moment(&s)));
-    }
-    if std::env::var_os("FROTH_SERIES").is_some() {
-        for (t, m) in &series {
-            eprintln!("{t:.4} {m:.4e}");
-        }
     }
     // The first zero crossing is half a period. (Later crossings are not
     // used: after the first swing the cohesive particle arrangement holds
