@@ -8,4 +8,5 @@ pub mod mixing;
 pub mod scene;
 pub mod sph;
 pub mod stages;
+pub mod surface;
 pub mod validate;

@@ -1,7 +1,7 @@
 //! The `froth` command line: parse arguments, call the library, print errors.
 
 use clap::{Parser, Subcommand};
-use froth::stages::{self, simulate::SimulateOptions};
+use froth::stages::{self, simulate::SimulateOptions, surface::SurfaceOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -55,6 +55,20 @@ enum Cmd {
         #[arg(long)]
         strict: bool,
     },
+    /// Turn the particle cache into closed meshes (OBJ and PLY per frame).
+    Surface {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Output folder (default: out/<scene name>); the cache is read from it.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Frame range A-B (default: 1 to scene.frames).
+        #[arg(long)]
+        frames: Option<String>,
+        /// Redo frames that are already up to date.
+        #[arg(long)]
+        force: bool,
+    },
     /// Run validation cases at several resolutions and write a report.
     Validate {
         /// Cases: dambreak, hydrostatic, momentum (default: all).
@@ -68,6 +82,20 @@ enum Cmd {
     },
 }
 
+/// What every frame stage starts from: the scene, the frame range, the
+/// output folder (default `out/<scene name>`).
+fn frame_stage(
+    scene: &SceneArgs,
+    frames: Option<String>,
+    out: Option<PathBuf>,
+) -> anyhow::Result<(froth::scene::Loaded, Option<(u32, u32)>, PathBuf)> {
+    let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
+    let last = loaded.scene.scene.frames;
+    let frames = frames.map(|f| stages::frames::parse_range(&f, last)).transpose().map_err(anyhow::Error::msg)?;
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.scene.name));
+    Ok((loaded, frames, out))
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     if let Some(n) = cli.threads {
         rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global()?;
@@ -78,11 +106,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{}", stages::check::check_report(&loaded)?);
         }
         Cmd::Simulate { scene, out, frames, force, restart_stale, strict } => {
-            let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
-            let last = loaded.scene.scene.frames;
-            let frames =
-                frames.map(|f| stages::frames::parse_range(&f, last)).transpose().map_err(anyhow::Error::msg)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.scene.name));
+            let (loaded, frames, out) = frame_stage(&scene, frames, out)?;
             let opts = SimulateOptions { out: out.clone(), frames, force, restart_stale, strict, quiet: false };
             let s = stages::simulate::simulate(&loaded, &opts)?;
             if s.frames_written > 0 {
@@ -96,6 +120,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     s.seconds
                 );
             }
+        }
+        Cmd::Surface { scene, out, frames, force } => {
+            let (loaded, frames, out) = frame_stage(&scene, frames, out)?;
+            let opts = SurfaceOptions { out: out.clone(), frames, force, quiet: false };
+            let s = stages::surface::surface(&loaded, &opts)?;
+            eprintln!(
+                "surface: wrote {} frames to {} ({} up to date, {} triangles, {} meshes not closed, {:.1} s)",
+                s.frames_written,
+                out.join("surface").display(),
+                s.frames_skipped,
+                s.triangles,
+                s.open.len(),
+                s.seconds
+            );
         }
         Cmd::Validate { cases, report, quick } => {
             froth::validate::run(&cases, &report, quick)?;

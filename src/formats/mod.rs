@@ -1,5 +1,7 @@
-//! File formats: the particle cache (PLY), the resume state, atomic writes.
+//! File formats: the particle cache (PLY), the resume state, mesh frames
+//! (OBJ and PLY), atomic writes.
 
 pub mod atomic;
+pub mod mesh;
 pub mod particles;
 pub mod state;

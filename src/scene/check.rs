@@ -57,6 +57,44 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     if !(s.interface.tension >= 0.0 && s.interface.tension.is_finite()) {
         return Err(err(l, "interface.tension", format!("must be >= 0 N/m, got {}", s.interface.tension)));
     }
+    let su = &s.surface;
+    if let Some(c) = su.cube {
+        positive("surface.cube", c)?;
+    }
+    if let Some(r) = su.radius {
+        positive("surface.radius", r)?;
+    }
+    let (cube, radius) = (su.cube.unwrap_or(0.75 * sv.spacing), su.radius.unwrap_or(2.0 * sv.spacing));
+    if radius < 2.0 * cube {
+        return Err(err(
+            l,
+            if su.radius.is_some() { "surface.radius" } else { "surface.cube" },
+            format!("the kernel radius {radius} m must be at least two cubes ({cube} m each)"),
+        ));
+    }
+    if radius > 10.0 * sv.spacing {
+        return Err(err(
+            l,
+            "surface.radius",
+            format!("{radius} m is more than 10 particle spacings: every surface detail would be lost"),
+        ));
+    }
+    if !(su.threshold > 0.0 && su.threshold < 1.0) {
+        return Err(err(l, "surface.threshold", format!("must be in (0, 1), got {}", su.threshold)));
+    }
+    if su.smoothing > 1000 {
+        return Err(err(l, "surface.smoothing", format!("{} iterations is more than 1000", su.smoothing)));
+    }
+    if su.groups == SurfaceGroups::Fluid {
+        if let Some(i) = s.fluids.iter().position(|f| f.name == "interface") {
+            return Err(err(
+                l,
+                &format!("fluid.{}.name", s.fluids[i].name),
+                "`interface` is the name of the interface mesh; with surface.groups = \"fluid\" give the fluid another name"
+                    .into(),
+            ));
+        }
+    }
     if sv.max_steps_per_frame == 0 {
         return Err(err(l, "solver.max_steps_per_frame", "must be at least 1".into()));
     }

@@ -21,6 +21,9 @@ pub struct Scene {
     /// The interface between the polar and the non-polar group.
     #[serde(default, skip_serializing_if = "Interface::is_default")]
     pub interface: Interface,
+    /// Settings of `froth surface`.
+    #[serde(default, skip_serializing_if = "SurfaceSettings::is_default")]
+    pub surface: SurfaceSettings,
     /// Named override tables, applied by `--variant NAME`; kept raw here and
     /// emptied once applied.
     #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
@@ -134,6 +137,72 @@ pub struct Interface {
 impl Interface {
     fn is_default(&self) -> bool {
         *self == Interface::default()
+    }
+}
+
+/// What `froth surface` makes a closed mesh of.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum SurfaceGroups {
+    /// One mesh per polarity group, `polar` and `nonpolar`.
+    #[default]
+    Polarity,
+    /// One mesh per fluid, named by the fluid (miscible fluids split where
+    /// their mass fractions are equal).
+    Fluid,
+}
+
+/// `[surface]`: marching over the particles' colour fields.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceSettings {
+    /// Grid cube edge in m; default 0.75 `solver.spacing`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cube: Option<f64>,
+    /// Support radius of the field's kernel in m; default twice
+    /// `solver.spacing`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Iso value of the liquid presence (1 inside, 1/2 half a spacing past a
+    /// flat layer of particles).
+    #[serde(default = "default_threshold")]
+    pub threshold: f64,
+    /// Taubin smoothing iterations of the mesh (0: off).
+    #[serde(default = "default_smoothing")]
+    pub smoothing: u32,
+    #[serde(default)]
+    pub groups: SurfaceGroups,
+    /// Also write the interface between liquids as its own mesh.
+    #[serde(default = "default_true")]
+    pub interface: bool,
+}
+
+fn default_threshold() -> f64 {
+    0.5
+}
+fn default_smoothing() -> u32 {
+    10
+}
+fn default_true() -> bool {
+    true
+}
+
+impl Default for SurfaceSettings {
+    fn default() -> Self {
+        SurfaceSettings {
+            cube: None,
+            radius: None,
+            threshold: default_threshold(),
+            smoothing: default_smoothing(),
+            groups: SurfaceGroups::Polarity,
+            interface: true,
+        }
+    }
+}
+
+impl SurfaceSettings {
+    fn is_default(&self) -> bool {
+        *self == SurfaceSettings::default()
     }
 }
 

@@ -4,6 +4,7 @@
 pub mod check;
 pub mod frames;
 pub mod simulate;
+pub mod surface;
 
 use std::path::PathBuf;
 
@@ -17,6 +18,10 @@ pub enum StageError {
     Ply(#[from] crate::formats::particles::PlyError),
     #[error(transparent)]
     State(#[from] crate::formats::state::StateError),
+    #[error(transparent)]
+    Mesh(#[from] crate::formats::mesh::MeshFileError),
+    #[error("{}: missing; {what}", .file.display())]
+    Missing { file: PathBuf, what: String },
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
     #[error("{file}: made from {what}; run with --force to replace the cache")]

@@ -1,0 +1,197 @@
+//! `froth surface`: `<out>/particles/fluid.<f>.ply` -> per frame
+//! `<out>/surface/<mesh>.<f>.obj` and `.ply`, one closed mesh per polarity
+//! group (`polar`, `nonpolar`) or per fluid, and `interface.<f>.obj|ply`
+//! where two liquids meet.
+//!
+//! A frame is up to date when every mesh PLY of it carries this scene's and
+//! these settings' `surface_hash`; `--force` redoes it. The stage reads only
+//! the particle cache.
+
+use super::frames::{frame_path, Progress};
+use super::StageError;
+use crate::formats::mesh::{read_mesh_header, write_mesh, MeshHeader};
+use crate::formats::particles::{read_particle_ply, ParticleFrame};
+use crate::scene::{Loaded, Scene, SurfaceGroups};
+use crate::surface::{self, Input, MeshReport, Params};
+use rayon::prelude::*;
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, Clone)]
+pub struct SurfaceOptions {
+    pub out: PathBuf,
+    pub frames: Option<(u32, u32)>,
+    pub force: bool,
+    pub quiet: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct SurfaceSummary {
+    pub frames_written: u32,
+    pub frames_skipped: u32,
+    pub triangles: usize,
+    /// Meshes that are not closed and manifold: (frame, mesh, report).
+    pub open: Vec<(u32, String, MeshReport)>,
+    pub seconds: f64,
+}
+
+/// The resolved reconstruction settings of a scene.
+pub fn params(scene: &Scene) -> Params {
+    let s = &scene.surface;
+    let dx = scene.solver.spacing;
+    Params {
+        cube: s.cube.unwrap_or(0.75 * dx),
+        radius: s.radius.unwrap_or(2.0 * dx),
+        threshold: s.threshold,
+        smoothing: s.smoothing,
+    }
+}
+
+/// Mesh names of a scene, in order: its materials, then `interface` if
+/// there are two or more materials and the scene wants it.
+pub fn mesh_names(scene: &Scene) -> (Vec<String>, bool) {
+    let materials: Vec<String> = match scene.surface.groups {
+        SurfaceGroups::Polarity => [(1i8, "polar"), (-1, "nonpolar")]
+            .iter()
+            .filter(|(p, _)| scene.fluids.iter().any(|f| f.polarity == *p))
+            .map(|(_, n)| n.to_string())
+            .collect(),
+        SurfaceGroups::Fluid => scene.fluids.iter().map(|f| f.name.clone()).collect(),
+    };
+    let iface = scene.surface.interface && materials.len() > 1;
+    (materials, iface)
+}
+
+fn surface_hash(scene: &Scene) -> String {
+    let p = params(scene);
+    let mut h = Sha256::new();
+    h.update(scene.sim_hash().as_bytes());
+    h.update(format!("{:?}", (p, scene.surface.groups, scene.surface.interface)).as_bytes());
+    h.update(env!("CARGO_PKG_VERSION").as_bytes());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// What the stage hands to the reconstruction, from one cached frame.
+pub fn input(scene: &Scene, pf: &ParticleFrame, path: &Path) -> Result<Input, StageError> {
+    let (materials, _) = mesh_names(scene);
+    let n = pf.len();
+    let fluids: Vec<String> = scene.fluids.iter().map(|f| f.name.clone()).collect();
+    let mut fractions = vec![0.0f32; n * fluids.len()];
+    for (k, name) in fluids.iter().enumerate() {
+        let col = pf.extra.iter().find(|(c, _)| c.strip_prefix("c_") == Some(name.as_str())).ok_or_else(|| {
+            StageError::Stale { file: path.to_path_buf(), what: format!("a cache without `c_{name}`") }
+        })?;
+        for (i, &c) in col.1.iter().enumerate() {
+            fractions[i * fluids.len() + k] = c;
+        }
+    }
+    if let Some(i) = pf.fluid.iter().position(|&f| f as usize >= fluids.len()) {
+        return Err(StageError::Stale { file: path.to_path_buf(), what: format!("particle {i} of an unknown fluid") });
+    }
+    let nm = materials.len();
+    let mut share = vec![0.0f32; n * nm];
+    for i in 0..n {
+        match scene.surface.groups {
+            SurfaceGroups::Polarity => {
+                let pol = scene.fluids[pf.fluid[i] as usize].polarity;
+                let m = materials.iter().position(|g| g == if pol > 0 { "polar" } else { "nonpolar" });
+                share[i * nm + m.expect("group of a scene fluid")] = 1.0;
+            }
+            SurfaceGroups::Fluid => share[i * nm..(i + 1) * nm].copy_from_slice(&fractions[i * nm..(i + 1) * nm]),
+        }
+    }
+    Ok(Input {
+        x: pf.x.iter().map(|p| p.map(|c| c as f64)).collect(),
+        v: pf.v.clone(),
+        spacing: pf.spacing,
+        materials,
+        share,
+        fluids,
+        fractions,
+    })
+}
+
+fn paths(out: &Path, name: &str, f: u32) -> (PathBuf, PathBuf) {
+    (frame_path(out, "surface", name, f, "obj"), frame_path(out, "surface", name, f, "ply"))
+}
+
+fn up_to_date(out: &Path, names: &[String], f: u32, hash: &str) -> bool {
+    names.iter().all(|n| {
+        let (obj, ply) = paths(out, n, f);
+        obj.exists() && read_mesh_header(&ply).is_ok_and(|h| h.surface_hash == hash && h.frame == f)
+    })
+}
+
+pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary, StageError> {
+    let scene = &loaded.scene;
+    let (first, last) = opts.frames.unwrap_or((1, scene.scene.frames));
+    let out = &opts.out;
+    let dir = out.join("surface");
+    std::fs::create_dir_all(&dir).map_err(|source| StageError::Io { path: dir.clone(), source })?;
+    let t0 = Instant::now();
+    let (materials, iface) = mesh_names(scene);
+    let mut names = materials.clone();
+    if iface {
+        names.push("interface".into());
+    }
+    let hash = surface_hash(scene);
+    let sim_hash = scene.sim_hash();
+    let p = params(scene);
+    let mut summary = SurfaceSummary::default();
+    let mut progress = Progress::new("surface", first, last);
+    for f in first..=last {
+        if !opts.force && up_to_date(out, &names, f, &hash) {
+            summary.frames_skipped += 1;
+            continue;
+        }
+        let pp = super::simulate::particles_path(out, f);
+        if !pp.exists() {
+            return Err(StageError::Missing { file: pp, what: "run `froth simulate` for this frame first".into() });
+        }
+        let pf = read_particle_ply(&pp)?;
+        if pf.scene_hash != sim_hash {
+            return Err(StageError::Stale {
+                file: pp,
+                what: "a different scene (its settings hash differs); run `froth simulate` again".into(),
+            });
+        }
+        let surf = surface::reconstruct(&input(scene, &pf, &pp)?, &p);
+        let mut meshes: Vec<(&str, &surface::Mesh)> = surf.meshes.iter().map(|(n, m)| (n.as_str(), m)).collect();
+        if iface {
+            meshes.push(("interface", &surf.interface));
+        }
+        let min_area = 1e-6 * p.cube * p.cube;
+        let reports: Vec<MeshReport> = meshes
+            .par_iter()
+            .map(|(n, m)| if *n == "interface" { MeshReport::default() } else { surface::check(&m.pos, &m.tris, min_area) })
+            .collect();
+        for ((n, m), r) in meshes.iter().zip(reports) {
+            if !r.is_closed_manifold() {
+                let line = format!("warning: frame {f}: mesh `{n}` is not closed and manifold: {r}");
+                if !opts.quiet {
+                    progress.println(&line);
+                }
+                summary.open.push((f, n.to_string(), r));
+            }
+            let (obj, ply) = paths(out, n, f);
+            let h = MeshHeader {
+                version: env!("CARGO_PKG_VERSION").into(),
+                frame: f,
+                time: pf.time,
+                name: n.to_string(),
+                surface_hash: hash.clone(),
+            };
+            write_mesh(&obj, &ply, &h, m)?;
+            summary.triangles += m.tris.len();
+        }
+        summary.frames_written += 1;
+        if !opts.quiet {
+            let tris: Vec<String> = meshes.iter().map(|(n, m)| format!("{n} {}", m.tris.len())).collect();
+            progress.frame_done(f, &format!("particles {} triangles: {}", pf.len(), tris.join(", ")));
+        }
+    }
+    progress.finish();
+    summary.seconds = t0.elapsed().as_secs_f64();
+    Ok(summary)
+}

@@ -1,0 +1,218 @@
+//! The scalar fields marching works on, sampled sparsely.
+//!
+//! For every material `m` (a polarity group or a fluid) the field is the SPH
+//! colour field `f_m(x) = sum_j V w_jm W(|x - x_j|)`: particle volume `V =
+//! dx^3`, the particle's share `w_jm` of the material (1 or 0 for a group, its
+//! mass fraction for a fluid) and the cubic spline `W`. Their sum `L` is the
+//! liquid presence, 1 in the bulk and 1/2 half a spacing beyond a flat layer
+//! of particles (so the default threshold of 1/2 puts a flat surface where
+//! the particles' volume ends).
+//!
+//! A grid vertex is air where `L < threshold`, else the material with the
+//! largest field (the lowest index on a tie). Liu et al. §4.1 take the
+//! interface where two groups' fields are equal; comparing the liquids with
+//! each other and the total with the threshold (instead of every field with
+//! the threshold) keeps an air gap from opening along an interface, where each
+//! field is only about 1/2.
+//!
+//! The grid is an infinite lattice of cube size `c` anchored at the origin;
+//! only blocks of `B^3` vertices within the kernel's reach of a particle
+//! exist, so an unbounded scene costs what its liquid covers. Each vertex is
+//! owned by one block and computed once, from the particles in a fixed order,
+//! so values do not depend on the thread count.
+
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+use crate::scene::KernelKind;
+use crate::sph::kernel::Kernel;
+
+/// Vertices per block side.
+pub const B: i32 = 8;
+/// Vertices per block.
+pub const BV: usize = (B * B * B) as usize;
+
+pub type Key = [i32; 3];
+
+/// Local index of a vertex inside its block.
+#[inline]
+pub fn local(i: i32, j: i32, k: i32) -> usize {
+    (i + B * (j + B * k)) as usize
+}
+
+/// Block key and local index of global vertex `v`.
+#[inline]
+pub fn split(v: Key) -> (Key, usize) {
+    let b = [v[0].div_euclid(B), v[1].div_euclid(B), v[2].div_euclid(B)];
+    (b, local(v[0].rem_euclid(B), v[1].rem_euclid(B), v[2].rem_euclid(B)))
+}
+
+/// What the field is made from.
+pub struct FieldInput<'a> {
+    pub x: &'a [[f64; 3]],
+    /// `n * materials` shares, row per particle.
+    pub share: &'a [f32],
+    pub materials: usize,
+    /// Particle volume `dx^3`.
+    pub volume: f64,
+}
+
+/// Sampled fields over the active blocks.
+pub struct Grid {
+    pub cube: f64,
+    pub threshold: f32,
+    pub materials: usize,
+    /// Active blocks, sorted.
+    pub blocks: Vec<Key>,
+    index: HashMap<Key, u32>,
+    /// Per block `BV * materials` field values, vertex-major.
+    pub f: Vec<Vec<f32>>,
+    /// Per block `BV` liquid presence `L`.
+    pub total: Vec<Vec<f32>>,
+    /// Per block `BV` labels: 0 air, `1 + m` material `m`.
+    pub label: Vec<Vec<u8>>,
+}
+
+/// Particles binned by block key (same lattice as the grid's blocks).
+pub struct Bins {
+    pub keys: Vec<Key>,
+    pub start: Vec<u32>,
+    pub idx: Vec<u32>,
+    map: HashMap<Key, u32>,
+}
+
+impl Bins {
+    pub fn new(x: &[[f64; 3]], side: f64) -> Bins {
+        let mut kv: Vec<(Key, u32)> = x
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| ([0, 1, 2].map(|a| (p[a] / side).floor() as i32), i as u32))
+            .collect();
+        kv.par_sort_unstable();
+        let (mut keys, mut start, mut idx) = (Vec::new(), Vec::new(), Vec::with_capacity(kv.len()));
+        for (k, i) in kv {
+            if keys.last() != Some(&k) {
+                keys.push(k);
+                start.push(idx.len() as u32);
+            }
+            idx.push(i);
+        }
+        start.push(idx.len() as u32);
+        let map = keys.iter().enumerate().map(|(n, k)| (*k, n as u32)).collect();
+        Bins { keys, start, idx, map }
+    }
+
+    /// Particle indices of bin `k` (empty if none), in input order.
+    pub fn get(&self, k: &Key) -> &[u32] {
+        match self.map.get(k) {
+            Some(&n) => &self.idx[self.start[n as usize] as usize..self.start[n as usize + 1] as usize],
+            None => &[],
+        }
+    }
+}
+
+impl Grid {
+    /// Sample every material's field with a cubic spline of support `radius`.
+    pub fn build(input: &FieldInput, cube: f64, radius: f64, threshold: f32) -> Grid {
+        let nm = input.materials;
+        let side = cube * B as f64;
+        let kernel = Kernel::new(KernelKind::Cubic, radius);
+        // Blocks any particle's support touches, sorted and unique.
+        let mut blocks: Vec<Key> = input
+            .x
+            .par_iter()
+            .flat_map_iter(|p| {
+                let lo = [0, 1, 2].map(|a| ((p[a] - radius) / cube).ceil() as i32).map(|v| v.div_euclid(B));
+                let hi = [0, 1, 2].map(|a| ((p[a] + radius) / cube).floor() as i32).map(|v| v.div_euclid(B));
+                (lo[2]..=hi[2])
+                    .flat_map(move |k| (lo[1]..=hi[1]).flat_map(move |j| (lo[0]..=hi[0]).map(move |i| [i, j, k])))
+            })
+            .collect();
+        blocks.par_sort_unstable();
+        blocks.dedup();
+        let bins = Bins::new(input.x, side);
+        let reach = (radius / side).ceil() as i32;
+        let r2 = radius * radius;
+        let inv = 1.0 / cube;
+        let per_block: Vec<(Vec<f32>, Vec<f32>, Vec<u8>)> = blocks
+            .par_iter()
+            .map(|b| {
+                let mut acc = vec![0.0f64; BV * nm];
+                let o = [b[0] * B, b[1] * B, b[2] * B];
+                for dk in -reach..=reach {
+                    for dj in -reach..=reach {
+                        for di in -reach..=reach {
+                            for &pi in bins.get(&[b[0] + di, b[1] + dj, b[2] + dk]) {
+                                let p = &input.x[pi as usize];
+                                let sh = &input.share[pi as usize * nm..(pi as usize + 1) * nm];
+                                let rng = |a: usize| {
+                                    let lo = (((p[a] - radius) * inv).ceil() as i32 - o[a]).max(0);
+                                    let hi = (((p[a] + radius) * inv).floor() as i32 - o[a]).min(B - 1);
+                                    (lo, hi)
+                                };
+                                let (ri, rj, rk) = (rng(0), rng(1), rng(2));
+                                for k in rk.0..=rk.1 {
+                                    let dz = (o[2] + k) as f64 * cube - p[2];
+                                    for j in rj.0..=rj.1 {
+                                        let dy = (o[1] + j) as f64 * cube - p[1];
+                                        let dyz = dy * dy + dz * dz;
+                                        if dyz >= r2 {
+                                            continue;
+                                        }
+                                        for i in ri.0..=ri.1 {
+                                            let dx = (o[0] + i) as f64 * cube - p[0];
+                                            let d2 = dx * dx + dyz;
+                                            if d2 >= r2 {
+                                                continue;
+                                            }
+                                            let w = kernel.w2(d2) * input.volume;
+                                            let base = local(i, j, k) * nm;
+                                            for m in 0..nm {
+                                                acc[base + m] += w * sh[m] as f64;
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                let mut total = vec![0.0f32; BV];
+                let mut label = vec![0u8; BV];
+                for v in 0..BV {
+                    let row = &acc[v * nm..(v + 1) * nm];
+                    let l: f64 = row.iter().sum();
+                    total[v] = l as f32;
+                    if total[v] >= threshold {
+                        let mut best = 0;
+                        for m in 1..nm {
+                            if row[m] > row[best] {
+                                best = m;
+                            }
+                        }
+                        label[v] = 1 + best as u8;
+                    }
+                }
+                (acc.into_iter().map(|a| a as f32).collect(), total, label)
+            })
+            .collect();
+        let index = blocks.iter().enumerate().map(|(n, k)| (*k, n as u32)).collect();
+        let (mut f, mut total, mut label) = (Vec::new(), Vec::new(), Vec::new());
+        for (a, t, l) in per_block {
+            f.push(a);
+            total.push(t);
+            label.push(l);
+        }
+        Grid { cube, threshold, materials: nm, blocks, index, f, total, label }
+    }
+
+    /// Index of block `k`, if active.
+    pub fn block(&self, k: &Key) -> Option<usize> {
+        self.index.get(k).map(|&n| n as usize)
+    }
+
+    /// Number of sampled vertices.
+    pub fn vertices(&self) -> usize {
+        self.blocks.len() * BV
+    }
+}

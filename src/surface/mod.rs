@@ -1,0 +1,163 @@
+//! Surface reconstruction: particles -> one closed mesh per material (a
+//! polarity group or a fluid) and the interface between liquids (Liu et al.
+//! 2011 §4.1: marching over each group's colour field, the interface where
+//! two groups' fields are equal).
+//!
+//! `field` samples the colour fields sparsely, `tets` marches them (shared
+//! crossings, so two liquids' meshes meet exactly), `smooth` optionally
+//! fairs the result, `mesh` checks and measures it. Per-vertex velocity and
+//! mass fractions are Shepard-interpolated from the material's particles.
+
+pub mod field;
+pub mod mesh;
+pub mod smooth;
+pub mod tets;
+
+use rayon::prelude::*;
+
+use crate::scene::KernelKind;
+use crate::sph::kernel::Kernel;
+use field::{Bins, FieldInput, Grid};
+pub use mesh::{check, Mesh, MeshReport};
+
+/// Reconstruction settings, all in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// Grid cube edge.
+    pub cube: f64,
+    /// Support radius of the field's kernel.
+    pub radius: f64,
+    /// Iso value of the liquid presence (1 in the bulk).
+    pub threshold: f64,
+    /// Taubin lambda|mu iterations (0: off).
+    pub smoothing: u32,
+}
+
+/// Particles as the surface stage sees them.
+#[derive(Debug, Clone, Default)]
+pub struct Input {
+    pub x: Vec<[f64; 3]>,
+    pub v: Vec<[f32; 3]>,
+    /// Particle spacing: each particle stands for `spacing^3` of liquid.
+    pub spacing: f64,
+    /// Material names (mesh names).
+    pub materials: Vec<String>,
+    /// `n * materials.len()`: each particle's share of each material.
+    pub share: Vec<f32>,
+    /// Fluid names, for the per-vertex fractions.
+    pub fluids: Vec<String>,
+    /// `n * fluids.len()`: each particle's mass fraction of each fluid.
+    pub fractions: Vec<f32>,
+}
+
+/// The meshes of one frame.
+#[derive(Debug, Clone, Default)]
+pub struct Surfaces {
+    /// One closed mesh per material, in `Input::materials` order.
+    pub meshes: Vec<(String, Mesh)>,
+    /// Where two liquids meet, oriented from the lower-numbered material
+    /// into the other; open along triple lines.
+    pub interface: Mesh,
+    /// Grid vertices sampled.
+    pub sampled: usize,
+}
+
+/// Compact the vertices `tris` uses (in order of their global id).
+fn extract(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let mut map = vec![u32::MAX; pos.len()];
+    for t in tris {
+        for &v in t {
+            map[v as usize] = 0;
+        }
+    }
+    let mut out = Vec::new();
+    for (g, m) in map.iter_mut().enumerate() {
+        if *m == 0 {
+            *m = out.len() as u32;
+            out.push(pos[g]);
+        }
+    }
+    (out, tris.iter().map(|t| t.map(|v| map[v as usize])).collect())
+}
+
+/// Shepard interpolation of velocity and fractions at `pos`, weighting
+/// particle `j` by `W * share_j` (material `m`) or `W` (`None`).
+fn attributes(input: &Input, bins: &Bins, kernel: &Kernel, mesh: &mut Mesh, m: Option<usize>) {
+    let (nm, nf) = (input.materials.len(), input.fluids.len());
+    let side = kernel.s;
+    let rows: Vec<([f32; 3], Vec<f32>)> = mesh
+        .pos
+        .par_iter()
+        .map(|p| {
+            let c = [0, 1, 2].map(|a| (p[a] / side).floor() as i32);
+            let mut sums = [(0.0f64, [0.0f64; 3], vec![0.0f64; nf]), (0.0, [0.0; 3], vec![0.0; nf])];
+            for dk in -1..=1 {
+                for dj in -1..=1 {
+                    for di in -1..=1 {
+                        for &j in bins.get(&[c[0] + di, c[1] + dj, c[2] + dk]) {
+                            let j = j as usize;
+                            let q = input.x[j];
+                            let r2 = (0..3).map(|a| (q[a] - p[a]).powi(2)).sum::<f64>();
+                            let w = kernel.w2(r2);
+                            if w <= 0.0 {
+                                continue;
+                            }
+                            let share = m.map_or(1.0, |m| input.share[j * nm + m] as f64);
+                            for (s, w) in sums.iter_mut().zip([w * share, w]) {
+                                s.0 += w;
+                                for a in 0..3 {
+                                    s.1[a] += w * input.v[j][a] as f64;
+                                }
+                                for k in 0..nf {
+                                    s.2[k] += w * input.fractions[j * nf + k] as f64;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            let s = if sums[0].0 > 0.0 { &sums[0] } else { &sums[1] };
+            if s.0 > 0.0 {
+                let inv = 1.0 / s.0;
+                (s.1.map(|x| (x * inv) as f32), s.2.iter().map(|x| (x * inv) as f32).collect())
+            } else {
+                ([0.0; 3], vec![0.0; nf])
+            }
+        })
+        .collect();
+    mesh.velocity = rows.iter().map(|r| r.0).collect();
+    mesh.fractions =
+        input.fluids.iter().enumerate().map(|(k, n)| (n.clone(), rows.iter().map(|r| r.1[k]).collect())).collect();
+}
+
+/// Reconstruct every material's closed surface and the interfaces.
+pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
+    let nm = input.materials.len();
+    let grid = Grid::build(
+        &FieldInput { x: &input.x, share: &input.share, materials: nm, volume: input.spacing.powi(3) },
+        p.cube,
+        p.radius,
+        p.threshold as f32,
+    );
+    let mut marched = tets::march(&grid);
+    if p.smoothing > 0 {
+        let lists: Vec<&[[u32; 3]]> = marched.tris.iter().map(|t| t.as_slice()).collect();
+        let (start, nb) = smooth::adjacency(marched.pos.len(), &lists);
+        smooth::taubin(&mut marched.pos, &start, &nb, p.smoothing);
+    }
+    let kernel = Kernel::new(KernelKind::Cubic, p.radius);
+    let bins = Bins::new(&input.x, p.radius);
+    let build = |tris: &[[u32; 3]], m: Option<usize>| {
+        let (pos, tris) = extract(&marched.pos, tris);
+        let normal = mesh::vertex_normals(&pos, &tris);
+        let mut mesh = Mesh { pos, normal, tris, ..Default::default() };
+        attributes(input, &bins, &kernel, &mut mesh, m);
+        mesh
+    };
+    let meshes = (0..nm).map(|m| (input.materials[m].clone(), build(&marched.tris[m], Some(m)))).collect();
+    let iface: Vec<[u32; 3]> = (0..nm)
+        .flat_map(|m| marched.tris[m].iter().zip(&marched.liquid[m]).filter(|(_, &l)| l).map(|(t, _)| *t))
+        .collect();
+    let interface = build(&iface, None);
+    Surfaces { meshes, interface, sampled: grid.vertices() }
+}
