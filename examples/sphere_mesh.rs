@@ -25,9 +25,9 @@ fn main() {
     println!("{np} particles");
     let args: Vec<f64> = std::env::args().skip(1).map(|a| a.parse().unwrap()).collect();
     let radius = args.first().copied().unwrap_or(2.0);
-    for cube in [0.25, 0.5, 0.75, 1.0] {
-        for th in [0.5, 0.55, 0.6] {
-            for sm in [0, 5, 10] {
+    for cube in [0.5, 0.75, 1.0] {
+        for th in [0.5] {
+            for (sm, rho) in [(0, 3.0), (1, 3.0), (2, 2.0), (2, 2.5), (2, 3.0), (3, 2.0)] {
                 let input = Input {
                     x: x.clone(),
                     v: vec![[0.0; 3]; np],
@@ -38,12 +38,12 @@ fn main() {
                     fractions: vec![1.0; np],
                 };
                 let t = Instant::now();
-                let s = surface::reconstruct(&input, &Params { cube: cube * dx, radius: radius * dx, threshold: th, smoothing: sm });
+                let s = surface::reconstruct(&input, &Params { cube: cube * dx, radius: radius * dx, threshold: th, smoothing: sm, smoothing_radius: rho * dx });
                 let el = t.elapsed().as_secs_f64();
                 let m = &s.meshes[0].1;
                 let rep = mesh::check(&m.pos, &m.tris, 1e-6 * (cube * dx).powi(2));
                 println!(
-                    "cube {cube:.2} th {th:.2} smooth {sm:2}: vol {:+.3}% area {:+.3}% tris {} {:.3}s closed {}",
+                    "cube {cube:.2} th {th:.2} smooth {sm:2} rho {rho}: vol {:+.3}% area {:+.3}% tris {} {:.3}s closed {}",
                     100.0 * (mesh::volume(&m.pos, &m.tris) / v0 - 1.0),
                     100.0 * (mesh::area(&m.pos, &m.tris) / a0 - 1.0),
                     m.tris.len(),

@@ -64,7 +64,10 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     if let Some(r) = su.radius {
         positive("surface.radius", r)?;
     }
-    let (cube, radius) = (su.cube.unwrap_or(0.75 * sv.spacing), su.radius.unwrap_or(2.0 * sv.spacing));
+    if let Some(r) = su.smoothing_radius {
+        positive("surface.smoothing_radius", r)?;
+    }
+    let (cube, radius, _) = su.lengths(sv.spacing);
     if radius < 2.0 * cube {
         return Err(err(
             l,
@@ -82,8 +85,8 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     if !(su.threshold > 0.0 && su.threshold < 1.0) {
         return Err(err(l, "surface.threshold", format!("must be in (0, 1), got {}", su.threshold)));
     }
-    if su.smoothing > 1000 {
-        return Err(err(l, "surface.smoothing", format!("{} iterations is more than 1000", su.smoothing)));
+    if su.smoothing > 20 {
+        return Err(err(l, "surface.smoothing", format!("{} passes is more than 20", su.smoothing)));
     }
     if su.groups == SurfaceGroups::Fluid {
         if let Some(i) = s.fluids.iter().position(|f| f.name == "interface") {

@@ -156,7 +156,7 @@ pub enum SurfaceGroups {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceSettings {
-    /// Grid cube edge in m; default 0.75 `solver.spacing`.
+    /// Grid cube edge in m; default `solver.spacing`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cube: Option<f64>,
     /// Support radius of the field's kernel in m; default twice
@@ -167,9 +167,12 @@ pub struct SurfaceSettings {
     /// flat layer of particles).
     #[serde(default = "default_threshold")]
     pub threshold: f64,
-    /// Taubin smoothing iterations of the mesh (0: off).
+    /// Passes of moving-least-squares vertex smoothing (0: off).
     #[serde(default = "default_smoothing")]
     pub smoothing: u32,
+    /// Radius of the smoothing's fit in m; default three `solver.spacing`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smoothing_radius: Option<f64>,
     #[serde(default)]
     pub groups: SurfaceGroups,
     /// Also write the interface between liquids as its own mesh.
@@ -181,7 +184,7 @@ fn default_threshold() -> f64 {
     0.5
 }
 fn default_smoothing() -> u32 {
-    10
+    2
 }
 fn default_true() -> bool {
     true
@@ -194,6 +197,7 @@ impl Default for SurfaceSettings {
             radius: None,
             threshold: default_threshold(),
             smoothing: default_smoothing(),
+            smoothing_radius: None,
             groups: SurfaceGroups::Polarity,
             interface: true,
         }
@@ -203,6 +207,15 @@ impl Default for SurfaceSettings {
 impl SurfaceSettings {
     fn is_default(&self) -> bool {
         *self == SurfaceSettings::default()
+    }
+    /// Cube edge, kernel radius and smoothing radius in m, defaults
+    /// resolved for `spacing`.
+    pub fn lengths(&self, spacing: f64) -> (f64, f64, f64) {
+        (
+            self.cube.unwrap_or(spacing),
+            self.radius.unwrap_or(2.0 * spacing),
+            self.smoothing_radius.unwrap_or(3.0 * spacing),
+        )
     }
 }
 

@@ -39,13 +39,8 @@ pub struct SurfaceSummary {
 /// The resolved reconstruction settings of a scene.
 pub fn params(scene: &Scene) -> Params {
     let s = &scene.surface;
-    let dx = scene.solver.spacing;
-    Params {
-        cube: s.cube.unwrap_or(0.75 * dx),
-        radius: s.radius.unwrap_or(2.0 * dx),
-        threshold: s.threshold,
-        smoothing: s.smoothing,
-    }
+    let (cube, radius, smoothing_radius) = s.lengths(scene.solver.spacing);
+    Params { cube, radius, threshold: s.threshold, smoothing: s.smoothing, smoothing_radius }
 }
 
 /// Mesh names of a scene, in order: its materials, then `interface` if

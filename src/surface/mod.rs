@@ -29,8 +29,9 @@ pub struct Params {
     pub radius: f64,
     /// Iso value of the liquid presence (1 in the bulk).
     pub threshold: f64,
-    /// Taubin lambda|mu iterations (0: off).
+    /// Moving-least-squares smoothing passes (0: off) and their radius.
     pub smoothing: u32,
+    pub smoothing_radius: f64,
 }
 
 /// Particles as the surface stage sees them.
@@ -130,6 +131,37 @@ fn attributes(input: &Input, bins: &Bins, kernel: &Kernel, mesh: &mut Mesh, m: O
         input.fluids.iter().enumerate().map(|(k, n)| (n.clone(), rows.iter().map(|r| r.1[k]).collect())).collect();
 }
 
+/// Unit normals of the shared vertices, each from the triangles of the
+/// lower-labelled liquid at its edge (so an interface vertex gets one side's
+/// normal instead of the two cancelling).
+fn kind_normals(m: &tets::Marched) -> Vec<[f64; 3]> {
+    let mut n = vec![[0.0f64; 3]; m.pos.len()];
+    for (k, tris) in m.tris.iter().enumerate() {
+        for t in tris {
+            let a = mesh::area2(&m.pos, *t);
+            for &v in t {
+                let e = m.ends[v as usize];
+                let owner = if e[0] == 0 { e[1] } else { e[0] };
+                if owner as usize == k + 1 {
+                    for c in 0..3 {
+                        n[v as usize][c] += a[c];
+                    }
+                }
+            }
+        }
+    }
+    n.into_iter()
+        .map(|v| {
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if l > 0.0 {
+                v.map(|c| c / l)
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect()
+}
+
 /// Reconstruct every material's closed surface and the interfaces.
 pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
     let nm = input.materials.len();
@@ -141,9 +173,8 @@ pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
     );
     let mut marched = tets::march(&grid);
     if p.smoothing > 0 {
-        let lists: Vec<&[[u32; 3]]> = marched.tris.iter().map(|t| t.as_slice()).collect();
-        let (start, nb) = smooth::adjacency(marched.pos.len(), &lists);
-        smooth::taubin(&mut marched.pos, &start, &nb, p.smoothing);
+        let normal = kind_normals(&marched);
+        smooth::mls(&mut marched.pos, &normal, &marched.ends, &marched.edge, p.smoothing_radius, p.smoothing);
     }
     let kernel = Kernel::new(KernelKind::Cubic, p.radius);
     let bins = Bins::new(&input.x, p.radius);

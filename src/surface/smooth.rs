@@ -1,67 +1,127 @@
-//! Taubin's lambda|mu smoothing (Taubin 1995, "A signal processing approach
-//! to fair surface design"): a shrinking umbrella step `lambda` followed by
-//! an inflating one `mu < -lambda`, a low-pass filter that removes the
-//! particle-scale bumps of a colour-field surface without the shrinkage of
-//! plain Laplacian smoothing.
+//! Smoothing of the marched vertices at the particle scale.
 //!
-//! It runs once on the shared vertices of all materials (the union of their
-//! edges), so a vertex on an interface moves once and both meshes that use it
-//! keep meeting exactly. Each iteration gathers from the previous positions,
-//! so the result does not depend on the thread count.
+//! It runs once on the shared vertices of all materials, so a vertex on an
+//! interface moves once and both meshes that use it keep meeting exactly.
+//! Each pass gathers from the previous positions, so the result does not
+//! depend on the thread count.
 
 use rayon::prelude::*;
 
-/// Pass band `k_pb = 1/lambda + 1/mu = 0.1`, Taubin's suggested range.
-pub const LAMBDA: f64 = 0.5;
-pub const MU: f64 = -0.5263157894736842;
+use super::tets::EPS;
 
-/// Neighbours of every vertex (CSR), from all triangle lists.
-pub fn adjacency(n: usize, lists: &[&[[u32; 3]]]) -> (Vec<u32>, Vec<u32>) {
-    let mut edges: Vec<(u32, u32)> = Vec::new();
-    for tris in lists {
-        for t in *tris {
-            for e in 0..3 {
-                let (a, b) = (t[e], t[(e + 1) % 3]);
-                edges.push((a, b));
-                edges.push((b, a));
-            }
-        }
-    }
-    edges.par_sort_unstable();
-    edges.dedup();
-    let mut start = vec![0u32; n + 1];
-    for &(a, _) in &edges {
-        start[a as usize + 1] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    (start, edges.into_iter().map(|(_, b)| b).collect())
-}
-
-/// `iterations` lambda|mu pairs on `pos`.
-pub fn taubin(pos: &mut Vec<[f64; 3]>, start: &[u32], nb: &[u32], iterations: u32) {
-    for _ in 0..iterations {
-        for f in [LAMBDA, MU] {
-            let next: Vec<[f64; 3]> = (0..pos.len())
-                .into_par_iter()
-                .map(|v| {
-                    let (s, e) = (start[v] as usize, start[v + 1] as usize);
-                    let p = pos[v];
-                    if s == e {
-                        return p;
-                    }
-                    let mut m = [0.0; 3];
-                    for &u in &nb[s..e] {
-                        for k in 0..3 {
-                            m[k] += pos[u as usize][k];
+/// Moving-least-squares projection (a weighted smoothing of vertices at the
+/// particle scale): each vertex moves along its grid edge onto the quadric
+/// height field `h = a + b u + c v + d u^2 + e u v + f v^2` fitted, with
+/// weights `(1 - (r/rho)^2)^2`, to the vertices of the same kind (same pair
+/// of labels) within `rho` whose normals face its way. A quadric follows a
+/// sphere or a cylinder to second order, so curvature, and with it the
+/// volume, is kept while bumps narrower than about `rho` are removed; umbrella
+/// operators (Taubin) act on the scale of the mesh's edges and leave
+/// particle-sized bumps (a few cubes wide) almost untouched.
+pub fn mls(
+    pos: &mut Vec<[f64; 3]>,
+    normal: &[[f64; 3]],
+    kind: &[[u8; 2]],
+    edge: &[([f64; 3], [f64; 3])],
+    rho: f64,
+    passes: u32,
+) {
+    use nalgebra::{Matrix6, Vector6};
+    for _ in 0..passes {
+        let bins = super::field::Bins::new(pos, rho);
+        let r2 = rho * rho;
+        let next: Vec<[f64; 3]> = (0..pos.len())
+            .into_par_iter()
+            .map(|v| {
+                let p = pos[v];
+                let nv = normal[v];
+                if nv == [0.0; 3] {
+                    return p;
+                }
+                let c = [0, 1, 2].map(|k| (p[k] / rho).floor() as i32);
+                let mut nb: Vec<(f64, [f64; 3], [f64; 3])> = Vec::new();
+                let mut nsum = [0.0; 3];
+                for dk in -1..=1 {
+                    for dj in -1..=1 {
+                        for di in -1..=1 {
+                            for &u in bins.get(&[c[0] + di, c[1] + dj, c[2] + dk]) {
+                                let u = u as usize;
+                                if kind[u] != kind[v] {
+                                    continue;
+                                }
+                                let d = [0, 1, 2].map(|k| pos[u][k] - p[k]);
+                                let d2 = dot3(d, d);
+                                if d2 < r2 {
+                                    let w = (1.0 - d2 / r2).powi(2);
+                                    nb.push((w, d, normal[u]));
+                                    for k in 0..3 {
+                                        nsum[k] += w * normal[u][k];
+                                    }
+                                }
+                            }
                         }
                     }
-                    let inv = 1.0 / (e - s) as f64;
-                    [0, 1, 2].map(|k| p[k] + f * (m[k] * inv - p[k]))
-                })
-                .collect();
-            *pos = next;
-        }
+                }
+                // The frame is the weighted mean normal and every weight
+                // fades to 0 (at the radius, and for vertices facing away,
+                // such as the far side of a thin sheet), so the move is a
+                // smooth function of position: close vertices move alike and
+                // small triangles keep their shape.
+                if nb.len() < 12 || dot3(nsum, nsum) == 0.0 {
+                    return p;
+                }
+                let n = normalise(nsum);
+                let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+                let t1 = normalise(cross3(n, a));
+                let t2 = cross3(n, t1);
+                let mut ata = Matrix6::<f64>::zeros();
+                let mut atb = Vector6::<f64>::zeros();
+                for (w, d, nu) in nb {
+                    let facing = dot3(nu, n).max(0.0);
+                    let w = w * facing * facing;
+                    let (x, y, h) = (dot3(d, t1) / rho, dot3(d, t2) / rho, dot3(d, n));
+                    let row = Vector6::new(1.0, x, y, x * x, x * y, y * y);
+                    ata += row * row.transpose() * w;
+                    atb += row * (w * h);
+                }
+                let Some(ch) = ata.cholesky() else { return p };
+                let f = ch.solve(&atb);
+                // Slide along the vertex's own grid edge to where it meets
+                // the fitted surface, inside the same margin as the marching:
+                // vertices stay on distinct edges, so none can merge and no
+                // triangle can collapse, which a move along the normal allows
+                // (it maps two vertices that differ only along the normal
+                // onto one point). Newton on g(t) = h - poly(x, y) along
+                // q(t) = o + t e.
+                let (o, e) = edge[v];
+                let (ex, ey, eh) = (dot3(e, t1) / rho, dot3(e, t2) / rho, dot3(e, n));
+                let d0 = [o[0] - p[0], o[1] - p[1], o[2] - p[2]];
+                let (ox, oy, oh) = (dot3(d0, t1) / rho, dot3(d0, t2) / rho, dot3(d0, n));
+                let len = dot3(e, e).sqrt();
+                let mut t = dot3([p[0] - o[0], p[1] - o[1], p[2] - o[2]], e) / (len * len);
+                for _ in 0..4 {
+                    let (x, y, h) = (ox + t * ex, oy + t * ey, oh + t * eh);
+                    let g = h - (f[0] + f[1] * x + f[2] * y + f[3] * x * x + f[4] * x * y + f[5] * y * y);
+                    let dg = eh - ((f[1] + 2.0 * f[3] * x + f[4] * y) * ex + (f[2] + f[4] * x + 2.0 * f[5] * y) * ey);
+                    if dg.abs() < 0.2 * len {
+                        return p; // the edge runs along the surface
+                    }
+                    t = (t - g / dg).clamp(EPS, 1.0 - EPS);
+                }
+                [0, 1, 2].map(|k| o[k] + t * e[k])
+            })
+            .collect();
+        *pos = next;
     }
+}
+
+fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn normalise(a: [f64; 3]) -> [f64; 3] {
+    let l = dot3(a, a).sqrt();
+    a.map(|c| c / l)
 }

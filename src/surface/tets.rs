@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use super::field::{local, Grid, Key, B, BV};
 
 /// Nearest a crossing may come to a grid vertex, as a fraction of the edge.
-pub const EPS: f64 = 0.02;
+pub const EPS: f64 = 0.05;
 
 /// Edge directions from a vertex: the three axes, the three face diagonals
 /// and the body diagonal, as used by Kuhn's tetrahedra.
@@ -69,6 +69,8 @@ pub struct Marched {
     pub pos: Vec<[f64; 3]>,
     /// Labels at the two ends of each crossing's edge (lower label first).
     pub ends: Vec<[u8; 2]>,
+    /// Each crossing's grid edge: its lower end and its vector (m).
+    pub edge: Vec<([f64; 3], [f64; 3])>,
     /// Per material: outward-oriented triangles over `pos`.
     pub tris: Vec<Vec<[u32; 3]>>,
     /// Per material: whether each triangle lies in a tetrahedron holding only
@@ -123,13 +125,15 @@ struct Crossings {
     prefix: Vec<u32>,
     pos: Vec<[f64; 3]>,
     ends: Vec<[u8; 2]>,
+    edge: Vec<([f64; 3], [f64; 3])>,
 }
 
 fn crossings(g: &Grid, bi: usize) -> Crossings {
     let b = g.blocks[bi];
     let nb = Nb::new(g, b);
     let c = g.cube;
-    let mut out = Crossings { mask: vec![0; BV], prefix: vec![0; BV], pos: Vec::new(), ends: Vec::new() };
+    let mut out =
+        Crossings { mask: vec![0; BV], prefix: vec![0; BV], pos: Vec::new(), ends: Vec::new(), edge: Vec::new() };
     for k in 0..B {
         for j in 0..B {
             for i in 0..B {
@@ -151,6 +155,7 @@ fn crossings(g: &Grid, bi: usize) -> Crossings {
                     let p0 = [(b[0] * B + i) as f64, (b[1] * B + j) as f64, (b[2] * B + k) as f64];
                     out.pos.push([0, 1, 2].map(|a| (p0[a] + t * dir[a] as f64) * c));
                     out.ends.push([la.min(lb), la.max(lb)]);
+                    out.edge.push((p0.map(|x| x * c), dir.map(|x| x as f64 * c)));
                     out.mask[v] |= 1 << d;
                 }
             }
@@ -298,12 +303,14 @@ pub fn march(g: &Grid) -> Marched {
     let mut m = Marched {
         pos: Vec::with_capacity(n as usize),
         ends: Vec::with_capacity(n as usize),
+        edge: Vec::with_capacity(n as usize),
         tris: vec![Vec::new(); nm],
         liquid: vec![Vec::new(); nm],
     };
     for c in cross {
         m.pos.extend(c.pos);
         m.ends.extend(c.ends);
+        m.edge.extend(c.edge);
     }
     for (t, l) in parts {
         for k in 0..nm {
