@@ -38,5 +38,10 @@ $(OUT)/%/simulate.stamp: %/scene.toml $(OUT)/%/settings | $(FROTH)
 	$(FROTH) simulate $< $(ARGS) $(RUN) --out $(OUT)/$* --restart-stale
 	touch $@
 
-$(SCENES): %: $(OUT)/%/simulate.stamp
-	@echo "$@: cache in $(OUT)/$@ (particles/, state/); resolved settings in $(OUT)/$@/check.txt"
+# surface: <out>/<scene>/surface/<mesh>.<f>.obj and .ply
+$(OUT)/%/surface.stamp: $(OUT)/%/simulate.stamp
+	$(FROTH) surface $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
+	touch $@
+
+$(SCENES): %: $(OUT)/%/surface.stamp
+	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/); resolved settings in $(OUT)/$@/check.txt"
