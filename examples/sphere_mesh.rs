@@ -38,7 +38,16 @@ fn main() {
                     fractions: vec![1.0; np],
                 };
                 let t = Instant::now();
-                let s = surface::reconstruct(&input, &Params { cube: cube * dx, radius: radius * dx, threshold: th, smoothing: sm, smoothing_radius: rho * dx });
+                let s = surface::reconstruct(
+                    &input,
+                    &Params {
+                        cube: cube * dx,
+                        radius: radius * dx,
+                        threshold: th,
+                        smoothing: sm,
+                        smoothing_radius: rho * dx,
+                    },
+                );
                 let el = t.elapsed().as_secs_f64();
                 let m = &s.meshes[0].1;
                 let rep = mesh::check(&m.pos, &m.tris, 1e-6 * (cube * dx).powi(2));

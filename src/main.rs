@@ -84,11 +84,9 @@ enum Cmd {
 
 /// What every frame stage starts from: the scene, the frame range, the
 /// output folder (default `out/<scene name>`).
-fn frame_stage(
-    scene: &SceneArgs,
-    frames: Option<String>,
-    out: Option<PathBuf>,
-) -> anyhow::Result<(froth::scene::Loaded, Option<(u32, u32)>, PathBuf)> {
+type FrameStage = (froth::scene::Loaded, Option<(u32, u32)>, PathBuf);
+
+fn frame_stage(scene: &SceneArgs, frames: Option<String>, out: Option<PathBuf>) -> anyhow::Result<FrameStage> {
     let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
     let last = loaded.scene.scene.frames;
     let frames = frames.map(|f| stages::frames::parse_range(&f, last)).transpose().map_err(anyhow::Error::msg)?;

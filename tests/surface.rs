@@ -106,7 +106,9 @@ fn roughness(m: &Mesh, n: [f64; 3], half: f64) -> f64 {
         .iter()
         .zip(&m.normal)
         .filter(|(p, q)| {
-            (q[0] as f64 * n[0] + q[1] as f64 * n[1] + q[2] as f64 * n[2]) > 0.9 && p[0].abs() < half && p[2].abs() < half
+            (q[0] as f64 * n[0] + q[1] as f64 * n[1] + q[2] as f64 * n[2]) > 0.9
+                && p[0].abs() < half
+                && p[2].abs() < half
         })
         .map(|(p, _)| p[0] * n[0] + p[1] * n[1] + p[2] * n[2])
         .collect();
@@ -318,7 +320,8 @@ fn no_triangle_degenerates_in_the_six_decimal_obj() {
     inp.x.iter_mut().for_each(|p| *p = p.map(|c| c * scale));
     inp.spacing = DX * scale;
     let d = defaults();
-    let p = Params { cube: 0.25 * DX * scale, radius: d.radius * scale, smoothing_radius: d.smoothing_radius * scale, ..d };
+    let p =
+        Params { cube: 0.25 * DX * scale, radius: d.radius * scale, smoothing_radius: d.smoothing_radius * scale, ..d };
     let s = surface::reconstruct(&inp, &p);
     let m = &s.meshes[0].1;
     let text = String::from_utf8(froth::formats::mesh::encode_obj("polar", m).unwrap()).unwrap();
@@ -330,8 +333,16 @@ fn no_triangle_degenerates_in_the_six_decimal_obj() {
         let area = 0.5 * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
         min = min.min(area);
         let q = m.tris[k].map(|i| m.pos[i as usize]);
-        let side = |x: [f64; 3], y: [f64; 3]| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt();
-        assert!(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] > 0.0, "triangle {k} flipped or collapsed by rounding: sides {:e} {:e} {:e} area {:e}", side(q[0], q[1]), side(q[1], q[2]), side(q[2], q[0]), 0.5 * (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt());
+        let side =
+            |x: [f64; 3], y: [f64; 3]| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt();
+        assert!(
+            a[0] * b[0] + a[1] * b[1] + a[2] * b[2] > 0.0,
+            "triangle {k} flipped or collapsed by rounding: sides {:e} {:e} {:e} area {:e}",
+            side(q[0], q[1]),
+            side(q[1], q[2]),
+            side(q[2], q[0]),
+            0.5 * (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt()
+        );
     }
     eprintln!("{} triangles, smallest {:.3e} m^2 = {:.2e} cube^2", t.len(), min, min / (p.cube * p.cube));
     assert!(mesh::check(&v, &t, 1e-6 * p.cube * p.cube).is_closed_manifold(), "the OBJ as printed");

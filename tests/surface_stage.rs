@@ -109,8 +109,10 @@ fn every_frame_gets_closed_meshes_with_attributes_that_real_readers_load() {
     assert_eq!(text.lines().filter(|l| l.ends_with(", ok")).count(), files.len(), "{text}");
     // The checker itself rejects an open mesh.
     let open = out.join("open.0001.obj");
-    std::fs::write(&open, "o open\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n").unwrap();
-    let o = Command::new("/usr/bin/python3").arg("tests/tools/meshio_check.py").arg("water").arg(&open).output().unwrap();
+    std::fs::write(&open, "o open\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n")
+        .unwrap();
+    let o =
+        Command::new("/usr/bin/python3").arg("tests/tools/meshio_check.py").arg("water").arg(&open).output().unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stdout).contains("edges not used twice"));
 }
 

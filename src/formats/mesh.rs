@@ -16,8 +16,7 @@ use std::path::{Path, PathBuf};
 use obj_exporter::{Geometry, ObjSet, Object, Primitive, Shape, Vertex};
 use ply_rs::parser::Parser;
 use ply_rs::ply::{
-    Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyAccess, PropertyDef, PropertyType,
-    ScalarType,
+    Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyAccess, PropertyDef, PropertyType, ScalarType,
 };
 use ply_rs::writer::Writer;
 
@@ -66,7 +65,11 @@ pub fn encode_obj(name: &str, mesh: &Mesh) -> std::io::Result<Vec<u8>> {
                 .iter()
                 .map(|t| {
                     let c = |k: usize| (t[k] as usize, None, Some(t[k] as usize));
-                    Shape { primitive: Primitive::Triangle(c(0), c(1), c(2)), groups: Vec::new(), smoothing_groups: Vec::new() }
+                    Shape {
+                        primitive: Primitive::Triangle(c(0), c(1), c(2)),
+                        groups: Vec::new(),
+                        smoothing_groups: Vec::new(),
+                    }
                 })
                 .collect(),
         }],

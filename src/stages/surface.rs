@@ -159,7 +159,15 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
         let min_area = 1e-6 * p.cube * p.cube;
         let reports: Vec<MeshReport> = meshes
             .par_iter()
-            .map(|(n, m)| if *n == "interface" { MeshReport::default() } else { surface::check(&m.pos, &m.tris, min_area) })
+            .map(
+                |(n, m)| {
+                    if *n == "interface" {
+                        MeshReport::default()
+                    } else {
+                        surface::check(&m.pos, &m.tris, min_area)
+                    }
+                },
+            )
             .collect();
         for ((n, m), r) in meshes.iter().zip(reports) {
             if !r.is_closed_manifold() {

@@ -74,15 +74,33 @@ pub fn mls(
                 let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
                 let t1 = normalise(cross3(n, a));
                 let t2 = cross3(n, t1);
-                let mut ata = Matrix6::<f64>::zeros();
+                // Normal equations, upper triangle only (symmetric).
+                let mut up = [0.0f64; 21];
                 let mut atb = Vector6::<f64>::zeros();
-                for (w, d, nu) in nb {
-                    let facing = dot3(nu, n).max(0.0);
+                let inv = 1.0 / rho;
+                for (w, d, nu) in &nb {
+                    let facing = dot3(*nu, n).max(0.0);
                     let w = w * facing * facing;
-                    let (x, y, h) = (dot3(d, t1) / rho, dot3(d, t2) / rho, dot3(d, n));
-                    let row = Vector6::new(1.0, x, y, x * x, x * y, y * y);
-                    ata += row * row.transpose() * w;
-                    atb += row * (w * h);
+                    let (x, y, h) = (dot3(*d, t1) * inv, dot3(*d, t2) * inv, dot3(*d, n));
+                    let row = [1.0, x, y, x * x, x * y, y * y];
+                    let mut k = 0;
+                    for a in 0..6 {
+                        let wa = w * row[a];
+                        for rb in &row[a..] {
+                            up[k] += wa * rb;
+                            k += 1;
+                        }
+                        atb[a] += wa * h;
+                    }
+                }
+                let mut ata = Matrix6::<f64>::zeros();
+                let mut k = 0;
+                for a in 0..6 {
+                    for b in a..6 {
+                        ata[(a, b)] = up[k];
+                        ata[(b, a)] = up[k];
+                        k += 1;
+                    }
                 }
                 let Some(ch) = ata.cholesky() else { return p };
                 let f = ch.solve(&atb);
