@@ -52,31 +52,62 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> MeshFileError + '_ {
 
 /// OBJ text of `mesh` as object `name`: `v`, `vn`, `f v//n`.
 pub fn encode_obj(name: &str, mesh: &Mesh) -> std::io::Result<Vec<u8>> {
-    let v = |p: [f64; 3]| Vertex { x: p[0], y: p[1], z: p[2] };
-    let object = Object {
-        name: name.to_string(),
-        vertices: mesh.pos.iter().map(|p| v(*p)).collect(),
-        tex_vertices: Vec::new(),
-        normals: mesh.normal.iter().map(|n| v(n.map(|c| c as f64))).collect(),
-        geometry: vec![Geometry {
-            material_name: None,
-            shapes: mesh
-                .tris
-                .iter()
-                .map(|t| {
-                    let c = |k: usize| (t[k] as usize, None, Some(t[k] as usize));
-                    Shape {
-                        primitive: Primitive::Triangle(c(0), c(1), c(2)),
-                        groups: Vec::new(),
-                        smoothing_groups: Vec::new(),
-                    }
-                })
-                .collect(),
-        }],
-    };
     let mut out = Vec::new();
-    obj_exporter::export(&ObjSet { material_library: None, objects: vec![object] }, &mut out)?;
+    write_obj(name, mesh, &mut out)?;
     Ok(out)
+}
+
+/// Triangles handed to obj-exporter at a time.
+const OBJ_CHUNK: usize = 16_384;
+
+/// Stream the OBJ of `mesh` to `out` through obj-exporter.
+///
+/// obj-exporter takes a whole object as its own types, about 200 bytes a
+/// triangle (three times the text it prints), which would make it the
+/// largest thing `froth surface` holds. So the vertices and normals go
+/// through it as one object and the faces in chunks of `OBJ_CHUNK`, each an
+/// object with no vertices of its own, whose indices obj-exporter therefore
+/// prints as absolute ones; the `o` line each chunk opens is dropped, so
+/// the file is the one object obj-exporter would print in one call.
+pub fn write_obj(name: &str, mesh: &Mesh, out: &mut impl std::io::Write) -> std::io::Result<()> {
+    let v = |p: [f64; 3]| Vertex { x: p[0], y: p[1], z: p[2] };
+    let object = |vertices, normals, shapes| Object {
+        name: name.to_string(),
+        vertices,
+        tex_vertices: Vec::new(),
+        normals,
+        geometry: vec![Geometry { material_name: None, shapes }],
+    };
+    let head = object(
+        mesh.pos.iter().map(|p| v(*p)).collect(),
+        mesh.normal.iter().map(|n| v(n.map(|c| c as f64))).collect(),
+        Vec::new(),
+    );
+    obj_exporter::export(&ObjSet { material_library: None, objects: vec![head] }, out)?;
+    let header = format!("o {name}\n");
+    for chunk in mesh.tris.chunks(OBJ_CHUNK) {
+        let shapes = chunk
+            .iter()
+            .map(|t| {
+                let c = |k: usize| (t[k] as usize, None, Some(t[k] as usize));
+                Shape {
+                    primitive: Primitive::Triangle(c(0), c(1), c(2)),
+                    groups: Vec::new(),
+                    smoothing_groups: Vec::new(),
+                }
+            })
+            .collect();
+        let mut text = Vec::with_capacity(chunk.len() * 48);
+        obj_exporter::export(
+            &ObjSet { material_library: None, objects: vec![object(Vec::new(), Vec::new(), shapes)] },
+            &mut text,
+        )?;
+        let body = text.strip_prefix(header.as_bytes()).ok_or_else(|| {
+            std::io::Error::new(std::io::ErrorKind::InvalidData, "obj-exporter did not open the chunk with its object")
+        })?;
+        out.write_all(body)?;
+    }
+    Ok(())
 }
 
 /// Row view for the ply-rs writer: a vertex or a face of one mesh.
@@ -154,8 +185,7 @@ pub fn encode_ply(h: &MeshHeader, mesh: &Mesh) -> Result<Vec<u8>, String> {
 /// Write `name`'s OBJ and PLY atomically (OBJ first: the PLY's header is
 /// what says a frame is done).
 pub fn write_mesh(obj: &Path, ply: &Path, h: &MeshHeader, mesh: &Mesh) -> Result<(), MeshFileError> {
-    let o = encode_obj(&h.name, mesh).map_err(io(obj))?;
-    super::atomic::write_atomic(obj, &o).map_err(io(obj))?;
+    super::atomic::write_atomic_with(obj, |w| write_obj(&h.name, mesh, w)).map_err(io(obj))?;
     let p = encode_ply(h, mesh).map_err(|reason| MeshFileError::Invalid { path: ply.to_path_buf(), reason })?;
     super::atomic::write_atomic(ply, &p).map_err(io(ply))
 }

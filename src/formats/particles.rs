@@ -278,39 +278,74 @@ pub fn write_particle_ply(path: &Path, frame: &ParticleFrame) -> Result<(), PlyE
 
 // ---------------------------------------------------------------- reading
 
-/// Owned row filled by the ply-rs parser. Extras arrive in header order.
+/// Columns the parser fills. ply-rs builds one `E` per vertex and keeps them
+/// all; with a zero-sized `Row` that appends to these (per thread) instead,
+/// the parsed payload costs nothing and a read holds the file and the
+/// columns only.
 #[derive(Default)]
-struct Row {
-    x: [f32; 3],
-    v: [f32; 3],
-    density: f32,
-    pressure: f32,
-    id: u32,
-    fluid: u8,
-    ef: Vec<f32>,
-    ei: Vec<i8>,
+struct Cols {
+    x: Vec<[f32; 3]>,
+    v: Vec<[f32; 3]>,
+    density: Vec<f32>,
+    pressure: Vec<f32>,
+    id: Vec<u32>,
+    fluid: Vec<u8>,
+    ef: Vec<Vec<f32>>,
+    ei: Vec<Vec<i8>>,
+    /// Extras seen in the current row.
+    nf: usize,
+    ni: usize,
 }
+
+thread_local! {
+    static COLS: std::cell::RefCell<Cols> = std::cell::RefCell::new(Cols::default());
+}
+
+struct Row;
 
 impl PropertyAccess for Row {
     fn new() -> Self {
-        Row::default()
+        Row
     }
     fn set_property(&mut self, name: String, p: Property) {
-        match (name.as_str(), p) {
-            ("x", Property::Float(a)) => self.x[0] = a,
-            ("y", Property::Float(a)) => self.x[1] = a,
-            ("z", Property::Float(a)) => self.x[2] = a,
-            ("vx", Property::Float(a)) => self.v[0] = a,
-            ("vy", Property::Float(a)) => self.v[1] = a,
-            ("vz", Property::Float(a)) => self.v[2] = a,
-            ("density", Property::Float(a)) => self.density = a,
-            ("pressure", Property::Float(a)) => self.pressure = a,
-            ("id", Property::UInt(a)) => self.id = a,
-            ("fluid", Property::UChar(a)) => self.fluid = a,
-            (_, Property::Float(a)) => self.ef.push(a),
-            (_, Property::Char(a)) => self.ei.push(a),
-            _ => {} // schema was checked before parsing
-        }
+        COLS.with(|c| {
+            let c = &mut *c.borrow_mut();
+            let last = |v: &mut Vec<[f32; 3]>, k: usize, a: f32| {
+                if let Some(r) = v.last_mut() {
+                    r[k] = a
+                }
+            };
+            match (name.as_str(), p) {
+                // `x` opens a row (the header pass checked the layout).
+                ("x", Property::Float(a)) => {
+                    c.x.push([a, 0.0, 0.0]);
+                    c.nf = 0;
+                    c.ni = 0;
+                }
+                ("y", Property::Float(a)) => last(&mut c.x, 1, a),
+                ("z", Property::Float(a)) => last(&mut c.x, 2, a),
+                ("vx", Property::Float(a)) => c.v.push([a, 0.0, 0.0]),
+                ("vy", Property::Float(a)) => last(&mut c.v, 1, a),
+                ("vz", Property::Float(a)) => last(&mut c.v, 2, a),
+                ("density", Property::Float(a)) => c.density.push(a),
+                ("pressure", Property::Float(a)) => c.pressure.push(a),
+                ("id", Property::UInt(a)) => c.id.push(a),
+                ("fluid", Property::UChar(a)) => c.fluid.push(a),
+                (_, Property::Float(a)) => {
+                    if let Some(col) = c.ef.get_mut(c.nf) {
+                        col.push(a);
+                    }
+                    c.nf += 1;
+                }
+                (_, Property::Char(a)) => {
+                    if let Some(col) = c.ei.get_mut(c.ni) {
+                        col.push(a);
+                    }
+                    c.ni += 1;
+                }
+                _ => {} // schema was checked before parsing
+            }
+        })
     }
 }
 
@@ -443,8 +478,30 @@ pub fn read_particle_header(path: &Path) -> Result<(u32, String, usize), PlyErro
 pub fn read_particle_ply(path: &Path) -> Result<ParticleFrame, PlyError> {
     let bytes = fs::read(path).map_err(|source| PlyError::Io { path: path.to_path_buf(), source })?;
     let info = precheck(path, &bytes)?;
+    let extras = &info.props[FIXED_PROPS.len()..];
+    let names = |t: ScalarType| extras.iter().filter(move |(_, s)| *s == t).map(|(n, _)| n.clone());
+    let (fnames, inames): (Vec<String>, Vec<String>) =
+        (names(ScalarType::Float).collect(), names(ScalarType::Char).collect());
+    let n = info.count;
+    COLS.with(|c| {
+        *c.borrow_mut() = Cols {
+            x: Vec::with_capacity(n),
+            v: Vec::with_capacity(n),
+            density: Vec::with_capacity(n),
+            pressure: Vec::with_capacity(n),
+            id: Vec::with_capacity(n),
+            fluid: Vec::with_capacity(n),
+            ef: fnames.iter().map(|_| Vec::with_capacity(n)).collect(),
+            ei: inames.iter().map(|_| Vec::with_capacity(n)).collect(),
+            nf: 0,
+            ni: 0,
+        }
+    });
     let mut src: &[u8] = &bytes;
-    let ply = Parser::<Row>::new().read_ply(&mut src).map_err(|e| format_err(path, format!("ply-rs: {e}")))?;
+    let parsed = Parser::<Row>::new().read_ply(&mut src);
+    let cols = COLS.with(|c| std::mem::take(&mut *c.borrow_mut()));
+    drop(bytes);
+    let ply = parsed.map_err(|e| format_err(path, format!("ply-rs: {e}")))?;
     let c = &ply.header.comments;
     let version = comment_value(path, c, 0)?.to_string();
     let frame = parse_value(path, "frame", comment_value(path, c, 1)?)?;
@@ -454,41 +511,27 @@ pub fn read_particle_ply(path: &Path) -> Result<ParticleFrame, PlyError> {
     if version.is_empty() || !time.is_finite() || !spacing.is_finite() || !is_hash(&scene_hash) {
         return Err(format_err(path, "bad froth/time/spacing/scene_hash comment value"));
     }
-    let rows = ply.payload.get("vertex").map(Vec::as_slice).unwrap_or(&[]);
-    if rows.len() != info.count {
-        return Err(format_err(path, format!("ply-rs read {} of {} vertices", rows.len(), info.count)));
+    let lens = [cols.x.len(), cols.v.len(), cols.density.len(), cols.pressure.len(), cols.id.len(), cols.fluid.len()];
+    let extra_lens = cols.ef.iter().map(Vec::len).chain(cols.ei.iter().map(Vec::len));
+    if lens.iter().copied().chain(extra_lens).any(|l| l != n) {
+        return Err(format_err(path, format!("ply-rs read fewer than the {n} vertices in every property")));
     }
-    let extras = &info.props[FIXED_PROPS.len()..];
-    let names = |t: ScalarType| extras.iter().filter(move |(_, s)| *s == t).map(|(n, _)| n.clone());
-    let mut extra: Vec<(String, Vec<f32>)> =
-        names(ScalarType::Float).map(|n| (n, Vec::with_capacity(rows.len()))).collect();
-    let mut extra_i8: Vec<(String, Vec<i8>)> =
-        names(ScalarType::Char).map(|n| (n, Vec::with_capacity(rows.len()))).collect();
-    let mut out = ParticleFrame {
+    Ok(ParticleFrame {
         version,
         frame,
         time,
         spacing,
         scene_hash,
         extra_comments: c[FIXED_COMMENTS.len()..].to_vec(),
-        ..Default::default()
-    };
-    for r in rows {
-        if r.ef.len() != extra.len() || r.ei.len() != extra_i8.len() {
-            return Err(format_err(path, "ply-rs returned a row with missing extras"));
-        }
-        out.x.push(r.x);
-        out.v.push(r.v);
-        out.density.push(r.density);
-        out.pressure.push(r.pressure);
-        out.id.push(r.id);
-        out.fluid.push(r.fluid);
-        extra.iter_mut().zip(&r.ef).for_each(|((_, col), &a)| col.push(a));
-        extra_i8.iter_mut().zip(&r.ei).for_each(|((_, col), &a)| col.push(a));
-    }
-    out.extra = extra;
-    out.extra_i8 = extra_i8;
-    Ok(out)
+        x: cols.x,
+        v: cols.v,
+        density: cols.density,
+        pressure: cols.pressure,
+        id: cols.id,
+        fluid: cols.fluid,
+        extra: fnames.into_iter().zip(cols.ef).collect(),
+        extra_i8: inames.into_iter().zip(cols.ei).collect(),
+    })
 }
 
 // ---------------------------------------------------------------- tests

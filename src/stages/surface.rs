@@ -151,7 +151,11 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
                 what: "a different scene (its settings hash differs); run `froth simulate` again".into(),
             });
         }
-        let surf = surface::reconstruct(&input(scene, &pf, &pp)?, &p);
+        let (time, particles) = (pf.time, pf.len());
+        let inp = input(scene, &pf, &pp)?;
+        drop(pf);
+        let surf = surface::reconstruct(&inp, &p);
+        drop(inp);
         let mut meshes: Vec<(&str, &surface::Mesh)> = surf.meshes.iter().map(|(n, m)| (n.as_str(), m)).collect();
         if iface {
             meshes.push(("interface", &surf.interface));
@@ -181,7 +185,7 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
             let h = MeshHeader {
                 version: env!("CARGO_PKG_VERSION").into(),
                 frame: f,
-                time: pf.time,
+                time,
                 name: n.to_string(),
                 surface_hash: hash.clone(),
             };
@@ -191,7 +195,7 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
         summary.frames_written += 1;
         if !opts.quiet {
             let tris: Vec<String> = meshes.iter().map(|(n, m)| format!("{n} {}", m.tris.len())).collect();
-            progress.frame_done(f, &format!("particles {} triangles: {}", pf.len(), tris.join(", ")));
+            progress.frame_done(f, &format!("particles {particles} triangles: {}", tris.join(", ")));
         }
     }
     progress.finish();

@@ -117,20 +117,38 @@ impl Grid {
         let nm = input.materials;
         let side = cube * B as f64;
         let kernel = Kernel::new(KernelKind::Cubic, radius);
-        // Blocks any particle's support touches, sorted and unique.
-        let mut blocks: Vec<Key> = input
-            .x
-            .par_iter()
-            .flat_map_iter(|p| {
-                let lo = [0, 1, 2].map(|a| ((p[a] - radius) / cube).ceil() as i32).map(|v| v.div_euclid(B));
-                let hi = [0, 1, 2].map(|a| ((p[a] + radius) / cube).floor() as i32).map(|v| v.div_euclid(B));
-                (lo[2]..=hi[2])
-                    .flat_map(move |k| (lo[1]..=hi[1]).flat_map(move |j| (lo[0]..=hi[0]).map(move |i| [i, j, k])))
+        let bins = Bins::new(input.x, side);
+        // Blocks any particle's support touches, sorted and unique; gathered
+        // per bin first so the list never holds a key per particle.
+        let mut blocks: Vec<Key> = (0..bins.keys.len())
+            .into_par_iter()
+            .flat_map_iter(|b| {
+                let mut keys: Vec<Key> = Vec::new();
+                let mut limit = 4096;
+                for &pi in &bins.idx[bins.start[b] as usize..bins.start[b + 1] as usize] {
+                    let p = &input.x[pi as usize];
+                    let lo = [0, 1, 2].map(|a| ((p[a] - radius) / cube).ceil() as i32).map(|v| v.div_euclid(B));
+                    let hi = [0, 1, 2].map(|a| ((p[a] + radius) / cube).floor() as i32).map(|v| v.div_euclid(B));
+                    for k in lo[2]..=hi[2] {
+                        for j in lo[1]..=hi[1] {
+                            for i in lo[0]..=hi[0] {
+                                keys.push([i, j, k]);
+                            }
+                        }
+                    }
+                    if keys.len() > limit {
+                        keys.sort_unstable();
+                        keys.dedup();
+                        limit = limit.max(2 * keys.len());
+                    }
+                }
+                keys.sort_unstable();
+                keys.dedup();
+                keys
             })
             .collect();
         blocks.par_sort_unstable();
         blocks.dedup();
-        let bins = Bins::new(input.x, side);
         let reach = (radius / side).ceil() as i32;
         let r2 = radius * radius;
         let inv = 1.0 / cube;

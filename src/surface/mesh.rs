@@ -1,8 +1,6 @@
 //! Triangle meshes and the checks a studio relies on: closed, manifold,
 //! consistently oriented, no degenerate triangles; enclosed volume and area.
 
-use std::collections::HashMap;
-
 /// An indexed triangle mesh with per-vertex attributes.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Mesh {
@@ -81,12 +79,14 @@ pub fn area2(pos: &[[f64; 3]], t: [u32; 3]) -> [f64; 3] {
 }
 
 /// Topology and shape checks of `(pos, tris)`. A triangle is degenerate
-/// when its area is below `min_area` (m^2).
+/// when its area is below `min_area` (m^2). Sorted edge lists instead of
+/// hash maps: about 30 bytes a triangle at the peak.
 pub fn check(pos: &[[f64; 3]], tris: &[[u32; 3]], min_area: f64) -> MeshReport {
     let mut r = MeshReport { vertices: pos.len(), triangles: tris.len(), ..Default::default() };
-    // Directed edges (a, b) with a count; the undirected use is the sum.
-    let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(tris.len() * 3);
     let mut used = vec![false; pos.len()];
+    // Undirected edges (low, high, forward?), sorted: each must appear twice,
+    // once each way.
+    let mut edges: Vec<(u32, u32, bool)> = Vec::with_capacity(tris.len() * 3);
     for t in tris {
         if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || 0.5 * norm(area2(pos, *t)) < min_area {
             r.degenerate += 1;
@@ -94,46 +94,43 @@ pub fn check(pos: &[[f64; 3]], tris: &[[u32; 3]], min_area: f64) -> MeshReport {
         for e in 0..3 {
             let (a, b) = (t[e], t[(e + 1) % 3]);
             used[a as usize] = true;
-            *directed.entry((a, b)).or_default() += 1;
+            edges.push((a.min(b), a.max(b), a < b));
         }
     }
     r.unused_vertices = used.iter().filter(|u| !**u).count();
-    for (&(a, b), &n) in &directed {
-        if a > b && directed.contains_key(&(b, a)) {
-            continue; // counted from the (b, a) side
-        }
-        let back = directed.get(&(b, a)).copied().unwrap_or(0);
-        let total = n + back;
-        if total == 1 {
-            r.boundary_edges += 1;
-        } else if total > 2 {
-            r.nonmanifold_edges += 1;
-        } else if n != 1 || back != 1 {
-            r.misoriented_edges += 1;
+    edges.sort_unstable();
+    for g in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        match g.len() {
+            1 => r.boundary_edges += 1,
+            2 if g[0].2 == g[1].2 => r.misoriented_edges += 1,
+            2 => {}
+            _ => r.nonmanifold_edges += 1,
         }
     }
+    drop(edges);
     // Each vertex's link (the edges opposite it) must be one cycle.
-    let mut link: Vec<Vec<(u32, u32)>> = vec![Vec::new(); pos.len()];
+    let mut link: Vec<(u32, u32, u32)> = Vec::with_capacity(tris.len() * 3);
     for t in tris {
         for e in 0..3 {
-            link[t[e] as usize].push((t[(e + 1) % 3], t[(e + 2) % 3]));
+            link.push((t[e], t[(e + 1) % 3], t[(e + 2) % 3]));
         }
     }
-    for l in link.iter().filter(|l| !l.is_empty()) {
-        let next: HashMap<u32, u32> = l.iter().copied().collect();
-        if next.len() != l.len() {
+    link.sort_unstable();
+    for g in link.chunk_by(|x, y| x.0 == y.0) {
+        let next = |from: u32| g.iter().filter(move |l| l.1 == from).map(|l| l.2);
+        if g.iter().any(|l| next(l.1).count() != 1) {
             r.nonmanifold_vertices += 1;
             continue;
         }
-        let (start, mut cur, mut steps) = (l[0].0, l[0].1, 1);
-        while cur != start && steps <= l.len() {
-            match next.get(&cur) {
-                Some(&n) => cur = n,
+        let (start, mut cur, mut steps) = (g[0].1, g[0].2, 1);
+        while cur != start && steps <= g.len() {
+            match next(cur).next() {
+                Some(n) => cur = n,
                 None => break,
             }
             steps += 1;
         }
-        if cur != start || steps != l.len() {
+        if cur != start || steps != g.len() {
             r.nonmanifold_vertices += 1;
         }
     }
@@ -178,4 +175,49 @@ pub fn vertex_normals(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> Vec<[f32; 3]> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tet(o: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let p = vec![o, [o[0] + 1.0, o[1], o[2]], [o[0], o[1] + 1.0, o[2]], [o[0], o[1], o[2] + 1.0]];
+        (p, vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    }
+
+    #[test]
+    fn a_closed_tetrahedron_passes_and_each_defect_is_caught() {
+        let (p, t) = tet([0.0; 3]);
+        let r = check(&p, &t, 1e-9);
+        assert!(r.is_closed_manifold(), "{r}");
+        assert!((volume(&p, &t) - 1.0 / 6.0).abs() < 1e-12);
+        // Open: one face missing.
+        let r = check(&p, &t[..3], 1e-9);
+        assert_eq!(r.boundary_edges, 3);
+        // One face flipped.
+        let mut f = t.clone();
+        f[3] = [1, 3, 2];
+        assert_eq!(check(&p, &f, 1e-9).misoriented_edges, 3);
+        // A face used twice: three triangles on its edges.
+        let mut d = t.clone();
+        d.push([1, 2, 3]);
+        assert!(check(&p, &d, 1e-9).nonmanifold_edges > 0);
+        // Two tetrahedra touching at one vertex: every edge fine, the vertex not.
+        let (mut p2, mut t2) = tet([0.0; 3]);
+        let (q, s) = tet([-1.0, -1.0, -1.0]);
+        // Share vertex 0 of the first with vertex 1 of the second... by
+        // moving the second so its corner (o + x) lands on the origin.
+        let base = p2.len() as u32;
+        p2.extend(q.iter().map(|v| [v[0], v[1] + 1.0, v[2] + 1.0]));
+        let remap = |v: u32| if v == 1 { 0 } else { v + base };
+        t2.extend(s.iter().map(|tri| tri.map(remap)));
+        let r = check(&p2, &t2, 1e-9);
+        assert_eq!((r.boundary_edges, r.nonmanifold_edges, r.misoriented_edges), (0, 0, 0), "{r}");
+        assert_eq!(r.nonmanifold_vertices, 1, "{r}");
+        assert_eq!(r.unused_vertices, 1); // the second tet's own copy of the shared corner
+                                          // Degenerate: a zero-area triangle.
+        let z = vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+        assert_eq!(check(&z, &[[0, 1, 2]], 1e-9).degenerate, 1);
+    }
 }

@@ -86,49 +86,57 @@ fn extract(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>
 fn attributes(input: &Input, bins: &Bins, kernel: &Kernel, mesh: &mut Mesh, m: Option<usize>) {
     let (nm, nf) = (input.materials.len(), input.fluids.len());
     let side = kernel.s;
-    let rows: Vec<([f32; 3], Vec<f32>)> = mesh
-        .pos
-        .par_iter()
-        .map(|p| {
-            let c = [0, 1, 2].map(|a| (p[a] / side).floor() as i32);
-            let mut sums = [(0.0f64, [0.0f64; 3], vec![0.0f64; nf]), (0.0, [0.0; 3], vec![0.0; nf])];
-            for dk in -1..=1 {
-                for dj in -1..=1 {
-                    for di in -1..=1 {
-                        for &j in bins.get(&[c[0] + di, c[1] + dj, c[2] + dk]) {
-                            let j = j as usize;
-                            let q = input.x[j];
-                            let r2 = (0..3).map(|a| (q[a] - p[a]).powi(2)).sum::<f64>();
-                            let w = kernel.w2(r2);
-                            if w <= 0.0 {
-                                continue;
+    let mut velocity = vec![[0.0f32; 3]; mesh.pos.len()];
+    // Scenes have at least one fluid (scene::check), so rows are never empty.
+    let mut fractions = vec![0.0f32; mesh.pos.len() * nf];
+    velocity.par_iter_mut().zip(fractions.par_chunks_mut(nf.max(1))).zip(&mesh.pos).for_each(|((vel, frac), p)| {
+        let c = [0, 1, 2].map(|a| (p[a] / side).floor() as i32);
+        // Sums weighted by the material's share, and unweighted (used when
+        // no particle of the material is in reach).
+        let mut sums = [(0.0f64, [0.0f64; 3]), (0.0, [0.0; 3])];
+        let mut fs = [vec![0.0f64; nf], vec![0.0f64; nf]];
+        for dk in -1..=1 {
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    for &j in bins.get(&[c[0] + di, c[1] + dj, c[2] + dk]) {
+                        let j = j as usize;
+                        let q = input.x[j];
+                        let r2 = (0..3).map(|a| (q[a] - p[a]).powi(2)).sum::<f64>();
+                        let w = kernel.w2(r2);
+                        if w <= 0.0 {
+                            continue;
+                        }
+                        let share = m.map_or(1.0, |m| input.share[j * nm + m] as f64);
+                        for (s, (w, f)) in sums.iter_mut().zip([w * share, w].into_iter().zip(0..2)) {
+                            s.0 += w;
+                            for a in 0..3 {
+                                s.1[a] += w * input.v[j][a] as f64;
                             }
-                            let share = m.map_or(1.0, |m| input.share[j * nm + m] as f64);
-                            for (s, w) in sums.iter_mut().zip([w * share, w]) {
-                                s.0 += w;
-                                for a in 0..3 {
-                                    s.1[a] += w * input.v[j][a] as f64;
-                                }
-                                for k in 0..nf {
-                                    s.2[k] += w * input.fractions[j * nf + k] as f64;
-                                }
+                            for (k, acc) in fs[f].iter_mut().enumerate() {
+                                *acc += w * input.fractions[j * nf + k] as f64;
                             }
                         }
                     }
                 }
             }
-            let s = if sums[0].0 > 0.0 { &sums[0] } else { &sums[1] };
-            if s.0 > 0.0 {
-                let inv = 1.0 / s.0;
-                (s.1.map(|x| (x * inv) as f32), s.2.iter().map(|x| (x * inv) as f32).collect())
-            } else {
-                ([0.0; 3], vec![0.0; nf])
+        }
+        let f = if sums[0].0 > 0.0 { 0 } else { 1 };
+        let s = sums[f];
+        if s.0 > 0.0 {
+            let inv = 1.0 / s.0;
+            *vel = s.1.map(|x| (x * inv) as f32);
+            for (out, acc) in frac.iter_mut().zip(&fs[f]) {
+                *out = (acc * inv) as f32;
             }
-        })
+        }
+    });
+    mesh.velocity = velocity;
+    mesh.fractions = input
+        .fluids
+        .iter()
+        .enumerate()
+        .map(|(k, n)| (n.clone(), fractions.chunks(nf).map(|r| r[k]).collect()))
         .collect();
-    mesh.velocity = rows.iter().map(|r| r.0).collect();
-    mesh.fractions =
-        input.fluids.iter().enumerate().map(|(k, n)| (n.clone(), rows.iter().map(|r| r.1[k]).collect())).collect();
 }
 
 /// Unit normals of the shared vertices, each from the triangles of the
