@@ -139,7 +139,8 @@ fn smoothing_flattens_particle_bumps_and_keeps_the_volume() {
         eprintln!("{case} flat surface roughness: raw {:.4} dx, smoothed {:.4} dx ({:.2}x)", r0 / DX, r1 / DX, r0 / r1);
         assert!(r1 < r0 / 2.0, "{case}: smoothing took the roughness from {r0} only to {r1}");
     }
-    // A jittered sphere: smoothing removes area (bumps), not volume.
+    // A jittered sphere: smoothing removes area (bumps), and its curvature
+    // correction brings the volume closer.
     let mut seed = 11u64;
     let parts: Vec<([f64; 3], usize)> = lattice(16, |p| (r(p) <= 14.0 * DX).then_some(0))
         .into_iter()
@@ -157,7 +158,7 @@ fn smoothing_flattens_particle_bumps_and_keeps_the_volume() {
         100.0 * ea1
     );
     assert!(ea1 < ea0 / 2.0, "smoothing left the area excess at {ea1} (raw {ea0})");
-    assert!((ev1 - ev0).abs() < 0.001, "smoothing changed the volume by {}", ev1 - ev0);
+    assert!(ev1.abs() < ev0.abs() && ev1.abs() < 0.005, "volume error {ev0} raw, {ev1} smoothed");
 }
 
 /// Positions rounded to what a 6-decimal OBJ keeps, as a hashable key.
@@ -349,4 +350,27 @@ fn no_triangle_degenerates_in_the_six_decimal_obj() {
     // Distinct vertices stay distinct after rounding.
     let keys: HashSet<[i64; 3]> = m.pos.iter().map(|q| key(*q)).collect();
     assert_eq!(keys.len(), m.pos.len(), "two vertices round to one point");
+}
+
+#[test]
+fn small_droplets_keep_their_volume() {
+    // A thresholded colour field puts the surface of a drop of radius R
+    // about sigma^2 / R inside it (sigma^2 = 0.3 h^2): a drop of 3 spacings
+    // loses 14% of its volume raw. The smoothing's curvature correction
+    // gives it back.
+    let p = defaults();
+    for (r, raw_loss) in [(3.0, 0.10), (4.0, 0.06), (6.0, 0.025)] {
+        let parts = lattice(r as i32 + 1, |q| (self::r(q) <= r * DX).then_some(0));
+        let v0 = parts.len() as f64 * DX.powi(3);
+        let vol = |p: &Params| {
+            let s = surface::reconstruct(&input(&parts, &["polar"]), p);
+            let m = &s.meshes[0].1;
+            assert_closed("drop", m, p);
+            mesh::volume(&m.pos, &m.tris) / v0 - 1.0
+        };
+        let (raw, smooth) = (vol(&Params { smoothing: 0, ..p }), vol(&p));
+        eprintln!("drop of R = {r} spacings: raw {:+.2}%, smoothed {:+.2}%", 100.0 * raw, 100.0 * smooth);
+        assert!(raw < -raw_loss, "the raw surface's curvature bias is the known one: {raw}");
+        assert!(smooth.abs() < 0.02, "R = {r}: {smooth}");
+    }
 }

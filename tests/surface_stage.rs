@@ -188,3 +188,34 @@ fn surface_settings_are_checked_by_key() {
     let e = froth::scene::load_str("drop.toml", &text, None, &[]).unwrap_err().to_string();
     assert!(e.contains("drop.toml:") && e.contains("threshold"), "{e}");
 }
+
+/// What the stage makes of the fixed drop scene, kept as a snapshot: mesh
+/// sizes, volumes and a digest of every file's bytes.
+#[test]
+fn snapshot_of_the_drop_scene_meshes() {
+    use sha2::{Digest, Sha256};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path();
+    let l = scene(&[]);
+    common::sim(&l, &common::opts(out, None));
+    surface(&l, &opts(out, false)).unwrap();
+    let mut text = String::new();
+    for f in [1, 3] {
+        for name in ["polar", "nonpolar", "interface"] {
+            let (_, m) = read_mesh_ply(&mesh_file(out, name, f, "ply")).unwrap();
+            let digest = |ext: &str| {
+                let h = Sha256::digest(std::fs::read(mesh_file(out, name, f, ext)).unwrap());
+                h.iter().take(8).map(|b| format!("{b:02x}")).collect::<String>()
+            };
+            text += &format!(
+                "frame {f} {name}: {} vertices, {} triangles, volume {:.6e} m^3, obj {}, ply {}\n",
+                m.pos.len(),
+                m.tris.len(),
+                mesh::volume(&m.pos, &m.tris),
+                digest("obj"),
+                digest("ply")
+            );
+        }
+    }
+    insta::assert_snapshot!(text);
+}

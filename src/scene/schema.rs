@@ -184,7 +184,7 @@ fn default_threshold() -> f64 {
     0.5
 }
 fn default_smoothing() -> u32 {
-    2
+    3
 }
 fn default_true() -> bool {
     true

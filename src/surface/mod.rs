@@ -182,7 +182,19 @@ pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
     let mut marched = tets::march(&grid);
     if p.smoothing > 0 {
         let normal = kind_normals(&marched);
-        smooth::mls(&mut marched.pos, &normal, &marched.ends, &marched.edge, p.smoothing_radius, p.smoothing);
+        // Cubic spline of support `radius`: h = radius / 2, variance per
+        // axis 0.3 h^2; the iso surface of a sphere of radius R sits
+        // sigma^2 / R inside it.
+        let sigma2 = 0.3 * (p.radius / 2.0).powi(2);
+        smooth::mls(
+            &mut marched.pos,
+            &normal,
+            &marched.ends,
+            &marched.edge,
+            p.smoothing_radius,
+            p.smoothing,
+            sigma2 / 2.0,
+        );
     }
     let kernel = Kernel::new(KernelKind::Cubic, p.radius);
     let bins = Bins::new(&input.x, p.radius);

@@ -25,9 +25,11 @@ pub fn mls(
     edge: &[([f64; 3], [f64; 3])],
     rho: f64,
     passes: u32,
+    curvature_shift: f64,
 ) {
     use nalgebra::{Matrix6, Vector6};
-    for _ in 0..passes {
+    for pass in 0..passes {
+        let shift = if pass == 0 { curvature_shift } else { 0.0 };
         let bins = super::field::Bins::new(pos, rho);
         let r2 = rho * rho;
         let next: Vec<[f64; 3]> = (0..pos.len())
@@ -103,7 +105,13 @@ pub fn mls(
                     }
                 }
                 let Some(ch) = ata.cholesky() else { return p };
-                let f = ch.solve(&atb);
+                let mut f = ch.solve(&atb);
+                // The colour field's iso surface lies inside a curved
+                // surface by `sigma^2 H / 2` (H = k1 + k2, sigma^2 the
+                // kernel's variance per axis); the fit's curvature undoes it
+                // once, in the first pass (the later ones smooth its noise).
+                let h_sum = -2.0 * (f[3] + f[5]) / (rho * rho);
+                f[0] += shift * h_sum;
                 // Slide along the vertex's own grid edge to where it meets
                 // the fitted surface, inside the same margin as the marching:
                 // vertices stay on distinct edges, so none can merge and no
