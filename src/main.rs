@@ -27,6 +27,20 @@ struct SceneArgs {
     sets: Vec<String>,
 }
 
+/// What every frame stage takes besides the scene.
+#[derive(clap::Args, Clone)]
+struct FrameArgs {
+    /// Output folder, which also holds the cache the stage reads (default: out/<scene name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Frame range A-B (default: 1 to scene.frames).
+    #[arg(long)]
+    frames: Option<String>,
+    /// Redo frames that are already up to date.
+    #[arg(long)]
+    force: bool,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Print the resolved scene, particle counts, time-step limits and memory estimate.
@@ -38,15 +52,8 @@ enum Cmd {
     Simulate {
         #[command(flatten)]
         scene: SceneArgs,
-        /// Output folder (default: out/<scene name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Frame range A-B (default: 1 to scene.frames).
-        #[arg(long)]
-        frames: Option<String>,
-        /// Redo frames that are already up to date.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        frames: FrameArgs,
         /// Start again from frame 1 when the cache was made from other scene
         /// settings (default: that is an error).
         #[arg(long)]
@@ -59,15 +66,8 @@ enum Cmd {
     Surface {
         #[command(flatten)]
         scene: SceneArgs,
-        /// Output folder (default: out/<scene name>); the cache is read from it.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Frame range A-B (default: 1 to scene.frames).
-        #[arg(long)]
-        frames: Option<String>,
-        /// Redo frames that are already up to date.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        frames: FrameArgs,
     },
     /// Run validation cases at several resolutions and write a report.
     Validate {
@@ -86,7 +86,8 @@ enum Cmd {
 /// output folder (default `out/<scene name>`).
 type FrameStage = (froth::scene::Loaded, Option<(u32, u32)>, PathBuf);
 
-fn frame_stage(scene: &SceneArgs, frames: Option<String>, out: Option<PathBuf>) -> anyhow::Result<FrameStage> {
+fn frame_stage(scene: &SceneArgs, args: &FrameArgs) -> anyhow::Result<FrameStage> {
+    let (frames, out) = (args.frames.clone(), args.out.clone());
     let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
     let last = loaded.scene.scene.frames;
     let frames = frames.map(|f| stages::frames::parse_range(&f, last)).transpose().map_err(anyhow::Error::msg)?;
@@ -103,8 +104,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
             print!("{}", stages::check::check_report(&loaded)?);
         }
-        Cmd::Simulate { scene, out, frames, force, restart_stale, strict } => {
-            let (loaded, frames, out) = frame_stage(&scene, frames, out)?;
+        Cmd::Simulate { scene, frames: fa, restart_stale, strict } => {
+            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
+            let force = fa.force;
             let opts = SimulateOptions { out: out.clone(), frames, force, restart_stale, strict, quiet: false };
             let s = stages::simulate::simulate(&loaded, &opts)?;
             if s.frames_written > 0 {
@@ -119,8 +121,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
-        Cmd::Surface { scene, out, frames, force } => {
-            let (loaded, frames, out) = frame_stage(&scene, frames, out)?;
+        Cmd::Surface { scene, frames: fa } => {
+            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
+            let force = fa.force;
             let opts = SurfaceOptions { out: out.clone(), frames, force, quiet: false };
             let s = stages::surface::surface(&loaded, &opts)?;
             eprintln!(

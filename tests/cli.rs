@@ -82,3 +82,16 @@ fn validate_writes_report_csv_and_plot() {
     let png = image::open(dir.path().join("error_vs_time.png")).unwrap();
     assert!(png.width() > 500);
 }
+
+#[test]
+fn surface_without_a_cache_names_the_missing_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let (ok, _, err) = froth(&["surface", "pipeline/dambreak/scene.toml", "--variant", "preview", "--out", out]);
+    assert!(!ok);
+    assert!(err.starts_with("error: ") && err.contains("fluid.0001.ply") && err.contains("froth simulate"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let (ok, _, err) =
+        froth(&["surface", "pipeline/dambreak/scene.toml", "--set", "surface.threshold=2", "--out", out]);
+    assert!(!ok && err.contains("surface.threshold"), "{err}");
+}
