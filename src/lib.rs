@@ -3,6 +3,7 @@
 //! Data flows one way: `scene` -> `stages::simulate` (using `sph`) -> cache
 //! files (`formats`) -> later stages. `main.rs` only parses arguments.
 
+pub mod bubbles;
 pub mod formats;
 pub mod mixing;
 pub mod scene;

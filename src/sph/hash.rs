@@ -102,6 +102,11 @@ impl SpatialHash {
         SpatialHash { s: support, cells: Cells::new(support, &dom), dom, ..Default::default() }
     }
 
+    /// The support radius the hash was made for.
+    pub fn support(&self) -> f64 {
+        self.s
+    }
+
     /// Bucket the points; reuses every buffer.
     pub fn build(&mut self, x: &[Vector3<f64>]) {
         let n = (2 * x.len()).max(64).next_power_of_two();

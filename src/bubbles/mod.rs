@@ -1,0 +1,311 @@
+//! Bubbles and foam (Cleary et al. 2007): discrete gas spheres carried by
+//! the liquid (one-way coupled), colliding, gathering into foam above the
+//! free surface, coalescing, splitting and bursting.
+//!
+//! `motion` is the drag and buoyancy law and its exact integrator,
+//! `contact` the spring-dashpot contacts and foam cohesion. This module
+//! holds the bubbles (structure of arrays) and one step of all of it against
+//! any [`Liquid`], so the physics is tested against known answers without an
+//! SPH run. Each bubble's gas is its volume at ambient pressure (m^3), the
+//! quantity conserved: the radius follows from it.
+//!
+//! Random choices (coalescence, splitting, bursting) come from a counter
+//! generator keyed by (seed, bubble id, step, purpose), so a run is the same
+//! whatever the thread count and whatever else happened.
+
+pub mod contact;
+pub mod motion;
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use crate::sph::hash::SpatialHash;
+use motion::LiquidAt;
+
+/// What the bubbles see of the liquid and the solids.
+pub trait Liquid: Sync {
+    /// Liquid at `p`: velocity, density, viscosity, and its presence (1 in
+    /// the liquid, 0 in the air above it).
+    fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64);
+    /// Signed distance to the nearest solid (negative inside) and the
+    /// outward normal there; `None` without solids.
+    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)>;
+}
+
+/// Bubble and foam settings (SI; Cleary Table 1 gives the ranges).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    pub gravity: Vector3<f64>,
+    /// Density of the gas (CO2 at 1 atm: 1.8 kg/m^3).
+    pub gas_density: f64,
+    /// Density and viscosity of the air above the liquid.
+    pub air_density: f64,
+    pub air_viscosity: f64,
+    /// Collision coefficient: the restitution of a contact (0 to 1).
+    pub restitution: f64,
+    /// Collision spring stiffness (N/m).
+    pub stiffness: f64,
+    /// Cohesion spring stiffness between dry bubbles (N/m); 0: none.
+    pub cohesion: f64,
+    /// Largest cohesive tension (N) before a bond breaks.
+    pub breakage: f64,
+    /// Coalescence probability per second of a touching pair.
+    pub coalescence: f64,
+    /// Splitting probability per second of a bubble.
+    pub splitting: f64,
+    /// Bursting half-life of dry bubbles (s); 0: they never burst.
+    pub half_life: f64,
+    /// Presence below which a bubble counts as dry foam.
+    pub dry_below: f64,
+    pub seed: u64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            gravity: Vector3::new(0.0, -9.81, 0.0),
+            gas_density: 1.8,
+            air_density: 1.2,
+            air_viscosity: 1.8e-5,
+            restitution: 0.25,
+            stiffness: 0.01,
+            cohesion: 0.01,
+            breakage: 1e-5,
+            coalescence: 0.0,
+            splitting: 0.0,
+            half_life: 0.0,
+            dry_below: 0.5,
+            seed: 1,
+        }
+    }
+}
+
+/// The bubbles, structure of arrays in a fixed order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Bubbles {
+    pub x: Vec<Vector3<f64>>,
+    pub v: Vec<Vector3<f64>>,
+    /// Gas volume at ambient pressure (m^3).
+    pub gas: Vec<f64>,
+    pub dry: Vec<bool>,
+    pub id: Vec<u32>,
+    pub age: Vec<f64>,
+    pub next_id: u32,
+    /// Gas released to the air by bursting so far (m^3).
+    pub burst: f64,
+    /// Counts of events so far.
+    pub bursts: u64,
+    pub merges: u64,
+    pub splits: u64,
+}
+
+/// Radius of a bubble of gas volume `g`.
+pub fn radius(g: f64) -> f64 {
+    (3.0 * g / (4.0 * std::f64::consts::PI)).cbrt()
+}
+
+/// A uniform number in [0, 1) from a counter (SplitMix64 finaliser).
+pub fn uniform(seed: u64, id: u32, step: u64, purpose: u64) -> f64 {
+    let mut z = seed
+        ^ (id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ step.wrapping_mul(0xD1B5_4A32_D192_ED03)
+        ^ purpose.wrapping_mul(0x94D0_49BB_1331_11EB);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+const BURST: u64 = 1;
+const MERGE: u64 = 2;
+const SPLIT: u64 = 3;
+const SPLIT_DIR: u64 = 4;
+
+impl Bubbles {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Add a bubble of gas volume `gas` at rest.
+    pub fn push(&mut self, x: Vector3<f64>, v: Vector3<f64>, gas: f64) {
+        self.x.push(x);
+        self.v.push(v);
+        self.gas.push(gas);
+        self.dry.push(false);
+        self.id.push(self.next_id);
+        self.age.push(0.0);
+        self.next_id += 1;
+    }
+
+    /// Gas in the bubbles (m^3), summed in order.
+    pub fn gas_total(&self) -> f64 {
+        self.gas.iter().sum()
+    }
+
+    fn radius(&self, i: usize) -> f64 {
+        radius(self.gas[i])
+    }
+
+    /// One step of length `dt`: wet or dry, contacts, buoyancy and drag,
+    /// motion, then coalescence, splitting and bursting. `step` numbers the
+    /// step for the random draws.
+    pub fn step(&mut self, liquid: &impl Liquid, p: &Params, dt: f64, step: u64, hash: &mut SpatialHash) {
+        let n = self.len();
+        if n == 0 {
+            return;
+        }
+        // Wet or dry, and the medium each bubble moves in.
+        let media: Vec<(LiquidAt, f64)> = self
+            .x
+            .par_iter()
+            .map(|x| {
+                let (l, presence) = liquid.at(x);
+                let a = presence.clamp(0.0, 1.0);
+                let medium = LiquidAt {
+                    velocity: l.velocity * a,
+                    density: a * l.density + (1.0 - a) * p.air_density,
+                    viscosity: a * l.viscosity + (1.0 - a) * p.air_viscosity,
+                };
+                (medium, a)
+            })
+            .collect();
+        for (d, m) in self.dry.iter_mut().zip(&media) {
+            *d = m.1 < p.dry_below;
+        }
+        let r: Vec<f64> = self.gas.iter().map(|&g| radius(g)).collect();
+        let mass: Vec<f64> =
+            r.iter().zip(&media).map(|(&r, m)| motion::effective_mass(r, p.gas_density, m.0.density)).collect();
+        let rmax = r.iter().cloned().fold(0.0, f64::max);
+        let reach = 2.0 * rmax + if p.cohesion > 0.0 { p.breakage / p.cohesion } else { 0.0 };
+        if hash.support() != reach {
+            *hash = SpatialHash::new(reach);
+        }
+        hash.build(&self.x);
+        let (x, v, dry) = (&self.x, &self.v, &self.dry);
+        let forces: Vec<Vector3<f64>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut f = Vector3::zeros();
+                hash.for_each_near(x, &x[i], |j, d2| {
+                    if j == i || d2 == 0.0 {
+                        return;
+                    }
+                    let d = d2.sqrt();
+                    let nrm = (x[i] - x[j]) / d;
+                    let overlap = r[i] + r[j] - d;
+                    let closing = -(v[i] - v[j]).dot(&nrm);
+                    let m_red = mass[i] * mass[j] / (mass[i] + mass[j]);
+                    let c = contact::dashpot(p.stiffness, m_red, p.restitution);
+                    let coh = (dry[i] && dry[j] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
+                    f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
+                });
+                if let Some((dist, nrm)) = liquid.solid(&x[i]) {
+                    let overlap = r[i] - dist;
+                    let closing = -v[i].dot(&nrm);
+                    let c = contact::dashpot(p.stiffness, mass[i], p.restitution);
+                    let coh = (dry[i] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
+                    f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
+                }
+                f + motion::buoyancy(r[i], p.gravity, p.gas_density, media[i].0.density)
+            })
+            .collect();
+        self.v.par_iter_mut().enumerate().for_each(|(i, vi)| {
+            *vi = motion::relax(*vi, r[i], mass[i], forces[i], &media[i].0, dt);
+        });
+        self.x.par_iter_mut().zip(&self.v).for_each(|(xi, vi)| *xi += vi * dt);
+        self.age.iter_mut().for_each(|a| *a += dt);
+        self.rules(p, dt, step, hash);
+    }
+
+    /// Coalescence, splitting and bursting, in bubble order (sequential,
+    /// so the outcome does not depend on the thread count).
+    fn rules(&mut self, p: &Params, dt: f64, step: u64, hash: &mut SpatialHash) {
+        let n = self.len();
+        let mut alive = vec![true; n];
+        if p.coalescence > 0.0 {
+            let prob = 1.0 - (-p.coalescence * dt).exp();
+            let x = self.x.clone();
+            hash.build(&x);
+            for i in 0..n {
+                if !alive[i] {
+                    continue;
+                }
+                let mut partner = None;
+                hash.for_each_near(&x, &x[i], |j, d2| {
+                    if partner.is_none() && j > i && alive[j] && d2.sqrt() < self.radius(i) + self.radius(j) {
+                        partner = Some(j);
+                    }
+                });
+                if let Some(j) = partner {
+                    let pair = self.id[i] ^ self.id[j].rotate_left(16);
+                    if uniform(p.seed, pair, step, MERGE) < prob {
+                        let (gi, gj) = (self.gas[i], self.gas[j]);
+                        let g = gi + gj;
+                        let (wi, wj) = (gi / g, gj / g);
+                        self.x[i] = self.x[i] * wi + self.x[j] * wj;
+                        self.v[i] = self.v[i] * wi + self.v[j] * wj;
+                        self.gas[i] = g;
+                        self.gas[j] = 0.0;
+                        alive[j] = false;
+                        self.merges += 1;
+                    }
+                }
+            }
+        }
+        if p.half_life > 0.0 {
+            let prob = 1.0 - 0.5f64.powf(dt / p.half_life);
+            for (i, a) in alive.iter_mut().enumerate() {
+                if *a && self.dry[i] && uniform(p.seed, self.id[i], step, BURST) < prob {
+                    self.burst += self.gas[i];
+                    self.gas[i] = 0.0;
+                    *a = false;
+                    self.bursts += 1;
+                }
+            }
+        }
+        let mut born: Vec<(Vector3<f64>, Vector3<f64>, f64, bool)> = Vec::new();
+        if p.splitting > 0.0 {
+            let prob = 1.0 - (-p.splitting * dt).exp();
+            for (i, _) in alive.iter().enumerate().filter(|(_, a)| **a) {
+                if uniform(p.seed, self.id[i], step, SPLIT) < prob {
+                    let half = 0.5 * self.gas[i];
+                    let rest = self.gas[i] - half;
+                    // A random direction (uniform on the sphere).
+                    let z = 2.0 * uniform(p.seed, self.id[i], step, SPLIT_DIR) - 1.0;
+                    let phi = 2.0 * std::f64::consts::PI * uniform(p.seed, self.id[i], step, SPLIT_DIR + 1);
+                    let s = (1.0 - z * z).sqrt();
+                    let dir = Vector3::new(s * phi.cos(), z, s * phi.sin());
+                    let off = dir * (0.5 * radius(half));
+                    self.gas[i] = half;
+                    let xi = self.x[i];
+                    self.x[i] = xi - off;
+                    born.push((xi + off, self.v[i], rest, self.dry[i]));
+                    self.splits += 1;
+                }
+            }
+        }
+        if alive.iter().any(|a| !a) {
+            keep_vec(&mut self.x, &alive);
+            keep_vec(&mut self.v, &alive);
+            keep_vec(&mut self.gas, &alive);
+            keep_vec(&mut self.dry, &alive);
+            keep_vec(&mut self.id, &alive);
+            keep_vec(&mut self.age, &alive);
+        }
+        for (x, v, g, d) in born {
+            self.push(x, v, g);
+            *self.dry.last_mut().expect("just pushed") = d;
+        }
+    }
+}
+
+fn keep_vec<T>(v: &mut Vec<T>, alive: &[bool]) {
+    let mut k = 0;
+    v.retain(|_| {
+        k += 1;
+        alive[k - 1]
+    });
+}

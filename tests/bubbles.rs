@@ -1,0 +1,209 @@
+//! Bubbles against known answers: terminal speeds (VALIDATION.md), contact
+//! restitution and equilibrium, the bursting half-life, the gas balance.
+
+mod common;
+
+use froth::bubbles::motion::{self, LiquidAt};
+use froth::bubbles::{radius, Bubbles, Liquid, Params};
+use froth::sph::hash::SpatialHash;
+use nalgebra::Vector3;
+
+/// Still water (VALIDATION.md: 998.2 kg/m^3, 1.002e-3 Pa s) below `level`,
+/// air above, an optional flat ceiling (a solid above `ceiling`).
+struct Still {
+    level: f64,
+    ceiling: Option<f64>,
+    density: f64,
+    viscosity: f64,
+}
+
+const WATER: Still = Still { level: f64::INFINITY, ceiling: None, density: 998.2, viscosity: 1.002e-3 };
+
+impl Liquid for Still {
+    fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64) {
+        let l = LiquidAt { velocity: Vector3::zeros(), density: self.density, viscosity: self.viscosity };
+        (l, if p.y < self.level { 1.0 } else { 0.0 })
+    }
+    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
+        self.ceiling.map(|c| (c - p.y, Vector3::new(0.0, -1.0, 0.0)))
+    }
+}
+
+fn sphere_gas(r: f64) -> f64 {
+    motion::volume(r)
+}
+
+/// Rise speed of one bubble of radius `r` after `t` seconds at step `dt`.
+fn rise(r: f64, dt: f64, t: f64, p: &Params) -> f64 {
+    let mut b = Bubbles::default();
+    b.push(Vector3::zeros(), Vector3::zeros(), sphere_gas(r));
+    let mut hash = SpatialHash::new(1.0);
+    let steps = (t / dt).round() as u64;
+    for s in 0..steps {
+        b.step(&WATER, p, dt, s, &mut hash);
+    }
+    b.v[0].y
+}
+
+#[test]
+fn a_bubble_reaches_the_stokes_and_the_quadratic_terminal_speed() {
+    let p = Params::default();
+    let l = LiquidAt { velocity: Vector3::zeros(), density: WATER.density, viscosity: WATER.viscosity };
+    // Stokes regime, VALIDATION.md's table: 25 um 1.356 mm/s, 50 um 5.42 mm/s
+    // (2/9 (rho_l - rho_g) g r^2 / mu), at the liquid's step of 1e-4 s,
+    // a thousand times the 25 um bubble's bare drag relaxation time.
+    for (r, table) in [(25e-6, 1.356e-3), (50e-6, 5.42e-3)] {
+        let v = rise(r, 1e-4, 0.05, &p);
+        let exact = motion::stokes_speed(r, 9.81, p.gas_density, &l);
+        assert!((exact / table - 1.0).abs() < 0.003, "table {table} vs formula {exact}");
+        eprintln!("Stokes r = {r:e}: {v:.6e} m/s against {exact:.6e} ({:+.2e})", v / exact - 1.0);
+        assert!((v / exact - 1.0).abs() < 0.01, "r = {r}: {v} against {exact}");
+        assert!(motion::reynolds(r, v, &l) < 1.0);
+    }
+    // Quadratic law (Re > 1): sqrt(8 g r / (3 C_d)).
+    for r in [0.2e-3, 0.5e-3, 2e-3] {
+        let v = rise(r, 1e-4, 1.0, &p);
+        let exact = (8.0 * 9.81 * r / (3.0 * motion::CD)).sqrt();
+        eprintln!("quadratic r = {r:e}: {v:.6e} m/s against {exact:.6e} ({:+.2e})", v / exact - 1.0);
+        assert!((v / exact - 1.0).abs() < 0.01, "r = {r}: {v} against {exact}");
+        assert!(motion::reynolds(r, v, &l) > 1.0);
+    }
+}
+
+#[test]
+fn the_integrator_is_stable_at_any_step() {
+    // A 25 um bubble at dt = 1e-2 s (10^5 relaxation times): no overshoot.
+    let p = Params::default();
+    let v = rise(25e-6, 1e-2, 1.0, &p);
+    assert!(v.is_finite() && (v / 1.356e-3 - 1.0).abs() < 0.01, "{v}");
+}
+
+/// Two bubbles of radius `r` approaching at `speed` each in a medium with no
+/// drag or weight: the separation speed after the contact.
+fn rebound(e: f64, r: f64, speed: f64) -> f64 {
+    let p = Params { restitution: e, gravity: Vector3::zeros(), cohesion: 0.0, ..Params::default() };
+    // Drag-free: no viscosity, no density (the added mass comes from the gas alone).
+    let vacuum = Still { level: f64::INFINITY, ceiling: None, density: 0.0, viscosity: 0.0 };
+    let mut b = Bubbles::default();
+    b.push(Vector3::new(-1.5 * r, 0.0, 0.0), Vector3::new(speed, 0.0, 0.0), sphere_gas(r));
+    b.push(Vector3::new(1.5 * r, 0.0, 0.0), Vector3::new(-speed, 0.0, 0.0), sphere_gas(r));
+    let m = motion::effective_mass(r, p.gas_density, 0.0);
+    let tc = froth::bubbles::contact::contact_time(p.stiffness, m / 2.0, e);
+    let dt = tc / 400.0;
+    let mut hash = SpatialHash::new(1.0);
+    let mut s = 0;
+    // Until they have met and parted again.
+    while s < 1_000_000 && !(b.x[1].x - b.x[0].x > 2.0 * r + 1e-9 && b.v[1].x > b.v[0].x) {
+        b.step(&vacuum, &p, dt, s, &mut hash);
+        s += 1;
+    }
+    (b.v[1].x - b.v[0].x) / (2.0 * speed)
+}
+
+#[test]
+fn a_collision_rebounds_with_the_collision_coefficient() {
+    for e in [0.25, 0.5, 0.9] {
+        let got = rebound(e, 0.5e-3, 0.01);
+        eprintln!("restitution {e}: measured {got:.5}");
+        assert!((got / e - 1.0).abs() < 0.01, "restitution {e}: measured {got}");
+    }
+}
+
+#[test]
+fn a_bubble_under_a_ceiling_settles_at_the_spring_equilibrium() {
+    // Buoyancy pushes it into the ceiling: the overlap is F_b / k.
+    let r = 0.5e-3;
+    let p = Params { stiffness: 0.05, ..Params::default() };
+    let tank = Still { level: f64::INFINITY, ceiling: Some(0.0), density: 998.2, viscosity: 1.002e-3 };
+    let mut b = Bubbles::default();
+    b.push(Vector3::new(0.0, -2.0 * r, 0.0), Vector3::zeros(), sphere_gas(r));
+    let mut hash = SpatialHash::new(1.0);
+    for s in 0..20_000 {
+        b.step(&tank, &p, 1e-4, s, &mut hash);
+    }
+    let overlap = r - (0.0 - b.x[0].y);
+    let fb = motion::volume(r) * (998.2 - p.gas_density) * 9.81;
+    eprintln!("ceiling overlap {overlap:.6e} m against F_b / k = {:.6e}", fb / p.stiffness);
+    assert!((overlap / (fb / p.stiffness) - 1.0).abs() < 0.01, "overlap {overlap}, expected {}", fb / p.stiffness);
+    assert!(b.v[0].norm() < 1e-6);
+}
+
+#[test]
+fn dry_foam_bursts_with_its_half_life() {
+    // 20,000 bubbles resting in the air (dry), no weight, no contacts.
+    let half = 0.2;
+    let p = Params { half_life: half, gravity: Vector3::zeros(), stiffness: 0.0, cohesion: 0.0, ..Params::default() };
+    let air = Still { level: -1.0, ceiling: None, density: 998.2, viscosity: 1.002e-3 };
+    let mut b = Bubbles::default();
+    let n = 20_000;
+    for i in 0..n {
+        b.push(Vector3::new((i % 200) as f64 * 0.01, 0.0, (i / 200) as f64 * 0.01), Vector3::zeros(), 1e-12);
+    }
+    let g0 = b.gas_total();
+    let mut hash = SpatialHash::new(1.0);
+    let dt = 1e-3;
+    let mut s = 0u64;
+    for k in 1..=3 {
+        while (s as f64) * dt < k as f64 * half - 1e-9 {
+            b.step(&air, &p, dt, s, &mut hash);
+            s += 1;
+        }
+        let expected = n as f64 * 0.5f64.powi(k);
+        let sigma = (n as f64 * 0.5f64.powi(k) * (1.0 - 0.5f64.powi(k))).sqrt();
+        let got = b.len() as f64;
+        eprintln!("after {k} half-lives: {got} of {n} (expected {expected}, sigma {sigma:.0})");
+        assert!((got - expected).abs() < 4.0 * sigma, "after {k} half-lives: {got} bubbles, expected {expected}");
+        assert!(((b.gas_total() + b.burst) / g0 - 1.0).abs() < 1e-12, "burst gas is counted");
+    }
+}
+
+/// A cloud of touching bubbles, rising in water under a ceiling.
+fn cloud() -> Bubbles {
+    let mut b = Bubbles::default();
+    for k in 0..10 {
+        for j in 0..10 {
+            for i in 0..10 {
+                let r = 0.3e-3 + 0.02e-3 * ((i + j + k) % 5) as f64;
+                b.push(
+                    Vector3::new(i as f64 * 0.55e-3, j as f64 * 0.55e-3, k as f64 * 0.55e-3),
+                    Vector3::zeros(),
+                    sphere_gas(r),
+                );
+            }
+        }
+    }
+    b
+}
+
+#[test]
+fn gas_is_conserved_through_coalescence_splitting_and_bursting() {
+    let p = Params { coalescence: 50.0, splitting: 5.0, half_life: 0.05, ..Params::default() };
+    // The top of the cloud sticks out of the liquid (dry: it can burst).
+    let tank = Still { level: 4e-3, ceiling: Some(6e-3), density: 998.2, viscosity: 1.002e-3 };
+    let mut b = cloud();
+    let g0 = b.gas_total();
+    let mut hash = SpatialHash::new(1.0);
+    for s in 0..2000 {
+        b.step(&tank, &p, 1e-4, s, &mut hash);
+        assert!(b.x.iter().chain(&b.v).all(|v| v.iter().all(|c| c.is_finite())));
+    }
+    assert!(b.merges > 0 && b.splits > 0 && b.bursts > 0, "{} {} {}", b.merges, b.splits, b.bursts);
+    let total = b.gas_total() + b.burst;
+    assert!((total / g0 - 1.0).abs() < 1e-12, "gas {total} against {g0}");
+    assert!(b.gas.iter().all(|&g| g > 0.0 && radius(g).is_finite()));
+}
+
+#[test]
+fn bubbles_are_the_same_at_one_and_two_threads() {
+    let p = Params { coalescence: 50.0, splitting: 5.0, half_life: 0.05, ..Params::default() };
+    let tank = Still { level: 4e-3, ceiling: Some(6e-3), density: 998.2, viscosity: 1.002e-3 };
+    let run = || {
+        let mut b = cloud();
+        let mut hash = SpatialHash::new(1.0);
+        for s in 0..500 {
+            b.step(&tank, &p, 1e-4, s, &mut hash);
+        }
+        b
+    };
+    assert!(common::with_threads(1, run) == common::with_threads(2, run));
+}
