@@ -15,6 +15,7 @@
 
 pub mod contact;
 pub mod motion;
+pub mod system;
 
 use nalgebra::Vector3;
 use rayon::prelude::*;

@@ -2,6 +2,7 @@
 //! (OBJ and PLY), atomic writes.
 
 pub mod atomic;
+pub mod bubbles;
 pub mod mesh;
 pub mod particles;
 pub mod state;

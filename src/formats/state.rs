@@ -8,6 +8,8 @@
 //! f64 time | u64 step | f64 last dt | u64 removed | u64 n | u32 nf
 //! n x 3 f64 positions | n x 3 f64 velocities | n u32 ids | n u8 fluids
 //! n x nf f64 mass fractions (nf = 0 when the scene does not mix)
+//! u64 ng | ng f64 dissolved gas (ng = 0 without bubbles, else n)
+//! u64 ne | ne bytes of the bubble system's own state (`bubbles::system`)
 //! 32 bytes SHA-256 of everything before
 //! ```
 //! The checksum turns a truncated or altered file into a clear error.
@@ -16,7 +18,7 @@ use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"FROTHST1";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
@@ -33,6 +35,10 @@ pub struct State {
     /// Mass fractions, `nf` per particle.
     pub nf: u32,
     pub c: Vec<f64>,
+    /// Dissolved gas per particle (empty without bubbles).
+    pub gas: Vec<f64>,
+    /// The bubble system's state (empty without bubbles).
+    pub extra: Vec<u8>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -74,6 +80,12 @@ pub fn encode(s: &State) -> Vec<u8> {
     for c in &s.c {
         b.extend_from_slice(&c.to_le_bytes());
     }
+    b.extend_from_slice(&(s.gas.len() as u64).to_le_bytes());
+    for g in &s.gas {
+        b.extend_from_slice(&g.to_le_bytes());
+    }
+    b.extend_from_slice(&(s.extra.len() as u64).to_le_bytes());
+    b.extend_from_slice(&s.extra);
     let digest = Sha256::digest(&b);
     b.extend_from_slice(&digest);
     b
@@ -127,12 +139,26 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
     let removed = c.u64();
     let n = c.u64();
     let nf = c.u32();
-    let want = (n as u128) * (53 + 8 * nf as u128) + HEADER as u128;
-    if want != body.len() as u128 {
-        return Err(bad(format!(
-            "truncated: {n} particles need {want} bytes before the checksum, found {}",
-            body.len()
-        )));
+    let truncated = |want: u128| {
+        bad(format!("truncated: {n} particles need {want} bytes before the checksum, found {}", body.len()))
+    };
+    let base = (n as u128) * (53 + 8 * nf as u128) + HEADER as u128;
+    let len = body.len() as u128;
+    if len < base + 16 {
+        return Err(truncated(base + 16));
+    }
+    let at_u64 = |at: u128| u64::from_le_bytes(body[at as usize..at as usize + 8].try_into().expect("8 bytes")) as u128;
+    let ng = at_u64(base);
+    if ng != 0 && ng != n as u128 {
+        return Err(bad(format!("{ng} gas values for {n} particles")));
+    }
+    let after_gas = base + 8 + 8 * ng;
+    if len < after_gas + 8 {
+        return Err(truncated(after_gas + 8));
+    }
+    let ne = at_u64(after_gas);
+    if len != after_gas + 8 + ne {
+        return Err(truncated(after_gas + 8 + ne));
     }
     if Sha256::digest(body).as_slice() != sum {
         return Err(bad("checksum mismatch (the file was altered or cut)".into()));
@@ -145,6 +171,10 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
     let fluid = body[c.at..c.at + n].to_vec();
     c.at += n;
     let fr = (0..n * nf as usize).map(|_| c.f64()).collect();
+    let ng = c.u64() as usize;
+    let gas = (0..ng).map(|_| c.f64()).collect();
+    let ne = c.u64() as usize;
+    let extra = body[c.at..c.at + ne].to_vec();
     Ok(State {
         scene_hash: String::from_utf8_lossy(&hash).into_owned(),
         frame,
@@ -158,6 +188,8 @@ pub fn decode(path: &Path, b: &[u8]) -> Result<State, StateError> {
         fluid,
         nf,
         c: fr,
+        gas,
+        extra,
     })
 }
 
@@ -184,6 +216,8 @@ mod tests {
             fluid: vec![0, 1],
             nf: 2,
             c: vec![0.25, 0.75, 1.0, 0.0],
+            gas: vec![0.15, 0.1],
+            extra: vec![1, 2, 3],
         }
     }
 

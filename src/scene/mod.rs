@@ -30,6 +30,8 @@ impl Scene {
             solver: &'a Solver,
             fluid: &'a [Fluid],
             solid: &'a [Solid],
+            #[serde(skip_serializing_if = "Option::is_none")]
+            bubbles: &'a Option<BubbleSettings>,
         }
         let key = Key {
             fps: self.scene.fps,
@@ -37,6 +39,7 @@ impl Scene {
             solver: &self.solver,
             fluid: &self.fluids,
             solid: &self.solids,
+            bubbles: &self.bubbles,
         };
         let text = toml::to_string(&key).expect("scene settings serialize to TOML");
         let digest = Sha256::digest(text.as_bytes());

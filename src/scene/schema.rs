@@ -21,6 +21,9 @@ pub struct Scene {
     /// The interface between the polar and the non-polar group.
     #[serde(default, skip_serializing_if = "Interface::is_default")]
     pub interface: Interface,
+    /// Dissolved gas, nucleation, bubbles and foam; absent: none of it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bubbles: Option<BubbleSettings>,
     /// Settings of `froth surface`.
     #[serde(default, skip_serializing_if = "SurfaceSettings::is_default")]
     pub surface: SurfaceSettings,
@@ -138,6 +141,78 @@ impl Interface {
     fn is_default(&self) -> bool {
         *self == Interface::default()
     }
+}
+
+/// `[bubbles]` (Cleary et al. 2007; Table 1's beer values are the defaults).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BubbleSettings {
+    /// Gas diffusion coefficient `D` of eq. 8, kg m^-1 s^-1 like the
+    /// mixing's: the diffusivity is `D / rho` (beer 0.05; range 1e-4 to 100).
+    #[serde(default = "default_gas_diffusion")]
+    pub gas_diffusion: f64,
+    /// Nucleation sites per m^3 of the liquid-side layer (one spacing deep)
+    /// along every solid (Table 1: 5 per cm^3 = 5e6 per m^3); 0: none.
+    #[serde(default = "default_nucleation_density")]
+    pub nucleation_density: f64,
+    /// Radius range of a released bubble, m (Table 1: 0.4-0.5 mm).
+    #[serde(default = "default_nucleation_radius")]
+    pub nucleation_radius: [f64; 2],
+    /// Bubbles take dissolved gas from the liquid around them.
+    #[serde(default = "default_true")]
+    pub growth: bool,
+    /// Restitution of a contact, 0 to 1 (Table 1: 0.25; typical 0.2-0.4).
+    #[serde(default = "default_restitution")]
+    pub collision_coefficient: f64,
+    /// Contact spring stiffness, N/m (Table 1: 0.01).
+    #[serde(default = "default_bubble_k")]
+    pub collision_stiffness: f64,
+    /// Cohesion spring stiffness between dry bubbles, N/m (Table 1: 0.01).
+    #[serde(default = "default_bubble_k")]
+    pub cohesion_stiffness: f64,
+    /// Cohesive tension at which a dry bond breaks, N.
+    #[serde(default = "default_breakage")]
+    pub breakage: f64,
+    /// Coalescence probability per second of a touching pair (Table 1: 0).
+    #[serde(default)]
+    pub coalescence: f64,
+    /// Splitting probability per second of a bubble (Table 1: 0).
+    #[serde(default)]
+    pub splitting: f64,
+    /// Bursting half-life of dry foam, s (Table 1: 0, off).
+    #[serde(default)]
+    pub burst_half_life: f64,
+    /// Density of the gas, kg/m^3 (CO2 at 1 atm: 1.8).
+    #[serde(default = "default_gas_density")]
+    pub gas_density: f64,
+    /// Seed of the random draws (sites, radii, foam rules).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+fn default_gas_diffusion() -> f64 {
+    0.05
+}
+fn default_nucleation_density() -> f64 {
+    5e6
+}
+fn default_nucleation_radius() -> [f64; 2] {
+    [0.4e-3, 0.5e-3]
+}
+fn default_restitution() -> f64 {
+    0.25
+}
+fn default_bubble_k() -> f64 {
+    0.01
+}
+fn default_breakage() -> f64 {
+    1e-5
+}
+fn default_gas_density() -> f64 {
+    1.8
+}
+fn default_seed() -> u64 {
+    1
 }
 
 /// What `froth surface` makes a closed mesh of.
@@ -303,6 +378,10 @@ pub struct Fluid {
     /// Surface tension against air, N/m (water 0.0728); 0 switches it off.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub surface_tension: f64,
+    /// Dissolved gas at the start, as the volume of free gas it would make
+    /// per volume of liquid (Cleary Table 1, beer: 0.15); needs `[bubbles]`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gas_fraction: f64,
     #[serde(default = "default_eos")]
     pub eos: EosKind,
     /// Tait speed of sound in m/s; absent means 10x the expected top speed.

@@ -72,6 +72,9 @@ pub struct Particles {
     /// Mass fractions, `nf` per particle (empty when the scene does not mix).
     pub c: Vec<f64>,
     pub nf: usize,
+    /// Dissolved gas per particle, as a volume fraction of free gas (empty
+    /// when the scene has no `[bubbles]`); `bubbles::System` evolves it.
+    pub gas: Vec<f64>,
 }
 
 impl Particles {
@@ -90,6 +93,9 @@ impl Particles {
         apply(&mut self.v, order);
         apply(&mut self.id, order);
         apply(&mut self.fluid, order);
+        if !self.gas.is_empty() {
+            apply(&mut self.gas, order);
+        }
         if self.nf > 0 {
             let nf = self.nf;
             let c: Vec<f64> =
@@ -106,6 +112,9 @@ impl Particles {
         apply(&mut self.v, keep);
         apply(&mut self.id, keep);
         apply(&mut self.fluid, keep);
+        if !self.gas.is_empty() {
+            apply(&mut self.gas, keep);
+        }
         if self.nf > 0 {
             let nf = self.nf;
             let c: Vec<f64> = self.c.chunks(nf).zip(keep).filter(|(_, k)| **k).flat_map(|(c, _)| c.to_vec()).collect();
@@ -225,6 +234,8 @@ pub struct Solver {
     /// Surface and interface tension, when the scene has any.
     pub tension: Option<Tension>,
     pub emitters: Vec<Emitter>,
+    /// Initial dissolved gas per fluid, when the scene has `[bubbles]`.
+    pub gas_fraction: Option<Vec<f64>>,
     /// Particles sampled at the start, and the id the next emitted one gets.
     pub initial_count: u32,
     pub next_id: u32,
@@ -505,6 +516,11 @@ impl Solver {
             p.nf = m.nf;
         }
         let tension = Tension::new(scene, &kernel, dx);
+        let gas_fraction =
+            scene.bubbles.as_ref().map(|_| scene.fluids.iter().map(|f| f.gas_fraction).collect::<Vec<_>>());
+        if let Some(g) = &gas_fraction {
+            p.gas = p.fluid.iter().map(|&f| g[f as usize]).collect();
+        }
         let emitters = Emitter::from_scene(scene);
         if p.is_empty() && emitters.is_empty() {
             return Err(SimError::Setup(
@@ -582,6 +598,7 @@ impl Solver {
             mix,
             tension,
             emitters,
+            gas_fraction,
             initial_count,
             next_id: initial_count,
             bgrid,
@@ -669,7 +686,7 @@ impl Solver {
 
     /// Rebuild the neighbour lists if they are invalid or a particle moved
     /// more than half the skin since they were built.
-    fn update_lists(&mut self) {
+    pub fn update_lists(&mut self) {
         if self.lists_valid && self.built_at.len() == self.p.len() {
             let half = 0.5 * self.skin;
             let dom = self.forces.domain;
@@ -934,7 +951,7 @@ impl Solver {
         &mut self,
         t_end: f64,
         frame: u32,
-        mut on_step: impl FnMut(&Solver),
+        mut on_step: impl FnMut(&mut Solver),
     ) -> Result<FrameReport, SimError> {
         let mut rep = FrameReport { min_dt: f64::INFINITY, ..Default::default() };
         let mut steps = 0u64;
@@ -1034,6 +1051,34 @@ impl Solver {
         Ok(rep)
     }
 
+    /// Visit the fluid particles within the kernel support of any point `p`
+    /// (from the hash of the last neighbour-list build, whose cells are a
+    /// skin larger than the support), in a fixed order: `visit(j, r^2)`.
+    pub fn for_each_near_point(&self, p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
+        let s2 = self.kernel.s * self.kernel.s;
+        let x = &self.p.x;
+        let dom = self.forces.domain;
+        self.grid.for_each_near(x, p, |j, _| {
+            let r2 = dom.delta(p, &x[j]).norm_squared();
+            if r2 < s2 {
+                visit(j, r2);
+            }
+        });
+    }
+
+    /// Neighbours of particle `i` within the support, from its list:
+    /// `visit(j, x_i - x_j)`.
+    pub fn for_each_neighbour(&self, i: usize, mut visit: impl FnMut(usize, Vector3<f64>)) {
+        let s2 = self.kernel.s * self.kernel.s;
+        let dom = self.forces.domain;
+        for &j in self.nbr.of(i) {
+            let d = dom.delta(&self.p.x[i], &self.p.x[j as usize]);
+            if d.norm_squared() < s2 {
+                visit(j as usize, d);
+            }
+        }
+    }
+
     /// Release the emitters' due layers at the current time.
     pub fn emit(&mut self) {
         let mut pts = Vec::new();
@@ -1050,6 +1095,9 @@ impl Solver {
                     let base = self.p.c.len();
                     self.p.c.resize(base + self.p.nf, 0.0);
                     self.p.c[base + fluid as usize] = 1.0;
+                }
+                if let Some(g) = &self.gas_fraction {
+                    self.p.gas.push(g[fluid as usize]);
                 }
                 self.next_id += 1;
             }

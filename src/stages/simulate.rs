@@ -9,6 +9,8 @@
 
 use super::frames::{frame_path, Progress};
 use super::StageError;
+use crate::bubbles::system::System;
+use crate::formats::bubbles::{self as bubble_file, BubbleFrame};
 use crate::formats::particles::{read_particle_header, write_particle_ply, ParticleFrame};
 use crate::formats::state::{self, State};
 use crate::scene::Loaded;
@@ -52,6 +54,10 @@ pub fn state_path(out: &Path, f: u32) -> PathBuf {
     frame_path(out, "state", "state", f, "bin")
 }
 
+pub fn bubbles_path(out: &Path, f: u32) -> PathBuf {
+    frame_path(out, "bubbles", "bubbles", f, "ply")
+}
+
 /// Find the last complete frame `<= last` whose files all carry `hash`.
 fn resume_point(out: &Path, last: u32, hash: &str) -> Result<u32, StageError> {
     let mut done = 0;
@@ -72,7 +78,7 @@ fn resume_point(out: &Path, last: u32, hash: &str) -> Result<u32, StageError> {
     Ok(done)
 }
 
-fn to_state(s: &Solver, hash: &str, frame: u32) -> State {
+fn to_state(s: &Solver, b: Option<&System>, hash: &str, frame: u32) -> State {
     State {
         scene_hash: hash.to_string(),
         frame,
@@ -86,10 +92,12 @@ fn to_state(s: &Solver, hash: &str, frame: u32) -> State {
         fluid: s.p.fluid.clone(),
         nf: s.p.nf as u32,
         c: s.p.c.clone(),
+        gas: s.p.gas.clone(),
+        extra: b.map(System::encode).unwrap_or_default(),
     }
 }
 
-fn restore(s: &mut Solver, st: State, path: &Path) -> Result<(), StageError> {
+fn restore(s: &mut Solver, b: Option<&mut System>, st: State, path: &Path) -> Result<(), StageError> {
     let bad = st.x.iter().zip(&st.v).position(|(x, v)| !x.iter().chain(v.iter()).all(|c| c.is_finite()));
     if let Some(i) = bad {
         return Err(StageError::Stale {
@@ -115,6 +123,19 @@ fn restore(s: &mut Solver, st: State, path: &Path) -> Result<(), StageError> {
         return Err(StageError::Stale { file: path.to_path_buf(), what: "a scene with other mixing settings".into() });
     }
     s.p.c = st.c;
+    let want_gas = if b.is_some() { s.p.x.len() } else { 0 };
+    if st.gas.len() != want_gas {
+        return Err(StageError::Stale { file: path.to_path_buf(), what: "a scene with other bubble settings".into() });
+    }
+    s.p.gas = st.gas;
+    if let Some(b) = b {
+        if b.decode(&st.extra).is_none() {
+            return Err(StageError::Stale {
+                file: path.to_path_buf(),
+                what: "a scene with other bubble settings".into(),
+            });
+        }
+    }
     s.resume_emitters();
     Ok(())
 }
@@ -137,12 +158,22 @@ fn fraction_columns(s: &Solver) -> Vec<(String, Vec<f32>)> {
         .collect()
 }
 
-fn write_frame(solver: &mut Solver, out: &Path, frame: u32, hash: &str) -> Result<(), StageError> {
+fn write_frame(
+    solver: &mut Solver,
+    bubbles: Option<&System>,
+    out: &Path,
+    frame: u32,
+    hash: &str,
+) -> Result<(), StageError> {
     if !solver.p.is_empty() {
         solver.compute_density();
     }
     let f32v = |v: &Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
     let n = solver.p.len();
+    let mut extra = fraction_columns(solver);
+    if bubbles.is_some() {
+        extra.push(("gas".to_string(), solver.p.gas.iter().map(|&g| g as f32).collect()));
+    }
     let pf = ParticleFrame {
         version: env!("CARGO_PKG_VERSION").to_string(),
         frame,
@@ -156,14 +187,32 @@ fn write_frame(solver: &mut Solver, out: &Path, frame: u32, hash: &str) -> Resul
         pressure: solver.pressure[..n].iter().map(|&p| p as f32).collect(),
         id: solver.p.id.clone(),
         fluid: solver.p.fluid.clone(),
-        extra: fraction_columns(solver),
+        extra,
         extra_i8: vec![(
             "polarity".to_string(),
             solver.p.fluid.iter().map(|&f| solver.fluids[f as usize].polarity).collect(),
         )],
     };
     // The state goes first: a frame counts as done only when its PLY exists.
-    state::write(&state_path(out, frame), &to_state(solver, hash, frame))?;
+    state::write(&state_path(out, frame), &to_state(solver, bubbles, hash, frame))?;
+    if let Some(b) = bubbles {
+        let r = b.radii();
+        let bb = &b.bubbles;
+        let bf = BubbleFrame {
+            frame,
+            time: solver.time,
+            scene_hash: hash.to_string(),
+            ledger: b.ledger(solver),
+            x: bb.x.iter().map(f32v).collect(),
+            radius: r.iter().map(|&r| r as f32).collect(),
+            v: bb.v.iter().map(f32v).collect(),
+            dry: bb.dry.clone(),
+            id: bb.id.clone(),
+            age: bb.age.iter().map(|&a| a as f32).collect(),
+        };
+        let p = bubbles_path(out, frame);
+        bubble_file::write(&p, &bf).map_err(|source| StageError::Io { path: p, source })?;
+    }
     write_particle_ply(&particles_path(out, frame), &pf)?;
     Ok(())
 }
@@ -173,7 +222,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
     let hash = scene.sim_hash();
     let (_, last) = opts.frames.unwrap_or((1, scene.scene.frames));
     let out = &opts.out;
-    for kind in ["particles", "state"] {
+    for kind in ["particles", "state", "bubbles"] {
         let d = out.join(kind);
         std::fs::create_dir_all(&d).map_err(|source| StageError::Io { path: d.clone(), source })?;
     }
@@ -193,6 +242,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         }
     };
     let mut solver = Solver::new(scene, opts.strict).map_err(|e| StageError::sim(&loaded.file, e))?;
+    let mut bubbles = System::new(scene, &solver);
     if done == last {
         summary.particles = solver.p.len();
         if !opts.quiet {
@@ -206,9 +256,9 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         if st.scene_hash != hash || st.frame != done {
             return Err(StageError::Stale { file: sp, what: "a different scene or frame".into() });
         }
-        restore(&mut solver, st, &sp)?;
+        restore(&mut solver, bubbles.as_mut(), st, &sp)?;
     } else {
-        write_frame(&mut solver, out, 1, &hash)?;
+        write_frame(&mut solver, bubbles.as_ref(), out, 1, &hash)?;
         summary.frames_written += 1;
     }
     let first = done.max(1) + 1;
@@ -220,6 +270,10 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         let quiet = opts.quiet;
         let rep = solver
             .advance_to(t_end, f, |s| {
+                if let Some(b) = bubbles.as_mut() {
+                    let dt = s.last_dt;
+                    b.step(s, dt);
+                }
                 if !quiet {
                     progress.tick(|| {
                         format!("t={:.4}s step {} dt {:.2e} particles {}", s.time, s.step, s.last_dt, s.p.len())
@@ -245,7 +299,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             }
             summary.warnings.push(w);
         }
-        write_frame(&mut solver, out, f, &hash)?;
+        write_frame(&mut solver, bubbles.as_ref(), out, f, &hash)?;
         summary.frames_written += 1;
         summary.steps += rep.steps;
         if !opts.quiet {

@@ -1,0 +1,109 @@
+//! Bubbles inside `froth simulate`: gas balance through nucleation and
+//! growth, resume and thread independence, and the switch.
+
+mod common;
+
+use froth::stages::simulate::bubbles_path;
+use std::path::Path;
+
+const SODA: &str = r#"
+[scene]
+name = "soda"
+fps = 25
+frames = 3
+
+[solver]
+spacing = 0.01
+
+[bubbles]
+nucleation_density = 2e6
+
+[[fluid]]
+name = "soda"
+density = 1000.0
+viscosity = 1.0e-3
+gas_fraction = 0.15
+
+[[fluid.box]]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.06, 0.1]
+
+[[solid]]
+name = "tank"
+min = [-0.03, -0.03, -0.03]
+max = [0.13, 0.0, 0.13]
+"#;
+
+fn soda(sets: &[&str]) -> froth::scene::Loaded {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    froth::scene::load_str("soda.toml", SODA, None, &sets).unwrap()
+}
+
+/// The `gas` header comment of a bubble frame and its vertex count.
+fn ledger(p: &Path) -> ([f64; 4], usize) {
+    let b = std::fs::read(p).unwrap();
+    let end = b.windows(11).position(|w| w == b"end_header\n").unwrap();
+    let h = String::from_utf8_lossy(&b[..end]).to_string();
+    let g: Vec<f64> = h
+        .lines()
+        .find_map(|l| l.strip_prefix("comment gas "))
+        .unwrap()
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let n = h.lines().find_map(|l| l.strip_prefix("element vertex ")).unwrap().parse().unwrap();
+    ([g[0], g[1], g[2], g[3]], n)
+}
+
+#[test]
+fn gas_moves_from_the_liquid_into_bubbles_and_none_is_lost() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path();
+    let l = soda(&[]);
+    common::sim(&l, &common::opts(out, None));
+    let (g1, n1) = ledger(&bubbles_path(out, 1));
+    assert_eq!(n1, 0, "no bubbles in the initial state");
+    let total = g1.iter().sum::<f64>();
+    let particles =
+        froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(out, 1)).unwrap();
+    assert!((total / (0.15 * particles.len() as f64 * 1e-6) - 1.0).abs() < 1e-12, "initial gas is 0.15 of the liquid");
+    for f in 2..=3 {
+        let (g, n) = ledger(&bubbles_path(out, f));
+        let sum = g.iter().sum::<f64>();
+        eprintln!("frame {f}: {n} bubbles, gas dissolved {:.4e} sites {:.4e} bubbles {:.4e}", g[0], g[1], g[2]);
+        assert!((sum / total - 1.0).abs() < 1e-12, "frame {f}: gas {sum} against {total}");
+        assert!(n > 0 && g[2] > 0.0, "frame {f}: the sites released bubbles");
+    }
+}
+
+#[test]
+fn a_resumed_run_and_two_threads_give_the_same_bytes() {
+    let (a, b, c) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let l = soda(&[]);
+    common::with_threads(2, || common::sim(&l, &common::opts(a.path(), None)));
+    common::with_threads(1, || common::sim(&l, &common::opts(b.path(), None)));
+    common::with_threads(2, || {
+        common::sim(&l, &common::opts(c.path(), Some((1, 2))));
+        common::sim(&l, &common::opts(c.path(), None));
+    });
+    for other in [b.path(), c.path()] {
+        common::assert_same_frames(a.path(), other, 1..=3);
+        for f in 1..=3 {
+            assert_eq!(
+                std::fs::read(bubbles_path(a.path(), f)).unwrap(),
+                std::fs::read(bubbles_path(other, f)).unwrap()
+            );
+        }
+    }
+}
+
+#[test]
+fn a_scene_without_bubbles_writes_none_and_carries_no_gas() {
+    let dir = tempfile::tempdir().unwrap();
+    let l = common::dambreak(&["scene.frames=2"]);
+    common::sim(&l, &common::opts(dir.path(), None));
+    assert!(!bubbles_path(dir.path(), 1).exists());
+    let p =
+        froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(dir.path(), 2)).unwrap();
+    assert!(p.extra.iter().all(|(n, _)| n != "gas"));
+}
