@@ -1,7 +1,7 @@
 //! The `froth` command line: parse arguments, call the library, print errors.
 
 use clap::{Parser, Subcommand};
-use froth::stages::{self, simulate::SimulateOptions, surface::SurfaceOptions};
+use froth::stages::{self, instance::InstanceOptions, simulate::SimulateOptions, surface::SurfaceOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -64,6 +64,13 @@ enum Cmd {
     },
     /// Turn the particle cache into closed meshes (OBJ and PLY per frame).
     Surface {
+        #[command(flatten)]
+        scene: SceneArgs,
+        #[command(flatten)]
+        frames: FrameArgs,
+    },
+    /// Write the bubbles as POV-Ray spheres (and icosphere OBJs) per frame.
+    Instance {
         #[command(flatten)]
         scene: SceneArgs,
         #[command(flatten)]
@@ -134,6 +141,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 s.triangles,
                 s.open.len(),
                 s.seconds
+            );
+        }
+        Cmd::Instance { scene, frames: fa } => {
+            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
+            let opts = InstanceOptions { out: out.clone(), frames, force: fa.force, quiet: false };
+            let s = stages::instance::instance(&loaded, &opts)?;
+            eprintln!(
+                "instance: wrote {} frames to {} ({} up to date, {} bubbles)",
+                s.frames_written,
+                out.join("instance").display(),
+                s.frames_skipped,
+                s.bubbles
             );
         }
         Cmd::Validate { cases, report, quick } => {

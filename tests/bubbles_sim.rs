@@ -107,3 +107,72 @@ fn a_scene_without_bubbles_writes_none_and_carries_no_gas() {
         froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(dir.path(), 2)).unwrap();
     assert!(p.extra.iter().all(|(n, _)| n != "gas"));
 }
+
+#[test]
+fn bubble_settings_are_checked_by_key() {
+    for (set, key) in [
+        ("bubbles.collision_coefficient=1.5", "bubbles.collision_coefficient"),
+        ("bubbles.nucleation_radius=[0.5e-3, 0.4e-3]", "bubbles.nucleation_radius"),
+        ("bubbles.burst_half_life=-1", "bubbles.burst_half_life"),
+        ("fluid.soda.gas_fraction=-0.1", "fluid.soda.gas_fraction"),
+    ] {
+        let e = froth::scene::load_str("soda.toml", SODA, None, &[set.to_string()]).unwrap_err().to_string();
+        assert!(e.contains(key), "{set}: {e}");
+    }
+    let text = SODA.replace("[bubbles]\nnucleation_density = 2e6\n", "");
+    let e = froth::scene::load_str("soda.toml", &text, None, &[]).unwrap_err().to_string();
+    assert!(e.contains("gas_fraction") && e.contains("[bubbles]"), "{e}");
+    let text = SODA.replace("nucleation_density", "nucleaton_density");
+    let e = froth::scene::load_str("soda.toml", &text, None, &[]).unwrap_err().to_string();
+    assert!(e.contains("soda.toml:") && e.contains("nucleation_density"), "{e}");
+}
+
+#[test]
+fn instance_writes_povray_spheres_and_icospheres_for_every_frame() {
+    use froth::stages::instance::{icosphere, instance, InstanceOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path();
+    let l = soda(&["instance.obj=true", "scene.frames=2"]);
+    let opts = InstanceOptions { out: out.to_path_buf(), frames: None, force: false, quiet: true };
+    let e = instance(&l, &opts).unwrap_err().to_string();
+    assert!(e.contains("bubbles.0001.ply") && e.contains("froth simulate"), "{e}");
+    common::sim(&l, &common::opts(out, None));
+    let s = instance(&l, &opts).unwrap();
+    assert_eq!(s.frames_written, 2);
+    assert_eq!(instance(&l, &opts).unwrap().frames_skipped, 2, "up to date");
+    let bf = froth::formats::bubbles::read(&bubbles_path(out, 2)).unwrap();
+    assert!(!bf.x.is_empty());
+    let inc = std::fs::read_to_string(out.join("instance/bubbles.0002.inc")).unwrap();
+    let count = |name: &str| -> usize {
+        inc.lines()
+            .find_map(|l| l.strip_prefix(&format!("#declare Bubbles_{name}_Count = ")))
+            .unwrap()
+            .trim_end_matches(';')
+            .parse()
+            .unwrap()
+    };
+    let (wet, dry) = (count("Wet"), count("Dry"));
+    assert_eq!(wet + dry, bf.x.len());
+    assert_eq!(wet, bf.dry.iter().filter(|d| !**d).count());
+    assert_eq!(inc.matches("sphere {").count(), bf.x.len());
+    // POV-Ray's frame: z negated.
+    let i = bf.dry.iter().position(|d| !d).unwrap();
+    let first = inc.lines().find(|l| l.trim_start().starts_with("sphere")).unwrap();
+    assert!(first.contains(&format!("{:?}>", -bf.x[i][2])), "{first} vs {:?}", bf.x[i]);
+    // Icospheres: 42 vertices and 80 closed triangles per bubble.
+    let (uv, ut) = icosphere(1);
+    assert_eq!((uv.len(), ut.len()), (42, 80));
+    let r = froth::surface::mesh::check(&uv, &ut, 1e-9);
+    assert!(r.is_closed_manifold() && froth::surface::mesh::volume(&uv, &ut) > 0.0, "{r}");
+    let obj = std::fs::read_to_string(out.join("instance/bubbles.0002.obj")).unwrap();
+    assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 42 * bf.x.len());
+    assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 80 * bf.x.len());
+    assert!(obj.contains("o bubbles_wet") && obj.contains("o bubbles_dry") == (dry > 0));
+    let max_index = obj
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .flat_map(|l| l.split_whitespace().skip(1).map(|v| v.split('/').next().unwrap().parse::<usize>().unwrap()))
+        .max()
+        .unwrap();
+    assert_eq!(max_index, 42 * bf.x.len(), "indices run over the whole file");
+}

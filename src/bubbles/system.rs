@@ -209,7 +209,12 @@ impl System {
         // Nucleation: each site collects, and releases a bubble of a drawn
         // radius whenever it holds enough.
         let (rmin, rmax) = (self.settings.nucleation_radius[0], self.settings.nucleation_radius[1]);
+        let view = View { s, volume: self.volume };
         for k in 0..self.sites.x.len() {
+            // Only a site the liquid covers collects (and releases into it).
+            if view.at(&self.sites.x[k]).1 < self.params.dry_below {
+                continue;
+            }
             let got = self.drink(s, &mut gas, &self.sites.x[k].clone(), dt);
             self.sites.held[k] += got;
             loop {

@@ -100,3 +100,85 @@ pub fn write(path: &Path, f: &BubbleFrame) -> std::io::Result<()> {
     let bytes = encode(f).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))?;
     super::atomic::write_atomic(path, &bytes)
 }
+
+/// Owned row for the reader (fixed layout, no allocation per bubble).
+#[derive(Default)]
+struct ReadRow {
+    x: [f32; 3],
+    r: f32,
+    v: [f32; 3],
+    state: u8,
+    id: u32,
+    age: f32,
+}
+
+impl PropertyAccess for ReadRow {
+    fn new() -> Self {
+        ReadRow::default()
+    }
+    fn set_property(&mut self, name: String, p: ply_rs::ply::Property) {
+        use ply_rs::ply::Property::*;
+        match (name.as_str(), p) {
+            ("x", Float(a)) => self.x[0] = a,
+            ("y", Float(a)) => self.x[1] = a,
+            ("z", Float(a)) => self.x[2] = a,
+            ("radius", Float(a)) => self.r = a,
+            ("vx", Float(a)) => self.v[0] = a,
+            ("vy", Float(a)) => self.v[1] = a,
+            ("vz", Float(a)) => self.v[2] = a,
+            ("state", UChar(a)) => self.state = a,
+            ("id", UInt(a)) => self.id = a,
+            ("age", Float(a)) => self.age = a,
+            _ => {}
+        }
+    }
+}
+
+/// The header froth writes, up to the vertex count.
+const PROPS: &str = "property float x\nproperty float y\nproperty float z\nproperty float radius\n\
+property float vx\nproperty float vy\nproperty float vz\nproperty uchar state\nproperty uint id\n\
+property float age\nend_header\n";
+
+/// Read a bubble frame; a truncated or foreign file is an error naming it.
+pub fn read(path: &Path) -> Result<BubbleFrame, String> {
+    let name = path.display();
+    let bytes = std::fs::read(path).map_err(|e| format!("{name}: {e}"))?;
+    let bad = |why: &str| format!("{name}: not a froth bubble PLY: {why}");
+    let end = bytes.windows(11).position(|w| w == b"end_header\n").ok_or_else(|| bad("no end_header"))? + 11;
+    let head = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("header is not text"))?;
+    let count: usize = head
+        .lines()
+        .find_map(|l| l.strip_prefix("element vertex "))
+        .and_then(|n| n.parse().ok())
+        .ok_or_else(|| bad("no vertex count"))?;
+    if !head.starts_with("ply\nformat binary_little_endian 1.0\n") || !head.ends_with(PROPS) {
+        return Err(bad("not froth's layout"));
+    }
+    if count.checked_mul(37) != Some(bytes.len() - end) {
+        return Err(bad(&format!("truncated: {count} bubbles need {} bytes", count.saturating_mul(37))));
+    }
+    let comment = |k: &str| head.lines().find_map(|l| l.strip_prefix(&format!("comment {k} "))).map(str::to_string);
+    let frame = comment("frame").and_then(|v| v.parse().ok()).ok_or_else(|| bad("no frame"))?;
+    let time = comment("time").and_then(|v| v.parse().ok()).ok_or_else(|| bad("no time"))?;
+    let scene_hash = comment("scene_hash").ok_or_else(|| bad("no scene_hash"))?;
+    let g: Vec<f64> = comment("gas").unwrap_or_default().split(' ').filter_map(|v| v.parse().ok()).collect();
+    let ledger = <[f64; 4]>::try_from(g).map_err(|_| bad("no gas ledger"))?;
+    let ply =
+        ply_rs::parser::Parser::<ReadRow>::new().read_ply(&mut &bytes[..]).map_err(|e| bad(&format!("ply-rs: {e}")))?;
+    let rows = ply.payload.get("vertex").map(Vec::as_slice).unwrap_or(&[]);
+    if rows.len() != count {
+        return Err(bad("ply-rs read fewer bubbles than the header holds"));
+    }
+    Ok(BubbleFrame {
+        frame,
+        time,
+        scene_hash,
+        ledger,
+        x: rows.iter().map(|r| r.x).collect(),
+        radius: rows.iter().map(|r| r.r).collect(),
+        v: rows.iter().map(|r| r.v).collect(),
+        dry: rows.iter().map(|r| r.state != 0).collect(),
+        id: rows.iter().map(|r| r.id).collect(),
+        age: rows.iter().map(|r| r.age).collect(),
+    })
+}

@@ -70,6 +70,12 @@ const OBJ_CHUNK: usize = 16_384;
 /// prints as absolute ones; the `o` line each chunk opens is dropped, so
 /// the file is the one object obj-exporter would print in one call.
 pub fn write_obj(name: &str, mesh: &Mesh, out: &mut impl std::io::Write) -> std::io::Result<()> {
+    write_obj_after(name, mesh, 0, out)
+}
+
+/// As [`write_obj`], for an object that follows others holding `before`
+/// vertices in the same file (OBJ indices count from the file's start).
+pub fn write_obj_after(name: &str, mesh: &Mesh, before: usize, out: &mut impl std::io::Write) -> std::io::Result<()> {
     let v = |p: [f64; 3]| Vertex { x: p[0], y: p[1], z: p[2] };
     let object = |vertices, normals, shapes| Object {
         name: name.to_string(),
@@ -89,7 +95,7 @@ pub fn write_obj(name: &str, mesh: &Mesh, out: &mut impl std::io::Write) -> std:
         let shapes = chunk
             .iter()
             .map(|t| {
-                let c = |k: usize| (t[k] as usize, None, Some(t[k] as usize));
+                let c = |k: usize| (before + t[k] as usize, None, Some(before + t[k] as usize));
                 Shape {
                     primitive: Primitive::Triangle(c(0), c(1), c(2)),
                     groups: Vec::new(),

@@ -57,6 +57,39 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     if !(s.interface.tension >= 0.0 && s.interface.tension.is_finite()) {
         return Err(err(l, "interface.tension", format!("must be >= 0 N/m, got {}", s.interface.tension)));
     }
+    if let Some(b) = &s.bubbles {
+        let nonneg = |path: &str, v: f64| -> Result<(), SceneError> {
+            if v >= 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(err(l, path, format!("must be >= 0, got {v}")))
+            }
+        };
+        nonneg("bubbles.gas_diffusion", b.gas_diffusion)?;
+        nonneg("bubbles.nucleation_density", b.nucleation_density)?;
+        nonneg("bubbles.cohesion_stiffness", b.cohesion_stiffness)?;
+        nonneg("bubbles.breakage", b.breakage)?;
+        nonneg("bubbles.coalescence", b.coalescence)?;
+        nonneg("bubbles.splitting", b.splitting)?;
+        nonneg("bubbles.burst_half_life", b.burst_half_life)?;
+        positive("bubbles.collision_stiffness", b.collision_stiffness)?;
+        positive("bubbles.gas_density", b.gas_density)?;
+        let [r0, r1] = b.nucleation_radius;
+        if !(r0 > 0.0 && r1 >= r0 && r1.is_finite()) {
+            return Err(err(
+                l,
+                "bubbles.nucleation_radius",
+                format!("must be [min, max] with 0 < min <= max, got [{r0}, {r1}]"),
+            ));
+        }
+        if !(b.collision_coefficient > 0.0 && b.collision_coefficient <= 1.0) {
+            return Err(err(
+                l,
+                "bubbles.collision_coefficient",
+                format!("is a restitution in (0, 1], got {}", b.collision_coefficient),
+            ));
+        }
+    }
     let su = &s.surface;
     if let Some(c) = su.cube {
         positive("surface.cube", c)?;
@@ -163,6 +196,16 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
                 l,
                 &format!("{p}.surface_tension"),
                 format!("must be >= 0 N/m, got {}", f.surface_tension),
+            ));
+        }
+        if !(f.gas_fraction >= 0.0 && f.gas_fraction.is_finite()) {
+            return Err(err(l, &format!("{p}.gas_fraction"), format!("must be >= 0, got {}", f.gas_fraction)));
+        }
+        if f.gas_fraction > 0.0 && s.bubbles.is_none() {
+            return Err(err(
+                l,
+                &format!("{p}.gas_fraction"),
+                "dissolved gas needs a [bubbles] section (nucleation, growth, foam)".into(),
             ));
         }
         if let Some(c) = f.speed_of_sound {

@@ -24,6 +24,9 @@ pub struct Scene {
     /// Dissolved gas, nucleation, bubbles and foam; absent: none of it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bubbles: Option<BubbleSettings>,
+    /// Settings of `froth instance`.
+    #[serde(default, skip_serializing_if = "InstanceSettings::is_default")]
+    pub instance: InstanceSettings,
     /// Settings of `froth surface`.
     #[serde(default, skip_serializing_if = "SurfaceSettings::is_default")]
     pub surface: SurfaceSettings,
@@ -213,6 +216,29 @@ fn default_gas_density() -> f64 {
 }
 fn default_seed() -> u64 {
     1
+}
+
+/// `[instance]`: bubbles as spheres for renderers.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InstanceSettings {
+    /// Also write `instance/bubbles.<f>.obj`: icospheres, for renderers
+    /// without instancing.
+    #[serde(default)]
+    pub obj: bool,
+    /// Subdivisions of the icosahedron (0: 20 triangles, each level x4).
+    #[serde(default = "default_subdivision")]
+    pub subdivision: u32,
+}
+
+fn default_subdivision() -> u32 {
+    1
+}
+
+impl InstanceSettings {
+    fn is_default(&self) -> bool {
+        *self == InstanceSettings { obj: false, subdivision: 1 }
+    }
 }
 
 /// What `froth surface` makes a closed mesh of.

@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod frames;
+pub mod instance;
 pub mod simulate;
 pub mod surface;
 
