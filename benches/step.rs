@@ -92,6 +92,28 @@ fn bench(c: &mut Criterion) {
         step_bench(&mut g, &format!("step_100k_{label}"), s);
     }
     g.finish();
+
+    // Bubbles: 200k wet bubbles of 0.45 mm growing in the 100k block of
+    // carbonated water (no nucleation, so the count stays), the bubble
+    // system's step against the liquid's own.
+    let mut g = c.benchmark_group("bubbles");
+    g.sample_size(10);
+    let mut scene = tank([50, 40, 50]);
+    scene.fluids[0].gas_fraction = 0.15;
+    scene.bubbles =
+        Some(toml::from_str::<froth::scene::BubbleSettings>("nucleation_density = 0.0").expect("bubble settings"));
+    let mut s = Solver::new(&scene, false).unwrap();
+    s.reorder();
+    s.advance_to(1e-5, 2, |_| {}).unwrap();
+    let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+    for k in 0..200_000u32 {
+        let u = |p: u64| froth::bubbles::uniform(7, k, 0, p);
+        let x = nalgebra::Vector3::new(0.02 + 0.46 * u(1), 0.02 + 0.36 * u(2), 0.02 + 0.46 * u(3));
+        sys.bubbles.push(x, nalgebra::Vector3::zeros(), froth::bubbles::motion::volume(0.45e-3));
+    }
+    step_bench(&mut g, "liquid_step_100k", Solver::new(&scene, false).unwrap());
+    g.bench_function("bubble_step_200k", |b| b.iter(|| sys.step(&mut s, 1e-5)));
+    g.finish();
 }
 
 /// One solver step of `s` (reordered first), as benchmark `name`.

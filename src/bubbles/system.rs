@@ -47,6 +47,7 @@ pub struct System {
     /// Steps taken (numbers the random draws).
     pub steps: u64,
     hash: SpatialHash,
+    grow_hash: SpatialHash,
     volume: f64,
     eta2: f64,
 }
@@ -120,6 +121,7 @@ impl System {
             sites,
             steps: 0,
             hash: SpatialHash::new(1.0),
+            grow_hash: SpatialHash::new(1.0),
             volume: dx * dx * dx,
             eta2: 0.01 * s.kernel.h * s.kernel.h,
         })
@@ -230,20 +232,65 @@ impl System {
                 self.bubbles.push(at, Vector3::zeros(), need);
             }
         }
-        // Growth: wet bubbles drink like sites.
-        if self.settings.growth {
-            for i in 0..self.bubbles.len() {
-                if !self.bubbles.dry[i] {
-                    let x = self.bubbles.x[i];
-                    let got = self.drink(s, &mut gas, &x, dt);
-                    self.bubbles.gas[i] += got;
-                }
-            }
-        }
         s.p.gas = gas;
+        if self.settings.growth {
+            self.grow(s, dt);
+        }
         let view = View { s, volume: self.volume };
         self.bubbles.step(&view, &self.params, dt, self.steps, &mut self.hash);
         self.steps += 1;
+    }
+
+    /// Growth: wet bubbles drink like sites, in parallel and without
+    /// depending on the order: each particle gives up `G (1 - exp(-W dt))`
+    /// with `W` the sum of the weights of the bubbles near it, shared among
+    /// them by weight, so it never gives more than it holds.
+    fn grow(&mut self, s: &mut Solver, dt: f64) {
+        let wet: Vec<usize> = (0..self.bubbles.len()).filter(|&i| !self.bubbles.dry[i]).collect();
+        if wet.is_empty() {
+            return;
+        }
+        let bx: Vec<Vector3<f64>> = wet.iter().map(|&i| self.bubbles.x[i]).collect();
+        if self.grow_hash.support() != s.kernel.s {
+            self.grow_hash = SpatialHash::new(s.kernel.s);
+        }
+        self.grow_hash.build(&bx);
+        let d = self.settings.gas_diffusion;
+        let weight = |r2: f64, j: usize| 2.0 * d * self.volume * self.f_abs(s, r2) / s.rho[j].max(1e-12);
+        let hash = &self.grow_hash;
+        let s2 = s.kernel.s * s.kernel.s;
+        // Per particle: the total weight and what it gives.
+        let given: Vec<(f64, f64)> = (0..s.p.len())
+            .into_par_iter()
+            .map(|j| {
+                let mut w = 0.0;
+                hash.for_each_near(&bx, &s.p.x[j], |_, r2| {
+                    if r2 < s2 {
+                        w += weight(r2, j);
+                    }
+                });
+                (w, s.p.gas[j] * (1.0 - (-w * dt).exp()))
+            })
+            .collect();
+        let got: Vec<f64> = bx
+            .par_iter()
+            .map(|p| {
+                let mut g = 0.0;
+                s.for_each_near_point(p, |j, r2| {
+                    let (w, take) = given[j];
+                    if w > 0.0 {
+                        g += take * weight(r2, j) / w;
+                    }
+                });
+                g * self.volume
+            })
+            .collect();
+        for (gas, (_, take)) in s.p.gas.iter_mut().zip(&given) {
+            *gas -= take;
+        }
+        for (&i, g) in wet.iter().zip(got) {
+            self.bubbles.gas[i] += g;
+        }
     }
 
     /// The bubble state for a resume file.
