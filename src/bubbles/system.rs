@@ -23,6 +23,7 @@ use crate::mixing::llsph_weight;
 use crate::scene::{BubbleSettings, Scene};
 use crate::sph::hash::SpatialHash;
 use crate::sph::Solver;
+use crate::surface::field::{split, FieldInput, Grid};
 
 const SITE_X: u64 = 11;
 const SITE_RADIUS: u64 = 12;
@@ -55,7 +56,7 @@ pub struct System {
 /// What the bubbles see of the solver's liquid.
 struct View<'a> {
     s: &'a Solver,
-    volume: f64,
+    grid: &'a Grid,
 }
 
 fn solid_normal(s: &Solver, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
@@ -73,22 +74,60 @@ fn solid_normal(s: &Solver, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
     (n > 0.0).then(|| (d, g / n))
 }
 
+/// Channels sampled onto the grid: presence, momentum-like velocity sums,
+/// rest density and viscosity sums.
+const CHANNELS: usize = 6;
+
+/// Sample the liquid once onto a lattice of the particle spacing (the
+/// sparse, deterministic colour-field grid of `surface::field`, with the
+/// particle's velocity, rest density and viscosity as extra channels): a
+/// bubble then reads 8 nodes instead of searching the particles.
+fn liquid_grid(s: &Solver, volume: f64) -> Grid {
+    let x: Vec<[f64; 3]> = s.p.x.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let share: Vec<f32> = (0..s.p.len())
+        .flat_map(|j| {
+            let f = &s.fluids[s.p.fluid[j] as usize];
+            let v = s.p.v[j];
+            [1.0, v.x as f32, v.y as f32, v.z as f32, f.eos.rho0 as f32, f.mu as f32]
+        })
+        .collect();
+    let input = FieldInput { x: &x, share: &share, materials: CHANNELS, volume };
+    Grid::build(&input, s.spacing, s.kernel.s, f32::INFINITY)
+}
+
+impl View<'_> {
+    /// Trilinear read of every channel at `p`.
+    fn sample(&self, p: &Vector3<f64>) -> [f64; CHANNELS] {
+        let c = self.grid.cube;
+        let q = [p.x / c, p.y / c, p.z / c];
+        let base = q.map(|v| v.floor() as i32);
+        let t = [0, 1, 2].map(|a| q[a] - base[a] as f64);
+        let mut out = [0.0; CHANNELS];
+        for corner in 0..8 {
+            let o = [(corner & 1) as i32, ((corner >> 1) & 1) as i32, ((corner >> 2) & 1) as i32];
+            let w: f64 = (0..3).map(|a| if o[a] == 1 { t[a] } else { 1.0 - t[a] }).product();
+            if w == 0.0 {
+                continue;
+            }
+            let (key, l) = split([base[0] + o[0], base[1] + o[1], base[2] + o[2]]);
+            if let Some(b) = self.grid.block(&key) {
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o += w * self.grid.f[b][l * CHANNELS + k] as f64;
+                }
+            }
+        }
+        out
+    }
+}
+
 impl Liquid for View<'_> {
     fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64) {
-        let s = self.s;
-        let (mut w, mut v, mut rho, mut mu) = (0.0, Vector3::zeros(), 0.0, 0.0);
-        s.for_each_near_point(p, |j, r2| {
-            let wj = self.volume * s.kernel.w2(r2);
-            let f = &s.fluids[s.p.fluid[j] as usize];
-            w += wj;
-            v += s.p.v[j] * wj;
-            rho += wj * f.eos.rho0;
-            mu += wj * f.mu;
-        });
-        if w <= 0.0 {
+        let f = self.sample(p);
+        let w = f[0];
+        if w <= 1e-9 {
             return (LiquidAt { velocity: Vector3::zeros(), density: 0.0, viscosity: 0.0 }, 0.0);
         }
-        (LiquidAt { velocity: v / w, density: rho / w, viscosity: mu / w }, w)
+        (LiquidAt { velocity: Vector3::new(f[1], f[2], f[3]) / w, density: f[4] / w, viscosity: f[5] / w }, w)
     }
     fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
         solid_normal(self.s, p)
@@ -211,7 +250,8 @@ impl System {
         // Nucleation: each site collects, and releases a bubble of a drawn
         // radius whenever it holds enough.
         let (rmin, rmax) = (self.settings.nucleation_radius[0], self.settings.nucleation_radius[1]);
-        let view = View { s, volume: self.volume };
+        let grid = liquid_grid(s, self.volume);
+        let view = View { s, grid: &grid };
         for k in 0..self.sites.x.len() {
             // Only a site the liquid covers collects (and releases into it).
             if view.at(&self.sites.x[k]).1 < self.params.dry_below {
@@ -236,7 +276,7 @@ impl System {
         if self.settings.growth {
             self.grow(s, dt);
         }
-        let view = View { s, volume: self.volume };
+        let view = View { s, grid: &grid };
         self.bubbles.step(&view, &self.params, dt, self.steps, &mut self.hash);
         self.steps += 1;
     }
@@ -259,34 +299,33 @@ impl System {
         let weight = |r2: f64, j: usize| 2.0 * d * self.volume * self.f_abs(s, r2) / s.rho[j].max(1e-12);
         let hash = &self.grow_hash;
         let s2 = s.kernel.s * s.kernel.s;
-        // Per particle: the total weight and what it gives.
-        let given: Vec<(f64, f64)> = (0..s.p.len())
+        // Per particle: the bubbles near it with their weights, and what it
+        // gives; then each gift is shared by weight, in particle order.
+        let rows: Vec<(Vec<(u32, f64)>, f64)> = (0..s.p.len())
             .into_par_iter()
             .map(|j| {
+                let mut near = Vec::new();
                 let mut w = 0.0;
-                hash.for_each_near(&bx, &s.p.x[j], |_, r2| {
+                hash.for_each_near(&bx, &s.p.x[j], |b, r2| {
                     if r2 < s2 {
-                        w += weight(r2, j);
+                        let wb = weight(r2, j);
+                        w += wb;
+                        near.push((b as u32, wb));
                     }
                 });
-                (w, s.p.gas[j] * (1.0 - (-w * dt).exp()))
+                let take = if w > 0.0 { s.p.gas[j] * (1.0 - (-w * dt).exp()) } else { 0.0 };
+                (near, take)
             })
             .collect();
-        let got: Vec<f64> = bx
-            .par_iter()
-            .map(|p| {
-                let mut g = 0.0;
-                s.for_each_near_point(p, |j, r2| {
-                    let (w, take) = given[j];
-                    if w > 0.0 {
-                        g += take * weight(r2, j) / w;
-                    }
-                });
-                g * self.volume
-            })
-            .collect();
-        for (gas, (_, take)) in s.p.gas.iter_mut().zip(&given) {
-            *gas -= take;
+        let mut got = vec![0.0; bx.len()];
+        for (j, (near, take)) in rows.iter().enumerate() {
+            if *take > 0.0 {
+                let w: f64 = near.iter().map(|e| e.1).sum();
+                for &(b, wb) in near {
+                    got[b as usize] += take * wb / w * self.volume;
+                }
+                s.p.gas[j] -= take;
+            }
         }
         for (&i, g) in wet.iter().zip(got) {
             self.bubbles.gas[i] += g;
