@@ -103,8 +103,8 @@ impl View<'_> {
         let base = q.map(|v| v.floor() as i32);
         let t = [0, 1, 2].map(|a| q[a] - base[a] as f64);
         let mut out = [0.0; CHANNELS];
-        for corner in 0..8 {
-            let o = [(corner & 1) as i32, ((corner >> 1) & 1) as i32, ((corner >> 2) & 1) as i32];
+        for corner in 0..8i32 {
+            let o = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
             let w: f64 = (0..3).map(|a| if o[a] == 1 { t[a] } else { 1.0 - t[a] }).product();
             if w == 0.0 {
                 continue;
