@@ -142,3 +142,34 @@ fn particles_leaving_the_bounds_are_removed_and_counted() {
     assert!(last.x.iter().all(|p| p[0] <= 0.15));
     assert_eq!(last.len(), s.particles);
 }
+
+#[test]
+fn a_scene_that_starts_empty_and_only_pours_runs() {
+    // Only an emitter starting at t = 0: its first layer is due just after
+    // 0, which once left the empty-scene loop waiting for ever.
+    let text = r#"
+[scene]
+name = "pour"
+frames = 3
+[solver]
+spacing = 0.01
+[[fluid]]
+name = "w"
+density = 1000.0
+viscosity = 1e-3
+[[fluid.emitter]]
+position = [0.0, 0.2, 0.0]
+direction = [0.0, -1.0, 0.0]
+radius = 0.02
+speed = 1.0
+[[solid]]
+name = "floor"
+min = [-0.1, -0.03, -0.1]
+max = [0.1, 0.0, 0.1]
+"#;
+    let l = froth::scene::load_str("pour.toml", text, None, &[]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let s = common::sim(&l, &common::opts(dir.path(), None));
+    assert_eq!(s.frames_written, 3);
+    assert!(s.particles > 50, "{} particles", s.particles);
+}

@@ -965,6 +965,11 @@ impl Solver {
                 }
                 if next > self.time {
                     self.time = next;
+                } else {
+                    // A layer is due strictly after its time: step to the
+                    // next one (nothing else moves while the scene is empty).
+                    let gap = self.emitters.iter().map(|e| e.spacing / e.speed).fold(f64::INFINITY, f64::min);
+                    self.time = (self.time + gap).min(t_end);
                 }
                 self.emit();
                 continue;
