@@ -10,7 +10,9 @@
 
 FROTH ?= ../target/release/froth
 OUT ?= ../out
-SCENES := dambreak ink immiscible three_fluids oil_spill
+# Scenes with bubbles also run `froth instance`.
+BUBBLE_SCENES := beer_ale beer_stout
+SCENES := dambreak ink immiscible three_fluids oil_spill $(BUBBLE_SCENES)
 VARIANT ?=
 SET ?=
 THREADS ?=
@@ -43,5 +45,12 @@ $(OUT)/%/surface.stamp: $(OUT)/%/simulate.stamp
 	$(FROTH) surface $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
 	touch $@
 
+# instance: <out>/<scene>/instance/bubbles.<f>.inc (scenes with bubbles)
+$(OUT)/%/instance.stamp: $(OUT)/%/simulate.stamp
+	$(FROTH) instance $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
+	touch $@
+
+$(BUBBLE_SCENES): %: $(OUT)/%/instance.stamp
+
 $(SCENES): %: $(OUT)/%/surface.stamp
-	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/); resolved settings in $(OUT)/$@/check.txt"
+	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)); resolved settings in $(OUT)/$@/check.txt"
