@@ -181,11 +181,17 @@ impl Bubbles {
             r.iter().zip(&media).map(|(&r, m)| motion::effective_mass(r, p.gas_density, m.0.density)).collect();
         let rmax = r.iter().cloned().fold(0.0, f64::max);
         let reach = 2.0 * rmax + if p.cohesion > 0.0 { p.breakage / p.cohesion } else { 0.0 };
+        // The hash's cell size is a function of the state alone (so a
+        // resumed run visits pairs in the same order), rounded up to a
+        // quarter power of two so it is rebuilt only when bubbles grow a lot.
+        let reach = 2f64.powf((reach.max(1e-9).log2() * 4.0).ceil() / 4.0);
         if hash.support() != reach {
             *hash = SpatialHash::new(reach);
         }
         hash.build(&self.x);
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
+        // `contact::dashpot` with the damping ratio worked out once.
+        let zeta = contact::damping_ratio(p.restitution);
         let forces: Vec<Vector3<f64>> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -199,14 +205,14 @@ impl Bubbles {
                     let overlap = r[i] + r[j] - d;
                     let closing = -(v[i] - v[j]).dot(&nrm);
                     let m_red = mass[i] * mass[j] / (mass[i] + mass[j]);
-                    let c = contact::dashpot(p.stiffness, m_red, p.restitution);
+                    let c = 2.0 * zeta * (p.stiffness * m_red).sqrt();
                     let coh = (dry[i] && dry[j] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 });
                 if let Some((dist, nrm)) = liquid.solid(&x[i]) {
                     let overlap = r[i] - dist;
                     let closing = -v[i].dot(&nrm);
-                    let c = contact::dashpot(p.stiffness, mass[i], p.restitution);
+                    let c = 2.0 * zeta * (p.stiffness * mass[i]).sqrt();
                     let coh = (dry[i] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 }
