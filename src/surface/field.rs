@@ -34,6 +34,31 @@ pub const BV: usize = (B * B * B) as usize;
 
 pub type Key = [i32; 3];
 
+/// A multiply-shift hash for block keys: lookups are on the hot path of
+/// every field read, where SipHash's DoS resistance buys nothing (keys come
+/// from our own particles and no iteration order is ever used).
+#[derive(Default, Clone, Copy)]
+pub struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+    }
+    fn write_i32(&mut self, v: i32) {
+        self.0 = (self.0.rotate_left(21) ^ (v as u32 as u64)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+    fn write_usize(&mut self, v: usize) {
+        self.0 = (self.0.rotate_left(21) ^ v as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+type KeyMap = HashMap<Key, u32, std::hash::BuildHasherDefault<KeyHasher>>;
+
 /// Local index of a vertex inside its block.
 #[inline]
 pub fn local(i: i32, j: i32, k: i32) -> usize {
@@ -64,7 +89,7 @@ pub struct Grid {
     pub materials: usize,
     /// Active blocks, sorted.
     pub blocks: Vec<Key>,
-    index: HashMap<Key, u32>,
+    index: KeyMap,
     /// Per block `BV * materials` field values, vertex-major.
     pub f: Vec<Vec<f32>>,
     /// Per block `BV` liquid presence `L`.
@@ -78,7 +103,7 @@ pub struct Bins {
     pub keys: Vec<Key>,
     pub start: Vec<u32>,
     pub idx: Vec<u32>,
-    map: HashMap<Key, u32>,
+    map: KeyMap,
 }
 
 impl Bins {
