@@ -176,3 +176,46 @@ fn instance_writes_povray_spheres_and_icospheres_for_every_frame() {
         .unwrap();
     assert_eq!(max_index, 42 * bf.x.len(), "indices run over the whole file");
 }
+
+/// Render `object { Bubbles_Wet }` from a frame's include with POV-Ray
+/// (`make deps` installs it); the number of pixels the bubbles cover.
+fn povray_pixels(out: &Path, frame: u32) -> usize {
+    let dir = out.join("render");
+    std::fs::create_dir_all(&dir).unwrap();
+    let pov = dir.join("bubbles.pov");
+    let inc = out.join(format!("instance/bubbles.{frame:04}.inc"));
+    std::fs::write(
+        &pov,
+        format!(
+            "#include \"{}\"\ncamera {{ location <0.05, 0.06, 0.25> look_at <0.05, 0.02, -0.05> angle 45 }}\n\
+             light_source {{ <1, 2, 3> color rgb 1 }}\n\
+             #if (Bubbles_Wet_Count > 0) object {{ Bubbles_Wet pigment {{ rgb 1 }} }} #end\n",
+            inc.display()
+        ),
+    )
+    .unwrap();
+    let png = dir.join(format!("bubbles.{frame:04}.png"));
+    let o = std::process::Command::new("povray")
+        .args([format!("+I{}", pov.display()), format!("+O{}", png.display())])
+        .args(["+W64", "+H48", "+UA", "+FN", "-D", "-GA"])
+        .output()
+        .expect("povray runs (make deps installs it)");
+    assert!(o.status.success(), "povray failed: {}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&png).unwrap().to_rgba8();
+    img.pixels().filter(|p| p[3] > 0).count()
+}
+
+#[test]
+fn povray_renders_the_bubble_includes() {
+    use froth::stages::instance::{instance, InstanceOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path();
+    let l = soda(&["scene.frames=2"]);
+    common::sim(&l, &common::opts(out, None));
+    instance(&l, &InstanceOptions { out: out.to_path_buf(), frames: None, force: false, quiet: true }).unwrap();
+    // Frame 1 has no bubbles: the include declares a count of 0 and the
+    // picture is empty (alpha 0 everywhere); frame 2's bubbles show.
+    assert_eq!(povray_pixels(out, 1), 0);
+    let n = povray_pixels(out, 2);
+    assert!(n > 20, "{n} pixels of bubbles");
+}
