@@ -11,7 +11,7 @@
 FROTH ?= ../target/release/froth
 OUT ?= ../out
 # Scenes with bubbles also run `froth instance`.
-BUBBLE_SCENES := beer_ale beer_stout
+BUBBLE_SCENES := bubble_tank beer_ale beer_stout
 SCENES := dambreak ink immiscible three_fluids oil_spill $(BUBBLE_SCENES)
 VARIANT ?=
 SET ?=

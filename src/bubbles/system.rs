@@ -152,7 +152,9 @@ impl System {
             ..Params::default()
         };
         let dx = s.spacing;
-        let sites = sample_sites(s, b.nucleation_density, dx, b.seed);
+        // Sites stay where they were sampled, so moving solids get none.
+        let nucleates: Vec<bool> = scene.solids.iter().map(|sd| sd.nucleation && sd.motion.is_none()).collect();
+        let sites = sample_sites(s, b.nucleation_density, dx, b.seed, &nucleates);
         Some(System {
             params,
             settings: b,
@@ -428,7 +430,7 @@ impl Reader<'_> {
 /// Sites at `density` per m^3 in the liquid-side layer, one spacing deep,
 /// along every solid: uniform draws in the solids' bounding box grown by a
 /// spacing, kept where the distance to a solid is in (0, dx].
-fn sample_sites(s: &Solver, density: f64, dx: f64, seed: u64) -> Sites {
+fn sample_sites(s: &Solver, density: f64, dx: f64, seed: u64, nucleates: &[bool]) -> Sites {
     let mut sites = Sites::default();
     if density <= 0.0 || s.boundary.is_empty() {
         return sites;
@@ -445,7 +447,8 @@ fn sample_sites(s: &Solver, density: f64, dx: f64, seed: u64) -> Sites {
     for k in 0..count {
         let u = |a: u64| uniform(seed, (k & 0xffff_ffff) as u32, k >> 32, SITE_X + 16 * a);
         let p = lo + Vector3::new(u(0) * ext.x, u(1) * ext.y, u(2) * ext.z);
-        if let Some((d, n)) = solid_normal(s, &p) {
+        let on = s.boundary.nearest(&p).is_some_and(|(_, k)| nucleates.get(k).copied().unwrap_or(true));
+        if let Some((d, n)) = solid_normal(s, &p).filter(|_| on) {
             if d > 0.0 && d <= dx {
                 sites.x.push(p);
                 sites.normal.push(n);

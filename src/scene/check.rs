@@ -57,6 +57,17 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     if !(s.interface.tension >= 0.0 && s.interface.tension.is_finite()) {
         return Err(err(l, "interface.tension", format!("must be >= 0 N/m, got {}", s.interface.tension)));
     }
+    for sd in &s.solids {
+        if let Some(m) = &sd.motion {
+            let key = format!("solid.{}.motion", sd.name);
+            if m.path.iter().flatten().any(|c| !c.is_finite()) || m.path.windows(2).any(|w| w[1][0] <= w[0][0]) {
+                return Err(err(l, &format!("{key}.path"), "keyframe times must increase and values be finite".into()));
+            }
+            if let Some(sn) = &m.sine {
+                positive(&format!("{key}.sine.period"), sn.period)?;
+            }
+        }
+    }
     if let Some(b) = &s.bubbles {
         let nonneg = |path: &str, v: f64| -> Result<(), SceneError> {
             if v >= 0.0 && v.is_finite() {

@@ -545,6 +545,72 @@ pub struct Solid {
     pub height: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness: Option<f64>,
+    /// Rigid translation of the solid over time; absent: it stays put.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<Motion>,
+    /// Bubbles nucleate on this solid (with `[bubbles]`).
+    #[serde(default = "default_true", skip_serializing_if = "is_true")]
+    pub nucleation: bool,
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+/// A solid's translation from where the scene places it, m.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Motion {
+    /// Keyframes `[t, dx, dy, dz]` (s, m), linear between them, held before
+    /// the first and after the last.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub path: Vec<[f64; 4]>,
+    /// `amplitude * sin(2 pi t / period + phase)` (m, s, rad), added to the path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sine: Option<Sine>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Sine {
+    pub amplitude: [f64; 3],
+    pub period: f64,
+    #[serde(default)]
+    pub phase: f64,
+}
+
+impl Motion {
+    /// Offset, velocity and acceleration at time `t`.
+    pub fn at(&self, t: f64) -> ([f64; 3], [f64; 3], [f64; 3]) {
+        let (mut x, mut v, mut a) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        let p = &self.path;
+        if let (Some(first), Some(last)) = (p.first(), p.last()) {
+            if t < first[0] || p.len() == 1 {
+                x = [first[1], first[2], first[3]];
+            } else if t >= last[0] {
+                x = [last[1], last[2], last[3]];
+            } else {
+                let k = p.windows(2).position(|w| t >= w[0][0] && t < w[1][0]).unwrap_or(0);
+                let (p0, p1) = (p[k], p[k + 1]);
+                let span = p1[0] - p0[0];
+                let u = if span > 0.0 { (t - p0[0]) / span } else { 0.0 };
+                for c in 0..3 {
+                    x[c] = p0[c + 1] + u * (p1[c + 1] - p0[c + 1]);
+                    v[c] = if span > 0.0 { (p1[c + 1] - p0[c + 1]) / span } else { 0.0 };
+                }
+            }
+        }
+        if let Some(s) = &self.sine {
+            let w = 2.0 * std::f64::consts::PI / s.period;
+            let ph = w * t + s.phase;
+            for c in 0..3 {
+                x[c] += s.amplitude[c] * ph.sin();
+                v[c] += s.amplitude[c] * w * ph.cos();
+                a[c] -= s.amplitude[c] * w * w * ph.sin();
+            }
+        }
+        (x, v, a)
+    }
 }
 
 fn default_shape() -> ShapeKind {

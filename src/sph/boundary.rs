@@ -13,7 +13,7 @@
 //! Boundary particles carry a velocity so moving solids can be added
 //! without changing the force code.
 
-use crate::scene::{ShapeKind, Solid};
+use crate::scene::{Motion, ShapeKind, Solid};
 use nalgebra::Vector3;
 
 /// A solid's geometry.
@@ -159,6 +159,15 @@ pub struct Boundary {
     pub x: Vec<Vector3<f64>>,
     pub v: Vec<Vector3<f64>>,
     pub volume: Vec<f64>,
+    /// Moving solids: each shape's motion (None: fixed), its current
+    /// offset, velocity and acceleration, and every particle's shape and
+    /// position at offset zero. Empty `motions` when nothing moves.
+    pub motions: Vec<Option<Motion>>,
+    pub offset: Vec<Vector3<f64>>,
+    pub shape_v: Vec<Vector3<f64>>,
+    pub shape_a: Vec<Vector3<f64>>,
+    pub owner: Vec<u16>,
+    pub base: Vec<Vector3<f64>>,
 }
 
 impl Boundary {
@@ -192,9 +201,52 @@ impl Boundary {
                 b.x.push(p);
                 b.v.push(Vector3::zeros());
                 b.volume.push(volume);
+                b.owner.push(si as u16);
             }
         }
+        if solids.iter().any(|s| s.motion.is_some()) {
+            b.motions = solids.iter().map(|s| s.motion.clone()).collect();
+            b.base.clone_from(&b.x);
+            b.offset = vec![Vector3::zeros(); solids.len()];
+            b.shape_v = vec![Vector3::zeros(); solids.len()];
+            b.shape_a = vec![Vector3::zeros(); solids.len()];
+            b.move_to(0.0);
+        } else {
+            b.owner.clear();
+        }
         b
+    }
+
+    /// Whether any solid moves.
+    pub fn moving(&self) -> bool {
+        !self.motions.is_empty()
+    }
+
+    /// Put every moving solid where its motion has it at time `t`.
+    pub fn move_to(&mut self, t: f64) {
+        if !self.moving() {
+            return;
+        }
+        for (k, m) in self.motions.iter().enumerate() {
+            let (x, v, a) = m.as_ref().map(|m| m.at(t)).unwrap_or_default();
+            self.offset[k] = Vector3::from(x);
+            self.shape_v[k] = Vector3::from(v);
+            self.shape_a[k] = Vector3::from(a);
+        }
+        for i in 0..self.x.len() {
+            let o = self.owner[i] as usize;
+            self.x[i] = self.base[i] + self.offset[o];
+            self.v[i] = self.shape_v[o];
+        }
+    }
+
+    /// Acceleration of boundary particle `i` (0 when nothing moves).
+    pub fn accel(&self, i: usize) -> Vector3<f64> {
+        if self.moving() {
+            self.shape_a[self.owner[i] as usize]
+        } else {
+            Vector3::zeros()
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -205,9 +257,32 @@ impl Boundary {
         self.x.is_empty()
     }
 
-    /// Signed distance to the nearest solid (infinite without solids).
+    /// Signed distance to the nearest solid where it is now (infinite
+    /// without solids).
     pub fn distance(&self, p: &Vector3<f64>) -> f64 {
-        self.shapes.iter().map(|s| s.distance(p)).fold(f64::INFINITY, f64::min)
+        self.nearest(p).map_or(f64::INFINITY, |n| n.0)
+    }
+
+    /// Signed distance to the nearest solid and that solid's index.
+    pub fn nearest(&self, p: &Vector3<f64>) -> Option<(f64, usize)> {
+        let mut best: Option<(f64, usize)> = None;
+        for (k, s) in self.shapes.iter().enumerate() {
+            let q = if self.moving() { p - self.offset[k] } else { *p };
+            let d = s.distance(&q);
+            if best.is_none_or(|b| d < b.0) {
+                best = Some((d, k));
+            }
+        }
+        best
+    }
+
+    /// Velocity of solid `k` now.
+    pub fn velocity_of(&self, k: usize) -> Vector3<f64> {
+        if self.moving() {
+            self.shape_v[k]
+        } else {
+            Vector3::zeros()
+        }
     }
 }
 
@@ -234,6 +309,8 @@ mod tests {
             radius: None,
             height: None,
             thickness: None,
+            motion: None,
+            nucleation: true,
         };
         let solids =
             vec![wall([-0.1, -0.1, 0.0], [1.0, 0.0, 0.1], "floor"), wall([-0.1, -0.1, 0.0], [0.0, 1.0, 0.1], "left")];

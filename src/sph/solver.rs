@@ -670,6 +670,7 @@ impl Solver {
         let (k, g, dom) = (&self.kernel, &self.forces.gravity, self.forces.domain);
         let (x, p, rho, bx, bc, brev) =
             (&self.p.x, &self.pressure, &self.rho, &self.boundary.x, &self.bcount, &self.brev);
+        let (bnd, moving) = (&self.boundary, self.boundary.moving());
         self.bvals.resize(self.bactive.len(), 0.0);
         self.bvals.par_iter_mut().zip(self.bactive.par_iter()).with_min_len(CHUNK).for_each(|(out, &b)| {
             let b = b as usize;
@@ -677,7 +678,9 @@ impl Solver {
                 let f = f as usize;
                 (x[f], p[f], rho[f])
             });
-            *out = boundary_pressure(k, &dom, g, &bx[b], fl);
+            // A wall accelerating at a_b pushes like gravity g - a_b.
+            let ge = if moving { g - bnd.accel(b) } else { *g };
+            *out = boundary_pressure(k, &dom, &ge, &bx[b], fl);
         });
         for (&b, &v) in self.bactive.iter().zip(&self.bvals) {
             self.bpress[b as usize] = v;
@@ -977,6 +980,13 @@ impl Solver {
             if steps == 0 {
                 // Name the particle that brought a non-finite value in.
                 self.check_finite(frame)?;
+            }
+            if self.boundary.moving() {
+                // Moving solids: the boundary particles go where their
+                // motion has them now, and every list is rebuilt.
+                self.boundary.move_to(self.time);
+                self.bgrid.build(&self.boundary.x);
+                self.lists_valid = false;
             }
             self.compute_density();
             let limits = self.compute_forces();
