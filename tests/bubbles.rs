@@ -24,8 +24,8 @@ impl Liquid for Still {
         let l = LiquidAt { velocity: Vector3::zeros(), density: self.density, viscosity: self.viscosity };
         (l, if p.y < self.level { 1.0 } else { 0.0 })
     }
-    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
-        self.ceiling.map(|c| (c - p.y, Vector3::new(0.0, -1.0, 0.0)))
+    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        self.ceiling.map(|c| (c - p.y, Vector3::new(0.0, -1.0, 0.0), Vector3::zeros()))
     }
 }
 
@@ -206,4 +206,58 @@ fn bubbles_are_the_same_at_one_and_two_threads() {
         b
     };
     assert!(common::with_threads(1, run) == common::with_threads(2, run));
+}
+
+/// A flat ceiling coming down at `speed` (position at the time held in
+/// `t`, in f64 bits), no liquid, no weight.
+struct FallingCeiling {
+    t: std::sync::atomic::AtomicU64,
+    start: f64,
+    speed: f64,
+}
+
+impl Liquid for FallingCeiling {
+    fn at(&self, _: &Vector3<f64>) -> (LiquidAt, f64) {
+        (LiquidAt { velocity: Vector3::zeros(), density: 0.0, viscosity: 0.0 }, 0.0)
+    }
+    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        let t = f64::from_bits(self.t.load(std::sync::atomic::Ordering::Relaxed));
+        let y = self.start - self.speed * t;
+        Some((y - p.y, Vector3::new(0.0, -1.0, 0.0), Vector3::new(0.0, -self.speed, 0.0)))
+    }
+}
+
+#[test]
+fn a_moving_wall_bats_a_bubble_away_at_one_plus_e_times_its_speed() {
+    // A wall of infinite mass meeting a bubble at rest: the bubble leaves at
+    // (1 + e) U, the wall's speed seen from the rebound.
+    let (r, e, u) = (0.5e-3, 0.25, 0.01);
+    let p = Params {
+        restitution: e,
+        gravity: Vector3::zeros(),
+        cohesion: 0.0,
+        air_density: 0.0,
+        air_viscosity: 0.0,
+        ..Params::default()
+    };
+    let wall = FallingCeiling { t: 0.into(), start: 2.0 * r, speed: u };
+    let mut b = Bubbles::default();
+    b.push(Vector3::zeros(), Vector3::zeros(), sphere_gas(r));
+    let m = motion::effective_mass(r, p.gas_density, 0.0);
+    let dt = froth::bubbles::contact::contact_time(p.stiffness, m, e) / 400.0;
+    let mut hash = SpatialHash::new(1.0);
+    let mut s = 0u64;
+    loop {
+        let t = s as f64 * dt;
+        wall.t.store(t.to_bits(), std::sync::atomic::Ordering::Relaxed);
+        b.step(&wall, &p, dt, s, &mut hash);
+        s += 1;
+        let gap = (wall.start - u * t) - (b.x[0].y + r);
+        if (s > 10 && gap > 0.0 && b.v[0].y < -u) || s > 1_000_000 {
+            break;
+        }
+    }
+    let got = -b.v[0].y / u;
+    eprintln!("moving wall: bubble leaves at {got:.5} U (1 + e = {})", 1.0 + e);
+    assert!((got / (1.0 + e) - 1.0).abs() < 0.01, "{got}");
 }

@@ -28,9 +28,9 @@ pub trait Liquid: Sync {
     /// Liquid at `p`: velocity, density, viscosity, and its presence (1 in
     /// the liquid, 0 in the air above it).
     fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64);
-    /// Signed distance to the nearest solid (negative inside) and the
-    /// outward normal there; `None` without solids.
-    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)>;
+    /// Signed distance to the nearest solid (negative inside), the outward
+    /// normal there and the solid's velocity; `None` without solids.
+    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)>;
 }
 
 /// Bubble and foam settings (SI; Cleary Table 1 gives the ranges).
@@ -209,9 +209,9 @@ impl Bubbles {
                     let coh = (dry[i] && dry[j] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 });
-                if let Some((dist, nrm)) = liquid.solid(&x[i]) {
+                if let Some((dist, nrm, vs)) = liquid.solid(&x[i]) {
                     let overlap = r[i] - dist;
-                    let closing = -v[i].dot(&nrm);
+                    let closing = -(v[i] - vs).dot(&nrm);
                     let c = 2.0 * zeta * (p.stiffness * mass[i]).sqrt();
                     let coh = (dry[i] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);

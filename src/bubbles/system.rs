@@ -129,8 +129,10 @@ impl Liquid for View<'_> {
         }
         (LiquidAt { velocity: Vector3::new(f[1], f[2], f[3]) / w, density: f[4] / w, viscosity: f[5] / w }, w)
     }
-    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
-        solid_normal(self.s, p)
+    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        let (d, n) = solid_normal(self.s, p)?;
+        let v = self.s.boundary.nearest(p).map_or(Vector3::zeros(), |(_, k)| self.s.boundary.velocity_of(k));
+        Some((d, n, v))
     }
 }
 
