@@ -59,11 +59,13 @@ struct View<'a> {
     grid: &'a Grid,
 }
 
-fn solid_normal(s: &Solver, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
+/// Signed distance to the nearest solid, its outward normal (central
+/// differences of the distance) and the solid's index.
+fn solid_normal(s: &Solver, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, usize)> {
     if s.boundary.is_empty() {
         return None;
     }
-    let d = s.boundary.distance(p);
+    let (d, k) = s.boundary.nearest(p)?;
     let e = 1e-6;
     let g = Vector3::new(
         s.boundary.distance(&(p + Vector3::x() * e)) - s.boundary.distance(&(p - Vector3::x() * e)),
@@ -71,7 +73,7 @@ fn solid_normal(s: &Solver, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
         s.boundary.distance(&(p + Vector3::z() * e)) - s.boundary.distance(&(p - Vector3::z() * e)),
     );
     let n = g.norm();
-    (n > 0.0).then(|| (d, g / n))
+    (n > 0.0).then(|| (d, g / n, k))
 }
 
 /// Channels sampled onto the grid: presence, momentum-like velocity sums,
@@ -130,9 +132,8 @@ impl Liquid for View<'_> {
         (LiquidAt { velocity: Vector3::new(f[1], f[2], f[3]) / w, density: f[4] / w, viscosity: f[5] / w }, w)
     }
     fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
-        let (d, n) = solid_normal(self.s, p)?;
-        let v = self.s.boundary.nearest(p).map_or(Vector3::zeros(), |(_, k)| self.s.boundary.velocity_of(k));
-        Some((d, n, v))
+        let (d, n, k) = solid_normal(self.s, p)?;
+        Some((d, n, self.s.boundary.velocity_of(k)))
     }
 }
 
@@ -186,6 +187,12 @@ impl System {
         -(r2 * s.kernel.f(r) / (r2 + self.eta2)).min(0.0)
     }
 
+    /// Weight `w = 2 D dx^3 |F| / rho_j` with which a gas-free sink (a site
+    /// or a bubble) at distance^2 `r2` drinks from particle `j`.
+    fn sink_weight(&self, s: &Solver, r2: f64, j: usize) -> f64 {
+        2.0 * self.settings.gas_diffusion * self.volume * self.f_abs(s, r2) / s.rho[j].max(1e-12)
+    }
+
     /// Diffuse the dissolved gas over `dt` (eq. 8), in as many sub-steps as
     /// its stability bound needs.
     fn diffuse(&self, s: &mut Solver, dt: f64) {
@@ -205,7 +212,7 @@ impl System {
                         return;
                     }
                     let r2 = r.norm_squared();
-                    let fij = r2 * s.kernel.f(r2.sqrt()) / (r2 + self.eta2);
+                    let fij = -self.f_abs(s, r2);
                     let mj = s.fluids[s.p.fluid[j] as usize].mass;
                     let w = llsph_weight(mj, mi_rho, 1.0 / s.rho[j].max(1e-12), d, d, fij);
                     row.push((j as u32, w));
@@ -228,10 +235,9 @@ impl System {
 
     /// Move gas from the particles near `p` into a sink; returns the amount.
     fn drink(&self, s: &Solver, gas: &mut [f64], p: &Vector3<f64>, dt: f64) -> f64 {
-        let d = self.settings.gas_diffusion;
         let mut got = 0.0;
         s.for_each_near_point(p, |j, r2| {
-            let w = 2.0 * d * self.volume * self.f_abs(s, r2) / s.rho[j].max(1e-12);
+            let w = self.sink_weight(s, r2, j);
             let take = gas[j] * (1.0 - (-w * dt).exp());
             gas[j] -= take;
             got += take * self.volume;
@@ -299,8 +305,7 @@ impl System {
             self.grow_hash = SpatialHash::new(s.kernel.s);
         }
         self.grow_hash.build(&bx);
-        let d = self.settings.gas_diffusion;
-        let weight = |r2: f64, j: usize| 2.0 * d * self.volume * self.f_abs(s, r2) / s.rho[j].max(1e-12);
+        let weight = |r2: f64, j: usize| self.sink_weight(s, r2, j);
         let hash = &self.grow_hash;
         let s2 = s.kernel.s * s.kernel.s;
         // Per particle: the bubbles near it with their weights, and what it
@@ -449,8 +454,8 @@ fn sample_sites(s: &Solver, density: f64, dx: f64, seed: u64, nucleates: &[bool]
     for k in 0..count {
         let u = |a: u64| uniform(seed, (k & 0xffff_ffff) as u32, k >> 32, SITE_X + 16 * a);
         let p = lo + Vector3::new(u(0) * ext.x, u(1) * ext.y, u(2) * ext.z);
-        let on = s.boundary.nearest(&p).is_some_and(|(_, k)| nucleates.get(k).copied().unwrap_or(true));
-        if let Some((d, n)) = solid_normal(s, &p).filter(|_| on) {
+        let found = solid_normal(s, &p).filter(|&(_, _, k)| nucleates.get(k).copied().unwrap_or(true));
+        if let Some((d, n, _)) = found {
             if d > 0.0 && d <= dx {
                 sites.x.push(p);
                 sites.normal.push(n);
