@@ -196,9 +196,9 @@ pub fn write_mesh(obj: &Path, ply: &Path, h: &MeshHeader, mesh: &Mesh) -> Result
     super::atomic::write_atomic(ply, &p).map_err(io(ply))
 }
 
-/// Header comments of a mesh PLY (reads only the header).
-pub fn read_mesh_header(path: &Path) -> Result<MeshHeader, MeshFileError> {
-    let bytes = fs::read(path).map_err(io(path))?;
+/// Parse the header at the start of `bytes`: its facts and where the body
+/// starts.
+fn parse_header(path: &Path, bytes: &[u8]) -> Result<(MeshHeader, usize), MeshFileError> {
     let bad = |reason: &str| MeshFileError::Format { path: path.to_path_buf(), reason: reason.to_string() };
     let end = bytes.windows(11).position(|w| w == b"end_header\n").ok_or_else(|| bad("no end_header"))?;
     let text = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("header is not text"))?;
@@ -208,23 +208,39 @@ pub fn read_mesh_header(path: &Path) -> Result<MeshHeader, MeshFileError> {
     let kv: HashMap<&str, &str> =
         text.lines().filter_map(|l| l.strip_prefix("comment ")).filter_map(|c| c.split_once(' ')).collect();
     let get = |k: &str| kv.get(k).copied().ok_or_else(|| bad(&format!("no `{k}` comment")));
-    Ok(MeshHeader {
+    let header = MeshHeader {
         version: get("froth")?.to_string(),
         frame: get("frame")?.parse().map_err(|_| bad("bad frame"))?,
         time: get("time")?.parse().map_err(|_| bad("bad time"))?,
         name: get("mesh")?.to_string(),
         surface_hash: get("surface_hash")?.to_string(),
-    })
+    };
+    Ok((header, end + 11))
+}
+
+/// Header comments of a mesh PLY, reading only the header (the surface
+/// stage asks it of every mesh to decide whether a frame is up to date).
+pub fn read_mesh_header(path: &Path) -> Result<MeshHeader, MeshFileError> {
+    use std::io::BufRead;
+    let file = fs::File::open(path).map_err(io(path))?;
+    let mut r = std::io::BufReader::new(file);
+    let mut head = Vec::new();
+    // Headers are a few hundred bytes; a file without one within 64 KB is foreign.
+    while !head.ends_with(b"end_header\n") && head.len() < 1 << 16 {
+        if r.read_until(b'\n', &mut head).map_err(io(path))? == 0 {
+            break;
+        }
+    }
+    parse_header(path, &head).map(|h| h.0)
 }
 
 /// Read a mesh PLY back (positions, normals, velocity, fractions, faces).
 pub fn read_mesh_ply(path: &Path) -> Result<(MeshHeader, Mesh), MeshFileError> {
-    let header = read_mesh_header(path)?;
     let bytes = fs::read(path).map_err(io(path))?;
+    let (header, end) = parse_header(path, &bytes)?;
     let bad = |reason: String| MeshFileError::Format { path: path.to_path_buf(), reason };
     // froth's own layout has a fixed size; checking it first keeps ply-rs
     // away from truncated or over-counted files (it panics on some).
-    let end = bytes.windows(11).position(|w| w == b"end_header\n").map(|e| e + 11).unwrap_or(0);
     let text = String::from_utf8_lossy(&bytes[..end]);
     let count = |el: &str| -> Option<usize> {
         text.lines().find_map(|l| l.strip_prefix(&format!("element {el} ")).and_then(|n| n.trim().parse().ok()))
