@@ -22,9 +22,10 @@ pub fn damping_ratio(e: f64) -> f64 {
     -l / (std::f64::consts::PI.powi(2) + l * l).sqrt()
 }
 
-/// Dashpot coefficient for stiffness `k`, reduced mass `m` and restitution `e`.
-pub fn dashpot(k: f64, m: f64, e: f64) -> f64 {
-    2.0 * damping_ratio(e) * (k * m).sqrt()
+/// Dashpot coefficient for stiffness `k`, reduced mass `m` and damping
+/// ratio `zeta` (from [`damping_ratio`] of the restitution).
+pub fn dashpot(k: f64, m: f64, zeta: f64) -> f64 {
+    2.0 * zeta * (k * m).sqrt()
 }
 
 /// Duration of one contact (half a damped period), for the step limit.

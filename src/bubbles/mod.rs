@@ -190,7 +190,7 @@ impl Bubbles {
         }
         hash.build(&self.x);
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
-        // `contact::dashpot` with the damping ratio worked out once.
+        // The damping ratio, worked out once per step.
         let zeta = contact::damping_ratio(p.restitution);
         let forces: Vec<Vector3<f64>> = (0..n)
             .into_par_iter()
@@ -205,14 +205,14 @@ impl Bubbles {
                     let overlap = r[i] + r[j] - d;
                     let closing = -(v[i] - v[j]).dot(&nrm);
                     let m_red = mass[i] * mass[j] / (mass[i] + mass[j]);
-                    let c = 2.0 * zeta * (p.stiffness * m_red).sqrt();
+                    let c = contact::dashpot(p.stiffness, m_red, zeta);
                     let coh = (dry[i] && dry[j] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 });
                 if let Some((dist, nrm, vs)) = liquid.solid(&x[i]) {
                     let overlap = r[i] - dist;
                     let closing = -(v[i] - vs).dot(&nrm);
-                    let c = 2.0 * zeta * (p.stiffness * mass[i]).sqrt();
+                    let c = contact::dashpot(p.stiffness, mass[i], zeta);
                     let coh = (dry[i] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 }

@@ -253,9 +253,4 @@ impl Grid {
     pub fn block(&self, k: &Key) -> Option<usize> {
         self.index.get(k).map(|&n| n as usize)
     }
-
-    /// Number of sampled vertices.
-    pub fn vertices(&self) -> usize {
-        self.blocks.len() * BV
-    }
 }

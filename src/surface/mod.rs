@@ -59,8 +59,6 @@ pub struct Surfaces {
     /// Where two liquids meet, oriented from the lower-numbered material
     /// into the other; open along triple lines.
     pub interface: Mesh,
-    /// Grid vertices sampled.
-    pub sampled: usize,
 }
 
 /// Compact the vertices `tris` uses (in order of their global id).
@@ -210,5 +208,5 @@ pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
         .flat_map(|m| marched.tris[m].iter().zip(&marched.liquid[m]).filter(|(_, &l)| l).map(|(t, _)| *t))
         .collect();
     let interface = build(&iface, None);
-    Surfaces { meshes, interface, sampled: grid.vertices() }
+    Surfaces { meshes, interface }
 }
