@@ -1,4 +1,6 @@
 //! LLSPH mixing against exact solutions, conservation, bounds, polarity.
+mod common;
+
 use froth::scene::load_str;
 use froth::sph::Solver;
 use froth::validate::diffusion;
@@ -218,7 +220,10 @@ fn a_resumed_pour_gives_the_same_bytes() {
 /// Water under a layer of oil (850 kg/m^3, the other polarity) in a tank,
 /// settling from rest: no mixing across the interface, and the spurious
 /// currents the interface drives stay small.
-const LAYERS: &str = r#"
+fn layers() -> String {
+    format!(
+        "{}{}",
+        r#"
 [scene]
 name = "layers"
 fps = 25
@@ -240,31 +245,14 @@ diffusion = 1.5
 [[fluid.box]]
 min = [0.0, 0.1, 0.0]
 max = [0.1, 0.14, 0.1]
-[[solid]]
-name = "floor"
-min = [-0.03, -0.03, -0.03]
-max = [0.13, 0.0, 0.13]
-[[solid]]
-name = "x0"
-min = [-0.03, -0.03, -0.03]
-max = [0.0, 0.3, 0.13]
-[[solid]]
-name = "x1"
-min = [0.1, -0.03, -0.03]
-max = [0.13, 0.3, 0.13]
-[[solid]]
-name = "z0"
-min = [-0.03, -0.03, -0.03]
-max = [0.13, 0.3, 0.0]
-[[solid]]
-name = "z1"
-min = [-0.03, -0.03, 0.1]
-max = [0.13, 0.3, 0.13]
-"#;
+"#,
+        common::tank_walls(0.1, 0.1, 0.3, "")
+    )
+}
 
 #[test]
 fn a_resting_oil_layer_stays_apart_with_small_spurious_currents() {
-    let scene = load_str("layers.toml", LAYERS, None, &[]).unwrap().scene;
+    let scene = load_str("layers.toml", &layers(), None, &[]).unwrap().scene;
     let mut s = Solver::new(&scene, false).unwrap();
     let (mut late, mut peak) = (0.0f64, 0.0f64);
     for k in 1..=20 {
@@ -292,7 +280,7 @@ fn a_resting_oil_layer_stays_apart_with_small_spurious_currents() {
 #[test]
 fn a_density_ratio_of_1000_ends_cleanly() {
     let sets = ["fluid.oil.density=1.0".to_string(), "fluid.oil.speed_of_sound=50.0".into()];
-    let scene = load_str("layers.toml", LAYERS, None, &sets).unwrap().scene;
+    let scene = load_str("layers.toml", &layers(), None, &sets).unwrap().scene;
     let mut s = Solver::new(&scene, false).unwrap();
     s.advance_to(0.1, 2, |_| {}).unwrap();
     assert!(s.p.x.iter().chain(s.p.v.iter()).all(|v| v.iter().all(|c| c.is_finite())));

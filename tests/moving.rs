@@ -45,39 +45,19 @@ viscosity = 1e-3
 [[fluid.box]]
 min = [0.0, 0.0, 0.0]
 max = [0.1, 0.06, 0.06]
-[[solid]]
-name = "floor"
-min = [-0.03, -0.03, -0.03]
-max = [0.13, 0.0, 0.09]
-{motion}
-[[solid]]
-name = "left"
-min = [-0.03, -0.03, -0.03]
-max = [0.0, 0.1, 0.09]
-{motion}
-[[solid]]
-name = "right"
-min = [0.1, -0.03, -0.03]
-max = [0.13, 0.1, 0.09]
-{motion}
-[[solid]]
-name = "back"
-min = [-0.03, -0.03, -0.03]
-max = [0.13, 0.1, 0.0]
-{motion}
-[[solid]]
-name = "front"
-min = [-0.03, -0.03, 0.06]
-max = [0.13, 0.1, 0.09]
-{motion}
-"#,
+{walls}"#,
         dt = if extra.contains("fixed") { "dt = 5e-5" } else { "" },
         extra = if extra.contains("moving") { "velocity = [0.5, 0.0, 0.0]" } else { "" },
-        motion = if extra.contains("moving") {
-            "motion = { path = [[0.0, 0.0, 0.0, 0.0], [10.0, 5.0, 0.0, 0.0]] }"
-        } else {
-            ""
-        },
+        walls = common::tank_walls(
+            0.1,
+            0.06,
+            0.1,
+            if extra.contains("moving") {
+                "motion = { path = [[0.0, 0.0, 0.0, 0.0], [10.0, 5.0, 0.0, 0.0]] }"
+            } else {
+                ""
+            },
+        ),
     )
 }
 
@@ -119,7 +99,8 @@ fn a_tank_carried_at_constant_velocity_holds_its_water_as_a_still_one_does() {
 
 #[test]
 fn a_paddle_pushed_through_water_and_back_leaks_nothing() {
-    let text = r#"
+    let text = format!(
+        r#"
 [scene]
 name = "paddle"
 fps = 25
@@ -134,33 +115,15 @@ viscosity = 1e-3
 [[fluid.box]]
 min = [0.0, 0.0, 0.0]
 max = [0.3, 0.08, 0.1]
-[[solid]]
-name = "tank"
-min = [-0.03, -0.03, -0.03]
-max = [0.33, 0.0, 0.13]
-[[solid]]
-name = "left"
-min = [-0.03, -0.03, -0.03]
-max = [0.0, 0.4, 0.13]
-[[solid]]
-name = "right"
-min = [0.3, -0.03, -0.03]
-max = [0.33, 0.4, 0.13]
-[[solid]]
-name = "back"
-min = [-0.03, -0.03, -0.03]
-max = [0.33, 0.4, 0.0]
-[[solid]]
-name = "front"
-min = [-0.03, -0.03, 0.1]
-max = [0.33, 0.4, 0.13]
-[[solid]]
+{walls}[[solid]]
 name = "paddle"
 min = [0.04, 0.02, -0.01]
 max = [0.08, 0.4, 0.11]
-motion = { path = [[0.0, 0.0, 0.0, 0.0], [0.2, 0.1, 0.0, 0.0], [0.4, 0.0, 0.0, 0.0]] }
-"#;
-    let l = froth::scene::load_str("paddle.toml", text, None, &[]).unwrap();
+motion = {{ path = [[0.0, 0.0, 0.0, 0.0], [0.2, 0.1, 0.0, 0.0], [0.4, 0.0, 0.0, 0.0]] }}
+"#,
+        walls = common::tank_walls(0.3, 0.1, 0.4, "")
+    );
+    let l = froth::scene::load_str("paddle.toml", &text, None, &[]).unwrap();
     let mut s = Solver::new(&l.scene, false).unwrap();
     let n0 = s.p.len();
     for k in 1..=8 {

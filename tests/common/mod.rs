@@ -37,3 +37,26 @@ pub fn assert_same_frames(a: &Path, b: &Path, frames: std::ops::RangeInclusive<u
         }
     }
 }
+
+/// Scene text of a tank around `[0, x] x [0, z]`: a floor below y = 0 and
+/// four walls up to `top`, all 3 cm thick boxes named floor, x0, x1, z0, z1,
+/// each followed by the lines `extra` (a `motion`, say).
+pub fn tank_walls(x: f64, z: f64, top: f64, extra: &str) -> String {
+    let w = 0.03;
+    let boxes = [
+        ("floor", [-w, -w, -w], [x + w, 0.0, z + w]),
+        ("x0", [-w, -w, -w], [0.0, top, z + w]),
+        ("x1", [x, -w, -w], [x + w, top, z + w]),
+        ("z0", [-w, -w, -w], [x + w, top, 0.0]),
+        ("z1", [-w, -w, z], [x + w, top, z + w]),
+    ];
+    // Six decimals: the corners are the decimal numbers written, not sums
+    // with a rounding error in the last bit.
+    let v = |p: [f64; 3]| format!("[{:.6}, {:.6}, {:.6}]", p[0], p[1], p[2]);
+    boxes
+        .iter()
+        .map(|(name, min, max)| {
+            format!("[[solid]]\nname = \"{name}\"\nmin = {}\nmax = {}\n{extra}\n", v(*min), v(*max))
+        })
+        .collect()
+}
