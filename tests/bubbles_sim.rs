@@ -110,20 +110,19 @@ fn a_scene_without_bubbles_writes_none_and_carries_no_gas() {
 
 #[test]
 fn bubble_settings_are_checked_by_key() {
-    for (set, key) in [
-        ("bubbles.collision_coefficient=1.5", "bubbles.collision_coefficient"),
-        ("bubbles.nucleation_radius=[0.5e-3, 0.4e-3]", "bubbles.nucleation_radius"),
-        ("bubbles.burst_half_life=-1", "bubbles.burst_half_life"),
-        ("fluid.soda.gas_fraction=-0.1", "fluid.soda.gas_fraction"),
-    ] {
-        let e = froth::scene::load_str("soda.toml", SODA, None, &[set.to_string()]).unwrap_err().to_string();
-        assert!(e.contains(key), "{set}: {e}");
-    }
-    let text = SODA.replace("[bubbles]\nnucleation_density = 2e6\n", "");
-    let e = froth::scene::load_str("soda.toml", &text, None, &[]).unwrap_err().to_string();
+    common::assert_sets_name_their_keys(
+        "soda.toml",
+        SODA,
+        &[
+            ("bubbles.collision_coefficient=1.5", "bubbles.collision_coefficient"),
+            ("bubbles.nucleation_radius=[0.5e-3, 0.4e-3]", "bubbles.nucleation_radius"),
+            ("bubbles.burst_half_life=-1", "bubbles.burst_half_life"),
+            ("fluid.soda.gas_fraction=-0.1", "fluid.soda.gas_fraction"),
+        ],
+    );
+    let e = common::load_error("soda.toml", &SODA.replace("[bubbles]\nnucleation_density = 2e6\n", ""), &[]);
     assert!(e.contains("gas_fraction") && e.contains("[bubbles]"), "{e}");
-    let text = SODA.replace("nucleation_density", "nucleaton_density");
-    let e = froth::scene::load_str("soda.toml", &text, None, &[]).unwrap_err().to_string();
+    let e = common::load_error("soda.toml", &SODA.replace("nucleation_density", "nucleaton_density"), &[]);
     assert!(e.contains("soda.toml:") && e.contains("nucleation_density"), "{e}");
 }
 

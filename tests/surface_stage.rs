@@ -175,17 +175,18 @@ fn a_missing_truncated_or_foreign_cache_is_an_error_naming_the_file() {
 
 #[test]
 fn surface_settings_are_checked_by_key() {
-    for (set, key) in [
-        ("surface.threshold=1.5", "surface.threshold"),
-        ("surface.cube=-1", "surface.cube"),
-        ("surface.radius=0.005", "surface.radius"),
-        ("surface.smoothing=50", "surface.smoothing"),
-    ] {
-        let e = froth::scene::load_str("drop.toml", SCENE, None, &[set.to_string()]).unwrap_err().to_string();
-        assert!(e.contains(key), "{set}: {e}");
-    }
+    common::assert_sets_name_their_keys(
+        "drop.toml",
+        SCENE,
+        &[
+            ("surface.threshold=1.5", "surface.threshold"),
+            ("surface.cube=-1", "surface.cube"),
+            ("surface.radius=0.005", "surface.radius"),
+            ("surface.smoothing=50", "surface.smoothing"),
+        ],
+    );
     let text = SCENE.replace("[interface]", "[surface]\nthreshhold = 0.5\n\n[interface]");
-    let e = froth::scene::load_str("drop.toml", &text, None, &[]).unwrap_err().to_string();
+    let e = common::load_error("drop.toml", &text, &[]);
     assert!(e.contains("drop.toml:") && e.contains("threshold"), "{e}");
 }
 

@@ -2,6 +2,8 @@
 //! frequency, Laplace's pressure jump), shape, conservation, the switch and
 //! the capillary step limit.
 
+mod common;
+
 use froth::validate::laplace::{self, Start};
 
 #[test]
@@ -108,12 +110,12 @@ fn the_capillary_limit_joins_the_step() {
 fn negative_tensions_are_errors_naming_the_key() {
     let text =
         "[scene]\nname = \"t\"\nframes = 2\n[[fluid]]\nname = \"water\"\ndensity = 1000.0\nsurface_tension = -1.0\n";
-    let e = froth::scene::load_str("t.toml", text, None, &[]).unwrap_err().to_string();
+    let e = common::load_error("t.toml", text, &[]);
     assert!(e.contains("fluid.water.surface_tension") && e.contains("t.toml:7"), "{e}");
     let text = "[scene]\nname = \"t\"\nframes = 2\n[interface]\ntension = -0.1\n";
-    let e = froth::scene::load_str("t.toml", text, None, &[]).unwrap_err().to_string();
+    let e = common::load_error("t.toml", text, &[]);
     assert!(e.contains("interface.tension"), "{e}");
     let text = "[scene]\nname = \"t\"\nframes = 2\n[interface]\ntensoin = 0.1\n";
-    let e = froth::scene::load_str("t.toml", text, None, &[]).unwrap_err().to_string();
+    let e = common::load_error("t.toml", text, &[]);
     assert!(e.contains("tension"), "{e}");
 }

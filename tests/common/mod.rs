@@ -60,3 +60,17 @@ pub fn tank_walls(x: f64, z: f64, top: f64, extra: &str) -> String {
         })
         .collect()
 }
+
+/// The one-line error of loading `text` (as `file`) with `sets`.
+pub fn load_error(file: &str, text: &str, sets: &[&str]) -> String {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    froth::scene::load_str(file, text, None, &sets).expect_err("the scene should be refused").to_string()
+}
+
+/// Each `--set` of `cases` is refused with an error naming its key.
+pub fn assert_sets_name_their_keys(file: &str, text: &str, cases: &[(&str, &str)]) {
+    for (set, key) in cases {
+        let e = load_error(file, text, &[set]);
+        assert!(e.contains(key), "{set}: {e}");
+    }
+}
