@@ -24,7 +24,7 @@ impl Liquid for Still {
         let l = LiquidAt { velocity: Vector3::zeros(), density: self.density, viscosity: self.viscosity };
         (l, if p.y < self.level { 1.0 } else { 0.0 })
     }
-    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+    fn solid(&self, p: &Vector3<f64>, _within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
         self.ceiling.map(|c| (c - p.y, Vector3::new(0.0, -1.0, 0.0), Vector3::zeros()))
     }
 }
@@ -220,7 +220,7 @@ impl Liquid for FallingCeiling {
     fn at(&self, _: &Vector3<f64>) -> (LiquidAt, f64) {
         (LiquidAt { velocity: Vector3::zeros(), density: 0.0, viscosity: 0.0 }, 0.0)
     }
-    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+    fn solid(&self, p: &Vector3<f64>, _within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
         let t = f64::from_bits(self.t.load(std::sync::atomic::Ordering::Relaxed));
         let y = self.start - self.speed * t;
         Some((y - p.y, Vector3::new(0.0, -1.0, 0.0), Vector3::new(0.0, -self.speed, 0.0)))

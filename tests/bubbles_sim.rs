@@ -218,3 +218,60 @@ fn povray_renders_the_bubble_includes() {
     let n = povray_pixels(out, 2);
     assert!(n > 20, "{n} pixels of bubbles");
 }
+
+/// What one bubble at `at` drinks in one step of `dt`, by the lattice and
+/// by the pairwise sink of eq. 8 summed over the particles around it.
+fn drink_both_ways(
+    s: &mut froth::sph::Solver,
+    sys: &mut froth::bubbles::system::System,
+    at: Vector3<f64>,
+    dt: f64,
+) -> (f64, f64) {
+    s.compute_density();
+    let d = sys.settings.gas_diffusion;
+    let dx3 = s.spacing.powi(3);
+    let eta2 = 0.01 * s.kernel.h * s.kernel.h;
+    let mut pairwise = 0.0;
+    s.for_each_near_point(&at, |j, r2| {
+        let r = r2.sqrt();
+        let f = -(r2 * s.kernel.f(r) / (r2 + eta2)).min(0.0);
+        let w = 2.0 * d * dx3 * f / s.rho[j];
+        pairwise += s.p.gas[j] * (1.0 - (-w * dt).exp()) * dx3;
+    });
+    sys.bubbles = Default::default();
+    sys.bubbles.push(at, Vector3::zeros(), 1e-12);
+    let before = sys.ledger(s);
+    sys.step(s, dt);
+    let after = sys.ledger(s);
+    // The gas balance of this step holds too.
+    let total = |l: [f64; 4]| l.iter().sum::<f64>();
+    assert!((total(after) - total(before)).abs() <= 1e-12 * total(before));
+    (sys.bubbles.gas[0] - 1e-12, pairwise)
+}
+
+use nalgebra::Vector3;
+
+#[test]
+fn a_bubble_drinks_through_the_lattice_what_the_pairwise_sink_gives() {
+    // A bubble deep in still carbonated water: its uptake through the
+    // lattice against the sum of eq. 8's sink over its particle neighbours,
+    // at positions all over a cell of the particle lattice.
+    let scene = soda(&["bubbles.nucleation_density=0", "scene.gravity=[0,0,0]", "solver.expected_speed=1"]).scene;
+    let mut s = froth::sph::Solver::new(&scene, false).unwrap();
+    let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut ratios = Vec::new();
+    for k in 0..12u32 {
+        let u = |p: u64| froth::bubbles::uniform(5, k, 0, p);
+        let at = Vector3::new(0.045 + 0.01 * u(1), 0.025 + 0.01 * u(2), 0.045 + 0.01 * u(3));
+        let (lattice, pairwise) = drink_both_ways(&mut s, &mut sys, at, 1e-4);
+        assert!(pairwise > 0.0);
+        let ratio = lattice / pairwise;
+        ratios.push(ratio);
+        worst = worst.max((ratio - 1.0).abs());
+    }
+    eprintln!("lattice / pairwise uptake: {ratios:.4?}");
+    // Both sit within 2.1% of each other here (the pairwise sum itself
+    // varies with where the bubble sits among the particles).
+    assert!(worst < 0.025, "worst {worst}");
+}

@@ -14,6 +14,7 @@
 //! whatever the thread count and whatever else happened.
 
 pub mod contact;
+pub mod lattice;
 pub mod motion;
 pub mod system;
 
@@ -29,8 +30,9 @@ pub trait Liquid: Sync {
     /// the liquid, 0 in the air above it).
     fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64);
     /// Signed distance to the nearest solid (negative inside), the outward
-    /// normal there and the solid's velocity; `None` without solids.
-    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)>;
+    /// normal there and the solid's velocity; may be `None` when no solid is
+    /// nearer than `within` (and is without solids).
+    fn solid(&self, p: &Vector3<f64>, within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)>;
 }
 
 /// Bubble and foam settings (SI; Cleary Table 1 gives the ranges).
@@ -146,6 +148,40 @@ impl Bubbles {
         self.gas.iter().sum()
     }
 
+    /// The contact search radius: the largest bubble's diameter plus how
+    /// far a dry bond stretches. A function of the state alone (so a resumed
+    /// run visits pairs in the same order), rounded up to a quarter power of
+    /// two so the hash is remade only when bubbles grow a lot.
+    pub fn contact_reach(&self, p: &Params) -> f64 {
+        let gmax = self.gas.par_iter().cloned().reduce(|| 0.0, f64::max);
+        let reach = 2.0 * radius(gmax) + bond_length(p);
+        2f64.powf((reach.max(1e-9).log2() * 4.0).ceil() / 4.0)
+    }
+
+    /// Put the bubbles in the order of the cells of size `cell` they are in
+    /// (z, then y, then x; bubbles of one cell keep their order), so that
+    /// neighbours sit together in memory and every search touches few
+    /// cache lines. The order depends only on the state.
+    pub fn sort_by_cell(&mut self, cell: f64) {
+        let inv = 1.0 / cell;
+        let key = |p: &Vector3<f64>| [p.z, p.y, p.x].map(|v| (v * inv).floor() as i64);
+        let mut order: Vec<([i64; 3], u32)> = self.x.par_iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
+        if order.windows(2).all(|w| w[0] <= w[1]) {
+            return;
+        }
+        order.par_sort_unstable();
+        let perm: Vec<usize> = order.iter().map(|o| o.1 as usize).collect();
+        fn apply<T: Clone + Send + Sync>(v: &mut Vec<T>, perm: &[usize]) {
+            *v = perm.par_iter().map(|&i| v[i].clone()).collect();
+        }
+        apply(&mut self.x, &perm);
+        apply(&mut self.v, &perm);
+        apply(&mut self.gas, &perm);
+        apply(&mut self.dry, &perm);
+        apply(&mut self.id, &perm);
+        apply(&mut self.age, &perm);
+    }
+
     fn radius(&self, i: usize) -> f64 {
         radius(self.gas[i])
     }
@@ -154,16 +190,29 @@ impl Bubbles {
     /// motion, then coalescence, splitting and bursting. `step` numbers the
     /// step for the random draws.
     pub fn step(&mut self, liquid: &impl Liquid, p: &Params, dt: f64, step: u64, hash: &mut SpatialHash) {
+        let at: Vec<(LiquidAt, f64)> = self.x.par_iter().map(|x| liquid.at(x)).collect();
+        self.step_in(&at, liquid, p, dt, step, hash);
+    }
+
+    /// [`Bubbles::step`] with the liquid at each bubble (`Liquid::at`)
+    /// already known.
+    pub fn step_in(
+        &mut self,
+        at: &[(LiquidAt, f64)],
+        liquid: &impl Liquid,
+        p: &Params,
+        dt: f64,
+        step: u64,
+        hash: &mut SpatialHash,
+    ) {
         let n = self.len();
         if n == 0 {
             return;
         }
         // Wet or dry, and the medium each bubble moves in.
-        let media: Vec<(LiquidAt, f64)> = self
-            .x
+        let media: Vec<(LiquidAt, f64)> = at
             .par_iter()
-            .map(|x| {
-                let (l, presence) = liquid.at(x);
+            .map(|&(l, presence)| {
                 let a = presence.clamp(0.0, 1.0);
                 let medium = LiquidAt {
                     velocity: l.velocity * a,
@@ -176,17 +225,13 @@ impl Bubbles {
         for (d, m) in self.dry.iter_mut().zip(&media) {
             *d = m.1 < p.dry_below;
         }
-        let r: Vec<f64> = self.gas.iter().map(|&g| radius(g)).collect();
+        let r: Vec<f64> = self.gas.par_iter().map(|&g| radius(g)).collect();
         let mass: Vec<f64> =
-            r.iter().zip(&media).map(|(&r, m)| motion::effective_mass(r, p.gas_density, m.0.density)).collect();
-        let rmax = r.iter().cloned().fold(0.0, f64::max);
-        let reach = 2.0 * rmax + if p.cohesion > 0.0 { p.breakage / p.cohesion } else { 0.0 };
-        // The hash's cell size is a function of the state alone (so a
-        // resumed run visits pairs in the same order), rounded up to a
-        // quarter power of two so it is rebuilt only when bubbles grow a lot.
-        let reach = 2f64.powf((reach.max(1e-9).log2() * 4.0).ceil() / 4.0);
+            r.par_iter().zip(&media).map(|(&r, m)| motion::effective_mass(r, p.gas_density, m.0.density)).collect();
+        let bond = bond_length(p);
+        let reach = self.contact_reach(p);
         if hash.support() != reach {
-            *hash = SpatialHash::new(reach);
+            *hash = SpatialHash::sparse(reach);
         }
         hash.build(&self.x);
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
@@ -196,7 +241,7 @@ impl Bubbles {
             .into_par_iter()
             .map(|i| {
                 let mut f = Vector3::zeros();
-                hash.for_each_near(x, &x[i], |j, d2| {
+                hash.for_each_near(&x[i], |j, d2| {
                     if j == i || d2 == 0.0 {
                         return;
                     }
@@ -209,7 +254,8 @@ impl Bubbles {
                     let coh = (dry[i] && dry[j] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 });
-                if let Some((dist, nrm, vs)) = liquid.solid(&x[i]) {
+                let within = r[i] + if dry[i] { bond } else { 0.0 };
+                if let Some((dist, nrm, vs)) = liquid.solid(&x[i], within) {
                     let overlap = r[i] - dist;
                     let closing = -(v[i] - vs).dot(&nrm);
                     let c = contact::dashpot(p.stiffness, mass[i], zeta);
@@ -241,7 +287,7 @@ impl Bubbles {
                     continue;
                 }
                 let mut partner = None;
-                hash.for_each_near(&x, &x[i], |j, d2| {
+                hash.for_each_near(&x[i], |j, d2| {
                     if partner.is_none() && j > i && alive[j] && d2.sqrt() < self.radius(i) + self.radius(j) {
                         partner = Some(j);
                     }
@@ -306,6 +352,15 @@ impl Bubbles {
             self.push(x, v, g);
             *self.dry.last_mut().expect("just pushed") = d;
         }
+    }
+}
+
+/// How far a dry bond stretches before it breaks.
+fn bond_length(p: &Params) -> f64 {
+    if p.cohesion > 0.0 {
+        p.breakage / p.cohesion
+    } else {
+        0.0
     }
 }
 

@@ -14,16 +14,21 @@
 //! the weight `w = 2 D dx^3 |F| / rho_j` of eq. 8 (`F = r^2 f(r) / (r^2 +
 //! eta^2)`, `f = W'(r) / r`), never more than it holds.
 
+use std::time::{Duration, Instant};
+
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
+use super::lattice::{Corners, Lattice, CHANNELS, DENSITY, GAS, NONE, PRESENCE, VELOCITY, VISCOSITY};
 use super::motion::{self, LiquidAt};
 use super::{radius, uniform, Bubbles, Liquid, Params};
-use crate::mixing::llsph_weight;
 use crate::scene::{BubbleSettings, Scene};
 use crate::sph::hash::SpatialHash;
 use crate::sph::Solver;
-use crate::surface::field::{split, FieldInput, Grid};
+
+/// Steps between sortings of the bubbles into contact-cell order (they
+/// move a fraction of a cell in that many steps).
+const SORT_EVERY: u64 = 10;
 
 const SITE_X: u64 = 11;
 const SITE_RADIUS: u64 = 12;
@@ -39,8 +44,18 @@ pub struct Sites {
     pub released: Vec<u32>,
 }
 
+/// Wall time spent in each part of the bubble step, summed over steps.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BubbleTimes {
+    pub grid: Duration,
+    pub nucleation: Duration,
+    pub growth: Duration,
+    pub motion: Duration,
+}
+
 /// Bubbles, sites and their settings for one scene.
 pub struct System {
+    pub timing: BubbleTimes,
     pub params: Params,
     pub settings: BubbleSettings,
     pub bubbles: Bubbles,
@@ -48,7 +63,9 @@ pub struct System {
     /// Steps taken (numbers the random draws).
     pub steps: u64,
     hash: SpatialHash,
-    grow_hash: SpatialHash,
+    /// `2 D I dx^3` of the growth (see `grow`): divided by the rest density,
+    /// the m^3 of liquid a bubble clears of gas per second.
+    drink_rate: f64,
     volume: f64,
     eta2: f64,
 }
@@ -56,7 +73,7 @@ pub struct System {
 /// What the bubbles see of the solver's liquid.
 struct View<'a> {
     s: &'a Solver,
-    grid: &'a Grid,
+    lattice: &'a Lattice,
 }
 
 /// Signed distance to the nearest solid, its outward normal (central
@@ -76,62 +93,50 @@ fn solid_normal(s: &Solver, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, usiz
     (n > 0.0).then(|| (d, g / n, k))
 }
 
-/// Channels sampled onto the grid: presence, momentum-like velocity sums,
-/// rest density and viscosity sums.
-const CHANNELS: usize = 6;
+/// The lattice's node spacing in particle spacings: coarse enough that a
+/// node sums about 8 particles (a smooth presence), fine enough to resolve
+/// the kernel's reach (2 spacings).
+const LATTICE_SPACINGS: f64 = 2.0;
 
-/// Sample the liquid once onto a lattice of the particle spacing (the
-/// sparse, deterministic colour-field grid of `surface::field`, with the
-/// particle's velocity, rest density and viscosity as extra channels): a
-/// bubble then reads 8 nodes instead of searching the particles.
-fn liquid_grid(s: &Solver, volume: f64) -> Grid {
-    let x: Vec<[f64; 3]> = s.p.x.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let share: Vec<f32> = (0..s.p.len())
-        .flat_map(|j| {
+/// Spread the liquid onto the lattice (see `lattice`): each particle
+/// carries its presence share `dx^3 / c^3`, times its velocity, rest
+/// density and viscosity, and its dissolved gas (m^3).
+fn liquid_lattice(s: &Solver, volume: f64) -> Lattice {
+    let cube = LATTICE_SPACINGS * s.spacing;
+    let share = volume / (cube * cube * cube);
+    let vals: Vec<[f64; CHANNELS]> = (0..s.p.len())
+        .into_par_iter()
+        .map(|j| {
             let f = &s.fluids[s.p.fluid[j] as usize];
-            let v = s.p.v[j];
-            [1.0, v.x as f32, v.y as f32, v.z as f32, f.eos.rho0 as f32, f.mu as f32]
+            let v = s.p.v[j] * share;
+            let g = s.p.gas.get(j).copied().unwrap_or(0.0) * volume;
+            [share, v.x, v.y, v.z, f.eos.rho0 * share, f.mu * share, g]
         })
         .collect();
-    let input = FieldInput { x: &x, share: &share, materials: CHANNELS, volume };
-    Grid::build(&input, s.spacing, s.kernel.s, f32::INFINITY)
+    Lattice::build(cube, &s.p.x, &vals)
 }
 
 impl View<'_> {
-    /// Trilinear read of every channel at `p`.
-    fn sample(&self, p: &Vector3<f64>) -> [f64; CHANNELS] {
-        let c = self.grid.cube;
-        let q = [p.x / c, p.y / c, p.z / c];
-        let base = q.map(|v| v.floor() as i32);
-        let t = [0, 1, 2].map(|a| q[a] - base[a] as f64);
-        let mut out = [0.0; CHANNELS];
-        for corner in 0..8i32 {
-            let o = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
-            let w: f64 = (0..3).map(|a| if o[a] == 1 { t[a] } else { 1.0 - t[a] }).product();
-            if w == 0.0 {
-                continue;
-            }
-            let (key, l) = split([base[0] + o[0], base[1] + o[1], base[2] + o[2]]);
-            if let Some(b) = self.grid.block(&key) {
-                for (k, o) in out.iter_mut().enumerate() {
-                    *o += w * self.grid.f[b][l * CHANNELS + k] as f64;
-                }
-            }
+    /// The liquid at the point of `corners`, and its presence.
+    fn liquid(&self, corners: &Corners) -> (LiquidAt, f64) {
+        let f = self.lattice.sample(corners);
+        let w = f[PRESENCE];
+        if w <= 1e-9 {
+            return (LiquidAt { velocity: Vector3::zeros(), density: 0.0, viscosity: 0.0 }, 0.0);
         }
-        out
+        let v = Vector3::new(f[VELOCITY], f[VELOCITY + 1], f[VELOCITY + 2]) / w;
+        (LiquidAt { velocity: v, density: f[DENSITY] / w, viscosity: f[VISCOSITY] / w }, w)
     }
 }
 
 impl Liquid for View<'_> {
     fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64) {
-        let f = self.sample(p);
-        let w = f[0];
-        if w <= 1e-9 {
-            return (LiquidAt { velocity: Vector3::zeros(), density: 0.0, viscosity: 0.0 }, 0.0);
-        }
-        (LiquidAt { velocity: Vector3::new(f[1], f[2], f[3]) / w, density: f[4] / w, viscosity: f[5] / w }, w)
+        self.liquid(&self.lattice.corners(p))
     }
-    fn solid(&self, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+    fn solid(&self, p: &Vector3<f64>, within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        if self.s.boundary.nearest(p)?.0 >= within {
+            return None;
+        }
         let (d, n, k) = solid_normal(self.s, p)?;
         Some((d, n, self.s.boundary.velocity_of(k)))
     }
@@ -158,16 +163,22 @@ impl System {
         // Sites stay where they were sampled, so moving solids get none.
         let nucleates: Vec<bool> = scene.solids.iter().map(|sd| sd.nucleation && sd.motion.is_none()).collect();
         let sites = sample_sites(s, b.nucleation_density, dx, b.seed, &nucleates);
+        let eta2 = 0.01 * s.kernel.h * s.kernel.h;
+        // A particle of volume dx^3 gives `w = 2 D dx^3 |F| / rho` of its gas
+        // per second to a sink; a full neighbourhood holding the fraction `c`
+        // gives `c dx^3 sum_j w_j`, with `dx^3 sum_j |F_j|` the integral `I`.
+        let drink_rate = 2.0 * b.gas_diffusion * sink_integral(s, eta2) * dx * dx * dx;
         Some(System {
+            timing: BubbleTimes::default(),
             params,
             settings: b,
             bubbles: Bubbles::default(),
             sites,
             steps: 0,
             hash: SpatialHash::new(1.0),
-            grow_hash: SpatialHash::new(1.0),
             volume: dx * dx * dx,
-            eta2: 0.01 * s.kernel.h * s.kernel.h,
+            drink_rate,
+            eta2,
         })
     }
 
@@ -193,46 +204,6 @@ impl System {
         2.0 * self.settings.gas_diffusion * self.volume * self.f_abs(s, r2) / s.rho[j].max(1e-12)
     }
 
-    /// Diffuse the dissolved gas over `dt` (eq. 8), in as many sub-steps as
-    /// its stability bound needs.
-    fn diffuse(&self, s: &mut Solver, dt: f64) {
-        let d = self.settings.gas_diffusion;
-        let n = s.p.len();
-        if d <= 0.0 || n == 0 {
-            return;
-        }
-        // Pair weights once for the step (positions are fixed within it).
-        let rows: Vec<Vec<(u32, f64)>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let mut row = Vec::new();
-                let mi_rho = 1.0 / s.rho[i].max(1e-12);
-                s.for_each_neighbour(i, |j, r| {
-                    if j == i {
-                        return;
-                    }
-                    let r2 = r.norm_squared();
-                    let fij = -self.f_abs(s, r2);
-                    let mj = s.fluids[s.p.fluid[j] as usize].mass;
-                    let w = llsph_weight(mj, mi_rho, 1.0 / s.rho[j].max(1e-12), d, d, fij);
-                    row.push((j as u32, w));
-                });
-                row
-            })
-            .collect();
-        let wmax = rows.iter().map(|r| r.iter().map(|e| e.1).sum::<f64>()).fold(0.0, f64::max);
-        let sub = if wmax > 0.0 { (dt * wmax).ceil().max(1.0) as usize } else { 1 };
-        let h = dt / sub as f64;
-        for _ in 0..sub {
-            let g = &s.p.gas;
-            let next: Vec<f64> = (0..n)
-                .into_par_iter()
-                .map(|i| g[i] + h * rows[i].iter().map(|&(j, w)| w * (g[j as usize] - g[i])).sum::<f64>())
-                .collect();
-            s.p.gas = next;
-        }
-    }
-
     /// Move gas from the particles near `p` into a sink; returns the amount.
     fn drink(&self, s: &Solver, gas: &mut [f64], p: &Vector3<f64>, dt: f64) -> f64 {
         let mut got = 0.0;
@@ -245,7 +216,8 @@ impl System {
         got
     }
 
-    /// One step of `dt` after the solver's: diffusion, nucleation, growth,
+    /// One step of `dt` after the solver's (which diffuses the gas, eq. 8, in
+    /// its force loop): nucleation, growth,
     /// then the bubbles' own step.
     pub fn step(&mut self, s: &mut Solver, dt: f64) {
         if dt <= 0.0 || s.p.is_empty() {
@@ -255,19 +227,53 @@ impl System {
         if s.rho.len() < s.p.len() {
             s.compute_density();
         }
-        self.diffuse(s, dt);
-        let mut gas = std::mem::take(&mut s.p.gas);
-        // Nucleation: each site collects, and releases a bubble of a drawn
-        // radius whenever it holds enough.
+        let t1 = Instant::now();
+        self.nucleate(s, dt);
+        let t2 = Instant::now();
+        self.timing.nucleation += t2 - t1;
+        if self.bubbles.is_empty() {
+            self.steps += 1;
+            return;
+        }
+        if self.steps.is_multiple_of(SORT_EVERY) {
+            // The contact hash's cells (twice the reach): a bubble's
+            // neighbours then sit next to it in memory.
+            self.bubbles.sort_by_cell(2.0 * self.bubbles.contact_reach(&self.params));
+        }
+        let lattice = liquid_lattice(s, self.volume);
+        let view = View { s, lattice: &lattice };
+        let at: Vec<(LiquidAt, f64)> = self.bubbles.x.par_iter().map(|x| view.at(x)).collect();
+        let t3 = Instant::now();
+        self.timing.grid += t3 - t2;
+        if self.settings.growth {
+            self.grow(s, &lattice, &at, dt);
+        }
+        let t4 = Instant::now();
+        self.timing.growth += t4 - t3;
+        let view = View { s, lattice: &lattice };
+        self.bubbles.step_in(&at, &view, &self.params, dt, self.steps, &mut self.hash);
+        self.timing.motion += t4.elapsed();
+        self.steps += 1;
+    }
+
+    /// Nucleation: each site the liquid covers collects gas from the
+    /// particles near it, and releases a bubble of a drawn radius whenever it
+    /// holds enough.
+    fn nucleate(&mut self, s: &mut Solver, dt: f64) {
+        if self.sites.x.is_empty() {
+            return;
+        }
         let (rmin, rmax) = (self.settings.nucleation_radius[0], self.settings.nucleation_radius[1]);
-        let grid = liquid_grid(s, self.volume);
-        let view = View { s, grid: &grid };
+        let mut gas = std::mem::take(&mut s.p.gas);
         for k in 0..self.sites.x.len() {
-            // Only a site the liquid covers collects (and releases into it).
-            if view.at(&self.sites.x[k]).1 < self.params.dry_below {
+            let at = self.sites.x[k];
+            // The SPH presence at the site.
+            let mut presence = 0.0;
+            s.for_each_near_point(&at, |_, r2| presence += self.volume * s.kernel.w2(r2));
+            if presence < self.params.dry_below {
                 continue;
             }
-            let got = self.drink(s, &mut gas, &self.sites.x[k].clone(), dt);
+            let got = self.drink(s, &mut gas, &at, dt);
             self.sites.held[k] += got;
             loop {
                 let u = uniform(self.settings.seed, k as u32, self.sites.released[k] as u64, SITE_RADIUS);
@@ -278,67 +284,71 @@ impl System {
                 }
                 self.sites.held[k] -= need;
                 self.sites.released[k] += 1;
-                let at = self.sites.x[k] + self.sites.normal[k] * (r - self.sites.wall[k]);
-                self.bubbles.push(at, Vector3::zeros(), need);
+                let x = at + self.sites.normal[k] * (r - self.sites.wall[k]);
+                self.bubbles.push(x, Vector3::zeros(), need);
             }
         }
         s.p.gas = gas;
-        if self.settings.growth {
-            self.grow(s, dt);
-        }
-        let view = View { s, grid: &grid };
-        self.bubbles.step(&view, &self.params, dt, self.steps, &mut self.hash);
-        self.steps += 1;
     }
 
-    /// Growth: wet bubbles drink like sites, in parallel and without
-    /// depending on the order: each particle gives up `G (1 - exp(-W dt))`
-    /// with `W` the sum of the weights of the bubbles near it, shared among
-    /// them by weight, so it never gives more than it holds.
-    fn grow(&mut self, s: &mut Solver, dt: f64) {
+    /// Growth through the lattice. A wet bubble drinks like a site, at the
+    /// rate `k c` (m^3 of gas per second) with `c` the dissolved gas
+    /// fraction around it and `k = 2 D I dx^3 / rho_0` times the liquid presence,
+    /// `I` the integral of eq. 8's `|F|` over the kernel's support (what a
+    /// gas-free sink gathers from a full neighbourhood of particles holding
+    /// `c`). The bubbles' demands `k` are spread onto the nodes by their
+    /// trilinear weights; node `n`, holding the gas `G_n` of the liquid volume
+    /// `V_n` shared onto it, gives up `G_n (1 - exp(-D_n dt / V_n))` to its
+    /// bubbles by demand, and each particle loses that same fraction of its
+    /// share in the node. Every particle therefore gives at most what it
+    /// holds, and what the particles give is what the bubbles get, whatever
+    /// the order or thread count.
+    fn grow(&mut self, s: &mut Solver, lattice: &Lattice, at: &[(LiquidAt, f64)], dt: f64) {
         let wet: Vec<usize> = (0..self.bubbles.len()).filter(|&i| !self.bubbles.dry[i]).collect();
         if wet.is_empty() {
             return;
         }
-        let bx: Vec<Vector3<f64>> = wet.iter().map(|&i| self.bubbles.x[i]).collect();
-        if self.grow_hash.support() != s.kernel.s {
-            self.grow_hash = SpatialHash::new(s.kernel.s);
-        }
-        self.grow_hash.build(&bx);
-        let weight = |r2: f64, j: usize| self.sink_weight(s, r2, j);
-        let hash = &self.grow_hash;
-        let s2 = s.kernel.s * s.kernel.s;
-        // Per particle: the bubbles near it with their weights, and what it
-        // gives; then each gift is shared by weight, in particle order.
-        let rows: Vec<(Vec<(u32, f64)>, f64)> = (0..s.p.len())
-            .into_par_iter()
-            .map(|j| {
-                let mut near = Vec::new();
-                let mut w = 0.0;
-                hash.for_each_near(&bx, &s.p.x[j], |b, r2| {
-                    if r2 < s2 {
-                        let wb = weight(r2, j);
-                        w += wb;
-                        near.push((b as u32, wb));
-                    }
-                });
-                let take = if w > 0.0 { s.p.gas[j] * (1.0 - (-w * dt).exp()) } else { 0.0 };
-                (near, take)
+        let demand: Vec<(Corners, f64)> = wet
+            .par_iter()
+            .map(|&i| {
+                let c = lattice.corners(&self.bubbles.x[i]);
+                let (l, presence) = at[i];
+                let k = if presence > 0.0 { self.drink_rate / l.density * presence.min(1.0) } else { 0.0 };
+                (c, k)
             })
             .collect();
-        let mut got = vec![0.0; bx.len()];
-        for (j, (near, take)) in rows.iter().enumerate() {
-            if *take > 0.0 {
-                let w: f64 = near.iter().map(|e| e.1).sum();
-                for &(b, wb) in near {
-                    got[b as usize] += take * wb / w * self.volume;
+        let mut node_demand = vec![0.0; lattice.nodes()];
+        for (c, k) in &demand {
+            for &(n, w) in c {
+                if n != NONE {
+                    node_demand[n as usize] += k * w;
                 }
-                s.p.gas[j] -= take;
             }
         }
+        let cube3 = lattice.cube.powi(3);
+        // The fraction each node gives up, and the gas it gives.
+        let (fraction, given): (Vec<f64>, Vec<f64>) = node_demand
+            .par_iter()
+            .enumerate()
+            .map(|(n, &d)| {
+                let v = lattice.values[n * CHANNELS..(n + 1) * CHANNELS].as_ref();
+                let volume = v[PRESENCE] * cube3;
+                if d <= 0.0 || volume <= 0.0 {
+                    return (0.0, 0.0);
+                }
+                let a = 1.0 - (-d * dt / volume).exp();
+                (a, a * v[GAS] / d)
+            })
+            .unzip();
+        let got: Vec<f64> =
+            demand.par_iter().map(|(c, k)| if *k > 0.0 { k * Lattice::read(&given, c) } else { 0.0 }).collect();
         for (&i, g) in wet.iter().zip(got) {
             self.bubbles.gas[i] += g;
         }
+        s.p.gas.par_iter_mut().zip(s.p.x.par_iter()).for_each(|(g, x)| {
+            let a = Lattice::read(&fraction, &lattice.corners(x));
+            *g -= *g * a;
+        });
     }
 
     /// The bubble state for a resume file.
@@ -432,6 +442,21 @@ impl Reader<'_> {
     fn f64(&mut self) -> Option<f64> {
         self.take::<8>().map(f64::from_le_bytes)
     }
+}
+
+/// `I = integral of |F(r)| d^3 r` over the kernel's support (eq. 8's
+/// guarded gradient factor), by the midpoint rule on 4096 shells.
+fn sink_integral(s: &Solver, eta2: f64) -> f64 {
+    let n = 4096;
+    let dr = s.kernel.s / n as f64;
+    (0..n)
+        .map(|k| {
+            let r = (k as f64 + 0.5) * dr;
+            let r2 = r * r;
+            let f = -(r2 * s.kernel.f(r) / (r2 + eta2)).min(0.0);
+            4.0 * std::f64::consts::PI * r2 * f * dr
+        })
+        .sum()
 }
 
 /// Sites at `density` per m^3 in the liquid-side layer, one spacing deep,

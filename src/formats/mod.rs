@@ -4,5 +4,6 @@
 pub mod atomic;
 pub mod bubbles;
 pub mod mesh;
+pub mod obj_mesh;
 pub mod particles;
 pub mod state;

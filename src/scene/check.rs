@@ -315,13 +315,18 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             ShapeKind::Box => (&["min", "max"], &["center", "radius", "height", "thickness"]),
             ShapeKind::Cylinder => (&["center", "radius", "height"], &["min", "max", "thickness"]),
             ShapeKind::Glass => (&["center", "radius", "height"], &["min", "max"]),
+            ShapeKind::Mesh => (&["file"], &["min", "max", "center", "radius", "height", "thickness"]),
         };
+        let mesh_keys: &[&str] = if so.shape == ShapeKind::Mesh { &[] } else { &["file", "scale", "translate"] };
         let has = |k: &str| match k {
             "min" => so.min.is_some(),
             "max" => so.max.is_some(),
             "center" => so.center.is_some(),
             "radius" => so.radius.is_some(),
             "height" => so.height.is_some(),
+            "file" => so.file.is_some(),
+            "scale" => so.scale.is_some(),
+            "translate" => so.translate.is_some(),
             _ => so.thickness.is_some(),
         };
         for k in need {
@@ -329,7 +334,7 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
                 return Err(err(l, &p, format!("a {:?} solid needs `{k}`", so.shape).to_lowercase()));
             }
         }
-        for k in unused {
+        for k in unused.iter().chain(mesh_keys) {
             if has(k) {
                 return Err(err(
                     l,
@@ -337,6 +342,12 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
                     format!("`{k}` is not used by a {:?} solid", so.shape).to_lowercase(),
                 ));
             }
+        }
+        if let Some(sc) = so.scale {
+            positive(&format!("{p}.scale"), sc)?;
+        }
+        if so.translate.is_some_and(|t| !finite3(&t)) {
+            return Err(err(l, &format!("{p}.translate"), "must be finite".into()));
         }
         if let (Some(min), Some(max)) = (so.min, so.max) {
             for a in 0..3 {

@@ -260,9 +260,32 @@ pub fn load_str(file: &str, text: &str, variant: Option<&str>, sets: &[String]) 
         overridden.insert(p, origin);
     }
     scene.variant = toml::Table::new();
-    let loaded = Loaded { scene, file, key_lines, overridden, variants };
+    let mut loaded = Loaded { scene, file, key_lines, overridden, variants };
     super::check::check(&loaded)?;
+    read_meshes(&mut loaded)?;
     Ok(loaded)
+}
+
+/// Read the OBJ file of every `mesh` solid (relative to the scene file),
+/// scaled and moved as the solid says, with its content's hash.
+fn read_meshes(l: &mut Loaded) -> Result<(), SceneError> {
+    use sha2::Digest;
+    let dir = Path::new(&l.file).parent().map(Path::to_path_buf).unwrap_or_default();
+    for k in 0..l.scene.solids.len() {
+        let so = &l.scene.solids[k];
+        let Some(name) = so.file.clone().filter(|_| so.shape == super::ShapeKind::Mesh) else { continue };
+        let key = format!("solid.{}.file", so.name);
+        let fail = |m: String| SceneError::Invalid { at: l.origin(&key), message: format!("{key}: {m}") };
+        let path = dir.join(&name);
+        let bytes = std::fs::read(&path).map_err(|e| fail(format!("cannot read `{}`: {e}", path.display())))?;
+        let mesh = crate::formats::obj_mesh::read_obj(&path).map_err(fail)?;
+        let mesh = mesh.transformed(so.scale.unwrap_or(1.0), so.translate.unwrap_or_default());
+        let sha: String = sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
+        let so = &mut l.scene.solids[k];
+        so.mesh = Some(std::sync::Arc::new(mesh));
+        so.mesh_sha256 = Some(sha);
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -525,6 +525,9 @@ pub enum ShapeKind {
     /// of the inside floor, `radius` and `height` the inside, `thickness`
     /// the wall and floor (default one support radius).
     Glass,
+    /// A closed triangle mesh from an OBJ `file` (relative to the scene
+    /// file), scaled by `scale` about its origin, then moved by `translate`.
+    Mesh,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -545,6 +548,22 @@ pub struct Solid {
     pub height: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness: Option<f64>,
+    /// OBJ file of a `mesh` solid, relative to the scene file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Scale of a `mesh` solid's coordinates (default 1: the file is in m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f64>,
+    /// Offset of a `mesh` solid after scaling, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translate: Option<[f64; 3]>,
+    /// The mesh, read when the scene is loaded (not a key).
+    #[serde(skip)]
+    pub mesh: Option<std::sync::Arc<crate::formats::obj_mesh::TriMesh>>,
+    /// SHA-256 of the mesh file, so the simulation's hash follows its
+    /// content (not a key).
+    #[serde(skip_deserializing, skip_serializing_if = "Option::is_none")]
+    pub mesh_sha256: Option<String>,
     /// Rigid translation of the solid over time; absent: it stays put.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub motion: Option<Motion>,

@@ -29,6 +29,8 @@ pub enum Shape {
         radius: f64,
         height: f64,
     },
+    /// A closed mesh, as its signed distance grid.
+    Mesh(std::sync::Arc<super::sdf::MeshSdf>),
     /// Open glass: inside radius and height above the inside floor at
     /// `floor`, walls and floor `thickness` thick.
     Glass {
@@ -50,7 +52,9 @@ fn cylinder_distance(p: &Vector3<f64>, base: &Vector3<f64>, radius: f64, y0: f64
 impl Shape {
     /// The shape of a checked scene solid (`scene::check` guarantees the
     /// fields its shape needs).
-    pub fn from_scene(s: &Solid, support: f64) -> Shape {
+    /// A mesh's distance grid has the spacing `dx / 2` and is exact within
+    /// `support + 2 dx` of the surface (see `sdf`).
+    pub fn from_scene(s: &Solid, support: f64, dx: f64) -> Shape {
         let v = |a: Option<[f64; 3]>| Vector3::from(a.unwrap_or_default());
         match s.shape {
             ShapeKind::Box => Shape::Box { min: v(s.min), max: v(s.max) },
@@ -63,6 +67,10 @@ impl Shape {
                 height: s.height.unwrap_or(0.0),
                 thickness: s.thickness.unwrap_or(support),
             },
+            ShapeKind::Mesh => {
+                let mesh = s.mesh.clone().unwrap_or_default();
+                Shape::Mesh(std::sync::Arc::new(super::sdf::MeshSdf::build(&mesh, 0.5 * dx, support + 2.0 * dx)))
+            }
         }
     }
 
@@ -77,6 +85,7 @@ impl Shape {
                 let r = radius + thickness;
                 (floor - Vector3::new(r, *thickness, r), floor + Vector3::new(r, *height, r))
             }
+            Shape::Mesh(m) => (m.lo, m.hi),
         }
     }
 
@@ -97,6 +106,7 @@ impl Shape {
                 let inner = cylinder_distance(p, floor, *radius, floor.y, floor.y + height + 2.0 * thickness);
                 outer.max(-inner)
             }
+            Shape::Mesh(m) => m.distance(p),
         }
     }
 
@@ -176,7 +186,7 @@ impl Boundary {
     /// points closer than half a spacing to one already kept, so tanks made
     /// of overlapping walls get one clean shell.
     pub fn sample(solids: &[Solid], dx: f64, depth: f64, lattice_volume: f64) -> Boundary {
-        let shapes: Vec<Shape> = solids.iter().map(|s| Shape::from_scene(s, depth)).collect();
+        let shapes: Vec<Shape> = solids.iter().map(|s| Shape::from_scene(s, depth, dx)).collect();
         let mut b = Boundary { shapes: shapes.clone(), ..Default::default() };
         let mut grid = super::hash::SpatialHash::new(0.5 * dx);
         for (si, shape) in shapes.iter().enumerate() {
@@ -192,7 +202,7 @@ impl Boundary {
                     continue;
                 }
                 let mut close = false;
-                grid.for_each_near(&b.x, &p, |_, _| close = true);
+                grid.for_each_near(&p, |_, _| close = true);
                 if !close {
                     added.push(p);
                 }
@@ -309,6 +319,11 @@ mod tests {
             radius: None,
             height: None,
             thickness: None,
+            file: None,
+            scale: None,
+            translate: None,
+            mesh: None,
+            mesh_sha256: None,
             motion: None,
             nucleation: true,
         };

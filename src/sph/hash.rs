@@ -8,6 +8,12 @@
 //! buckets of the 27 cells around a point and keeps particles within `s`.
 //! No bounding box exists anywhere, so fluid may spread without limit.
 //!
+//! For sparse sets (bubbles: far fewer than one per cell) a hash made by
+//! [`SpatialHash::sparse`] has cells of twice the radius, and a query
+//! visits only the 8 cells its ball can reach (the two nearest along each
+//! axis) instead of 27: more candidates, but a third of the bucket lookups,
+//! which are what a sparse search costs.
+//!
 //! Neighbour lists are stored per fixed-size chunk of particles, so they are
 //! built in parallel with each chunk's buffer reused from step to step, and
 //! their order depends only on the particle order, never on threads.
@@ -79,6 +85,14 @@ fn hash(c: [i64; 3], n: usize) -> usize {
     (h as u64 & (n as u64 - 1)) as usize
 }
 
+/// The sparse hash's: cells along x in consecutive buckets, so the
+/// neighbouring cells a run of nearby points asks for share cache lines.
+#[inline(always)]
+fn row_hash(c: [i64; 3], n: usize) -> usize {
+    let h = c[0].wrapping_add(c[1].wrapping_mul(P2)).wrapping_add(c[2].wrapping_mul(P3));
+    (h as u64 & (n as u64 - 1)) as usize
+}
+
 /// A spatial hash over a set of points, rebuilt in place.
 #[derive(Debug, Default, Clone)]
 pub struct SpatialHash {
@@ -89,7 +103,13 @@ pub struct SpatialHash {
     keys: Vec<u32>,
     start: Vec<u32>,
     sorted: Vec<u32>,
+    /// The points' positions in bucket order: a query reads a bucket's
+    /// candidates from one stretch of memory (points of other cells that
+    /// share the bucket included) instead of from wherever they are.
+    pos: Vec<Vector3<f64>>,
     cursor: Vec<u32>,
+    /// Cells of twice the radius, 8-cell queries (see the module text).
+    sparse: bool,
 }
 
 impl SpatialHash {
@@ -102,6 +122,14 @@ impl SpatialHash {
         SpatialHash { s: support, cells: Cells::new(support, &dom), dom, ..Default::default() }
     }
 
+    /// A hash for sparse points on an open domain (see the module text).
+    pub fn sparse(support: f64) -> SpatialHash {
+        let mut h = Self::new(2.0 * support);
+        h.s = support;
+        h.sparse = true;
+        h
+    }
+
     /// The support radius the hash was made for.
     pub fn support(&self) -> f64 {
         self.s
@@ -112,8 +140,9 @@ impl SpatialHash {
         let n = (2 * x.len()).max(64).next_power_of_two();
         self.n = n;
         let cells = self.cells;
+        let f = if self.sparse { row_hash } else { hash };
         self.keys.resize(x.len(), 0);
-        self.keys.par_iter_mut().zip(x.par_iter()).for_each(|(k, p)| *k = hash(cells.of(p), n) as u32);
+        self.keys.par_iter_mut().zip(x.par_iter()).for_each(|(k, p)| *k = f(cells.of(p), n) as u32);
         self.start.clear();
         self.start.resize(n + 1, 0);
         for &k in &self.keys {
@@ -123,12 +152,14 @@ impl SpatialHash {
             self.start[b + 1] += self.start[b];
         }
         self.sorted.resize(x.len(), 0);
+        self.pos.resize(x.len(), Vector3::zeros());
         // Stable placement: a running cursor per bucket.
         self.cursor.clear();
         self.cursor.extend_from_slice(&self.start[..n]);
         for (i, &k) in self.keys.iter().enumerate() {
             let c = &mut self.cursor[k as usize];
             self.sorted[*c as usize] = i as u32;
+            self.pos[*c as usize] = x[i];
             *c += 1;
         }
     }
@@ -136,13 +167,43 @@ impl SpatialHash {
     /// Call `visit(j, r2)` for every point `j` within the support of `p`,
     /// in a fixed order.
     #[inline]
-    pub fn for_each_near(&self, x: &[Vector3<f64>], p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
+    pub fn for_each_near(&self, p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
         if self.n == 0 {
             return;
         }
         let cl = &self.cells;
         let c = cl.of(p);
         let s2 = self.s * self.s;
+        if self.sparse {
+            // The two cells along each axis nearest to `p`.
+            let lo = [0, 1, 2].map(|a| {
+                let f = p[a] * cl.inv[a] - c[a] as f64;
+                c[a] - (f < 0.5) as i64
+            });
+            let mut seen = [usize::MAX; 8];
+            let mut nseen = 0;
+            for dx in 0..2 {
+                for dy in 0..2 {
+                    for dz in 0..2 {
+                        let b =
+                            row_hash([lo[0].wrapping_add(dx), lo[1].wrapping_add(dy), lo[2].wrapping_add(dz)], self.n);
+                        if seen[..nseen].contains(&b) {
+                            continue;
+                        }
+                        seen[nseen] = b;
+                        nseen += 1;
+                        let range = self.start[b] as usize..self.start[b + 1] as usize;
+                        for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
+                            let r2 = (p - q).norm_squared();
+                            if r2 < s2 {
+                                visit(j as usize, r2);
+                            }
+                        }
+                    }
+                }
+            }
+            return;
+        }
         let mut seen = [usize::MAX; 27];
         let mut nseen = 0;
         for dx in -1..=1i64 {
@@ -154,8 +215,9 @@ impl SpatialHash {
                     }
                     seen[nseen] = b;
                     nseen += 1;
-                    for &j in &self.sorted[self.start[b] as usize..self.start[b + 1] as usize] {
-                        let r2 = self.dom.delta(p, &x[j as usize]).norm_squared();
+                    let range = self.start[b] as usize..self.start[b + 1] as usize;
+                    for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
+                        let r2 = self.dom.delta(p, q).norm_squared();
                         if r2 < s2 {
                             visit(j as usize, r2);
                         }
@@ -188,8 +250,8 @@ impl NeighborLists {
     }
 
     /// Fill the lists: for each query point `q[i]`, the points of `hash`
-    /// (positions `x`) within its search radius, in a fixed order.
-    pub fn build(&mut self, hash: &SpatialHash, x: &[Vector3<f64>], q: &[Vector3<f64>]) {
+    /// within its search radius, in a fixed order.
+    pub fn build(&mut self, hash: &SpatialHash, q: &[Vector3<f64>]) {
         let nchunks = q.len().div_ceil(CHUNK);
         self.chunks.resize_with(nchunks, ChunkList::default);
         self.chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
@@ -198,7 +260,7 @@ impl NeighborLists {
             chunk.offsets.push(0);
             let end = ((ci + 1) * CHUNK).min(q.len());
             for p in &q[ci * CHUNK..end] {
-                hash.for_each_near(x, p, |j, _| chunk.items.push(j as u32));
+                hash.for_each_near(p, |j, _| chunk.items.push(j as u32));
                 chunk.offsets.push(chunk.items.len() as u32);
             }
         });
@@ -229,13 +291,31 @@ mod tests {
         let mut h = SpatialHash::with_domain(s, dom);
         h.build(&x);
         let mut nl = NeighborLists::default();
-        nl.build(&h, &x, &x);
+        nl.build(&h, &x);
         for i in 0..x.len() {
             let mut got: Vec<u32> = nl.of(i).to_vec();
             got.sort();
             let want: Vec<u32> =
                 (0..x.len()).filter(|&j| dom.delta(&x[i], &x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
             assert_eq!(got, want, "particle {i}");
+        }
+    }
+
+    #[test]
+    fn sparse_matches_brute_force() {
+        let mut seed = 11;
+        let mut x: Vec<Vector3<f64>> =
+            (0..3000).map(|_| Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) * 0.3, lcg(&mut seed) - 2.0)).collect();
+        x.push(Vector3::new(-1e6, 3e7, 42.0));
+        let s = 0.04;
+        let mut h = SpatialHash::sparse(s);
+        h.build(&x);
+        for (i, p) in x.iter().enumerate() {
+            let mut got = Vec::new();
+            h.for_each_near(p, |j, _| got.push(j));
+            got.sort();
+            let want: Vec<usize> = (0..x.len()).filter(|&j| (p - x[j]).norm_squared() < s * s).collect();
+            assert_eq!(got, want, "point {i}");
         }
     }
 
@@ -251,7 +331,7 @@ mod tests {
         let mut h = SpatialHash::new(s);
         h.build(&x);
         let mut nl = NeighborLists::default();
-        nl.build(&h, &x, &x);
+        nl.build(&h, &x);
         for i in 0..x.len() {
             let mut got: Vec<u32> = nl.of(i).to_vec();
             got.sort();

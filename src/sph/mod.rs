@@ -8,6 +8,7 @@ pub mod eos;
 pub mod forces;
 pub mod hash;
 pub mod kernel;
+pub mod sdf;
 pub mod solver;
 pub mod tension;
 

@@ -236,6 +236,10 @@ pub struct Solver {
     pub emitters: Vec<Emitter>,
     /// Initial dissolved gas per fluid, when the scene has `[bubbles]`.
     pub gas_fraction: Option<Vec<f64>>,
+    /// Diffusion coefficient of the dissolved gas (eq. 8, kg m^-1 s^-1; 0:
+    /// none), and its rates from the last force pass.
+    pub gas_diffusion: f64,
+    dgdt: Vec<f64>,
     /// Particles sampled at the start, and the id the next emitted one gets.
     pub initial_count: u32,
     pub next_id: u32,
@@ -361,7 +365,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
                 continue;
             }
             let mut close = false;
-            grid.for_each_near(&p.x, &q, |_, _| close = true);
+            grid.for_each_near(&q, |_, _| close = true);
             if !close {
                 added.push(q);
             }
@@ -599,6 +603,8 @@ impl Solver {
             tension,
             emitters,
             gas_fraction,
+            gas_diffusion: scene.bubbles.as_ref().map_or(0.0, |b| b.gas_diffusion),
+            dgdt: Vec::new(),
             initial_count,
             next_id: initial_count,
             bgrid,
@@ -705,8 +711,8 @@ impl Solver {
             }
         }
         self.grid.build(&self.p.x);
-        self.nbr.build(&self.grid, &self.p.x, &self.p.x);
-        self.bnbr.build(&self.bgrid, &self.boundary.x, &self.p.x);
+        self.nbr.build(&self.grid, &self.p.x);
+        self.bnbr.build(&self.bgrid, &self.p.x);
         self.build_reverse_boundary_lists();
         self.built_at.clone_from(&self.p.x);
         self.lists_valid = true;
@@ -804,9 +810,17 @@ impl Solver {
     /// Acceleration of particle `i`; with `MIX`, also its LLSPH fraction
     /// rates into `dc` and weight sum into `ws`, in the same pass over the
     /// neighbours (the pair terms share the distance and kernel gradient, so
-    /// mixing adds little beyond reading the neighbour's fractions).
+    /// mixing adds little beyond reading the neighbour's fractions); with
+    /// `GAS`, the dissolved gas's rate and weight sum into `g` (Cleary eq. 8,
+    /// the same LLSPH form between every pair of liquid particles).
     #[inline(always)]
-    fn particle_accel<const K: u8, const MIX: bool>(&self, i: usize, dc: &mut [f64], ws: &mut f64) -> Vector3<f64> {
+    fn particle_accel<const K: u8, const MIX: bool, const GAS: bool>(
+        &self,
+        i: usize,
+        dc: &mut [f64],
+        ws: &mut f64,
+        g: &mut [f64; 2],
+    ) -> Vector3<f64> {
         let fp = &self.forces;
         let me = self.local[i];
         let mut sum = fp.gravity;
@@ -820,6 +834,12 @@ impl Solver {
             let (a, ftil) = fluid_pair::<K>(fp, &me, o);
             sum += a;
 
+            if GAS {
+                let d = self.gas_diffusion;
+                let w = crate::mixing::llsph_weight(o.mass, me.inv_rho, o.inv_rho, d, d, ftil);
+                g[0] += w * (self.p.gas[j] - self.p.gas[i]);
+                g[1] += w;
+            }
             if MIX && o.pol == me.pol && me.d + o.d > 0.0 {
                 let w = crate::mixing::llsph_weight(o.mass, me.inv_rho, o.inv_rho, me.d, o.d, ftil);
                 *ws += w;
@@ -845,21 +865,54 @@ impl Solver {
         sum
     }
 
-    fn accelerations<const K: u8>(&self, acc: &mut [Vector3<f64>], dcdt: &mut [f64], wsum: &mut [f64]) {
-        match &self.mix {
-            None => acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
-                *a = self.particle_accel::<K, false>(i, &mut [], &mut 0.0);
+    fn accelerations<const K: u8>(
+        &self,
+        acc: &mut [Vector3<f64>],
+        mix: (&mut [f64], &mut [f64]),
+        gas: (&mut [f64], &mut [f64]),
+    ) {
+        let (dcdt, wsum) = mix;
+        let (dgdt, gsum) = gas;
+        let nf = self.mix.as_ref().map_or(1, |m| m.nf);
+        let gas_on = self.gas_diffusion > 0.0;
+        match (self.mix.is_some(), gas_on) {
+            (false, false) => acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
+                *a = self.particle_accel::<K, false, false>(i, &mut [], &mut 0.0, &mut [0.0; 2]);
             }),
-            Some(m) => acc
+            (false, true) => acc
                 .par_iter_mut()
-                .zip(dcdt.par_chunks_mut(m.nf))
+                .zip(dgdt.par_iter_mut().zip(gsum.par_iter_mut()))
+                .enumerate()
+                .with_min_len(CHUNK)
+                .for_each(|(i, (a, (dg, gs)))| {
+                    let mut g = [0.0; 2];
+                    *a = self.particle_accel::<K, false, true>(i, &mut [], &mut 0.0, &mut g);
+                    (*dg, *gs) = (g[0], g[1]);
+                }),
+            (true, false) => acc
+                .par_iter_mut()
+                .zip(dcdt.par_chunks_mut(nf))
                 .zip(wsum.par_iter_mut())
                 .enumerate()
                 .with_min_len(CHUNK)
                 .for_each(|(i, ((a, dc), ws))| {
                     dc.iter_mut().for_each(|v| *v = 0.0);
                     *ws = 0.0;
-                    *a = self.particle_accel::<K, true>(i, dc, ws);
+                    *a = self.particle_accel::<K, true, false>(i, dc, ws, &mut [0.0; 2]);
+                }),
+            (true, true) => acc
+                .par_iter_mut()
+                .zip(dcdt.par_chunks_mut(nf))
+                .zip(wsum.par_iter_mut())
+                .zip(dgdt.par_iter_mut().zip(gsum.par_iter_mut()))
+                .enumerate()
+                .with_min_len(CHUNK)
+                .for_each(|(i, (((a, dc), ws), (dg, gs)))| {
+                    dc.iter_mut().for_each(|v| *v = 0.0);
+                    *ws = 0.0;
+                    let mut g = [0.0; 2];
+                    *a = self.particle_accel::<K, true, true>(i, dc, ws, &mut g);
+                    (*dg, *gs) = (g[0], g[1]);
                 }),
         }
     }
@@ -877,13 +930,21 @@ impl Solver {
             }
             None => (Vec::new(), Vec::new()),
         };
+        let gas_n = if self.gas_diffusion > 0.0 { n } else { 0 };
+        let mut dgdt = std::mem::take(&mut self.dgdt);
+        let mut gsum = vec![0.0; gas_n];
+        dgdt.resize(gas_n, 0.0);
         let this = &*self;
         let t0 = Instant::now();
+        let (mix, gas) = ((&mut dcdt[..], &mut wsum[..]), (&mut dgdt[..], &mut gsum[..]));
         match self.kernel.kind {
-            KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc, &mut dcdt, &mut wsum),
-            KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc, &mut dcdt, &mut wsum),
-            KernelKind::Paper => this.accelerations::<PAPER>(&mut acc, &mut dcdt, &mut wsum),
+            KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc, mix, gas),
+            KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc, mix, gas),
+            KernelKind::Paper => this.accelerations::<PAPER>(&mut acc, mix, gas),
         }
+        self.dgdt = dgdt;
+        // The gas's positivity bound, like the mixing's below.
+        let gmax = gsum.par_iter().copied().reduce(|| 0.0, f64::max);
         self.timing.forces += t0.elapsed();
         let mut capillary = f64::INFINITY;
         if let Some(mut t) = self.tension.take() {
@@ -910,6 +971,7 @@ impl Solver {
             }
             None => f64::INFINITY,
         };
+        let diffusion = if gmax > 0.0 { diffusion.min(1.0 / gmax) } else { diffusion };
         // Maxima are exact whatever the reduction order.
         let vmax = self.p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
         let amax = self.acc.par_iter().map(|a| a.norm()).reduce(|| 0.0, f64::max);
@@ -1035,6 +1097,9 @@ impl Solver {
             if let Some(m) = &self.mix {
                 m.integrate(dt, &self.p.fluid, &mut self.p.c);
             }
+            if !self.dgdt.is_empty() {
+                self.p.gas.par_iter_mut().zip(self.dgdt.par_iter()).for_each(|(g, r)| *g += dt * r);
+            }
             self.time = if last { t_end } else { self.time + dt };
             self.step += 1;
             self.last_dt = dt;
@@ -1073,7 +1138,7 @@ impl Solver {
         let s2 = self.kernel.s * self.kernel.s;
         let x = &self.p.x;
         let dom = self.forces.domain;
-        self.grid.for_each_near(x, p, |j, _| {
+        self.grid.for_each_near(p, |j, _| {
             let r2 = dom.delta(p, &x[j]).norm_squared();
             if r2 < s2 {
                 visit(j, r2);

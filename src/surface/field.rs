@@ -45,7 +45,12 @@ impl std::hash::Hasher for KeyHasher {
         self.0
     }
     fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
+        // A key's integers arrive as one byte slice: take them 4 at a time.
+        let mut words = bytes.chunks_exact(4);
+        for w in &mut words {
+            self.write_i32(i32::from_le_bytes([w[0], w[1], w[2], w[3]]));
+        }
+        for &b in words.remainder() {
             self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
         }
     }

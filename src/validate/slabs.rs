@@ -119,7 +119,7 @@ pub fn run(ratio: f64, cells: usize, mean: Mean) -> SlabResult {
     let mut grid = SpatialHash::with_domain(k.s, dom);
     grid.build(&x);
     let mut nbr = NeighborLists::default();
-    nbr.build(&grid, &x, &x);
+    nbr.build(&grid, &x);
     let inv_rho = 1.0 / rho;
     let h = k.h;
     // Pair weights are fixed (nothing moves): build them once.

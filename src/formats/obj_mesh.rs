@@ -1,0 +1,164 @@
+//! Closed triangle meshes read from OBJ files (solids such as a glass),
+//! through the `tobj` crate.
+
+use std::path::Path;
+
+/// A triangle mesh: positions (m) and triangles as indices into them.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TriMesh {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriMesh {
+    /// Edges used by other than exactly two triangles, or used twice in the
+    /// same direction (an inconsistently wound or non-manifold mesh).
+    pub fn open_edges(&self) -> usize {
+        let mut edges: Vec<(u32, u32, bool)> = Vec::with_capacity(3 * self.triangles.len());
+        for t in &self.triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                edges.push((a.min(b), a.max(b), a < b));
+            }
+        }
+        edges.sort_unstable();
+        let mut bad = 0;
+        let mut i = 0;
+        while i < edges.len() {
+            let mut j = i;
+            while j < edges.len() && edges[j].0 == edges[i].0 && edges[j].1 == edges[i].1 {
+                j += 1;
+            }
+            if j - i != 2 || edges[i].2 == edges[i + 1].2 {
+                bad += 1;
+            }
+            i = j;
+        }
+        bad
+    }
+
+    /// Scaled about the origin, then moved.
+    pub fn transformed(mut self, scale: f64, translate: [f64; 3]) -> TriMesh {
+        for v in &mut self.vertices {
+            for a in 0..3 {
+                v[a] = v[a] * scale + translate[a];
+            }
+        }
+        self
+    }
+}
+
+/// The closed surface swept by revolving a profile about the y axis: the
+/// profile is a closed loop of `(r, y)` points (its ends on the axis, `r =
+/// 0`, become single vertices), `segments` around. Used for glasses.
+pub fn lathe(profile: &[[f64; 2]], segments: usize) -> TriMesh {
+    let mut m = TriMesh::default();
+    // Vertex indices of each profile point: one on the axis, else a ring.
+    let mut rings: Vec<Vec<u32>> = Vec::new();
+    for &[r, y] in profile {
+        let start = m.vertices.len() as u32;
+        if r == 0.0 {
+            m.vertices.push([0.0, y, 0.0]);
+            rings.push(vec![start; segments]);
+        } else {
+            for s in 0..segments {
+                let a = 2.0 * std::f64::consts::PI * s as f64 / segments as f64;
+                m.vertices.push([r * a.cos(), y, r * a.sin()]);
+            }
+            rings.push((0..segments as u32).map(|s| start + s).collect());
+        }
+    }
+    for k in 0..profile.len() {
+        let (a, b) = (&rings[k], &rings[(k + 1) % profile.len()]);
+        for s in 0..segments {
+            let t = (s + 1) % segments;
+            let quad = [a[s], b[s], b[t], a[t]];
+            if quad[0] != quad[3] {
+                m.triangles.push([quad[0], quad[1], quad[3]]);
+            }
+            if quad[1] != quad[2] {
+                m.triangles.push([quad[1], quad[2], quad[3]]);
+            }
+        }
+    }
+    m
+}
+
+/// Write a mesh as OBJ text (positions and faces), atomically.
+pub fn write_obj(mesh: &TriMesh, path: &Path) -> std::io::Result<()> {
+    use std::fmt::Write;
+    let mut s = String::new();
+    for v in &mesh.vertices {
+        let _ = writeln!(s, "v {} {} {}", v[0], v[1], v[2]);
+    }
+    for t in &mesh.triangles {
+        let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    super::atomic::write_atomic(path, s.as_bytes())
+}
+
+/// Read every object of an OBJ file as one mesh (faces triangulated,
+/// positions only), and check it is closed, consistently wound and finite.
+pub fn read_obj(path: &Path) -> Result<TriMesh, String> {
+    let opts = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
+    let (models, _) = tobj::load_obj(path, &opts).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let mut mesh = TriMesh::default();
+    for m in &models {
+        let base = mesh.vertices.len() as u32;
+        let p = &m.mesh.positions;
+        mesh.vertices.extend(p.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+        mesh.triangles.extend(m.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+    }
+    let name = path.display();
+    if mesh.triangles.is_empty() {
+        return Err(format!("`{name}` holds no faces"));
+    }
+    if mesh.vertices.iter().flatten().any(|c| !c.is_finite()) {
+        return Err(format!("`{name}` has a vertex that is not a finite number"));
+    }
+    let nv = mesh.vertices.len() as u32;
+    if mesh.triangles.iter().flatten().any(|&i| i >= nv) {
+        return Err(format!("`{name}` has a face that refers to a missing vertex"));
+    }
+    let open = mesh.open_edges();
+    if open > 0 {
+        return Err(format!(
+            "`{name}` is not a closed, consistently wound surface ({open} edges not shared by exactly two faces \
+             in opposite directions): a solid needs an inside"
+        ));
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lathed_cup_is_closed_and_round_trips() {
+        let cup = [[0.0, -0.01], [0.05, -0.01], [0.05, 0.1], [0.04, 0.1], [0.04, 0.0], [0.0, 0.0]];
+        let m = lathe(&cup, 48);
+        assert_eq!(m.open_edges(), 0);
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("cup.obj");
+        write_obj(&m, &p).unwrap();
+        let back = read_obj(&p).unwrap();
+        // tobj numbers the vertices its own way: compare the geometry.
+        assert_eq!(back.triangles.len(), m.triangles.len());
+        assert_eq!(back.open_edges(), 0);
+        let corners = |m: &TriMesh| {
+            let mut c: Vec<[i64; 3]> = m
+                .triangles
+                .iter()
+                .flatten()
+                .map(|&i| m.vertices[i as usize].map(|v| (v * 1e9).round() as i64))
+                .collect();
+            c.sort_unstable();
+            c
+        };
+        assert_eq!(corners(&back), corners(&m));
+        std::fs::write(&p, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        let e = read_obj(&p).unwrap_err();
+        assert!(e.contains("not a closed") && e.contains("cup.obj"), "{e}");
+    }
+}
