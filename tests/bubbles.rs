@@ -261,3 +261,60 @@ fn a_moving_wall_bats_a_bubble_away_at_one_plus_e_times_its_speed() {
     eprintln!("moving wall: bubble leaves at {got:.5} U (1 + e = {})", 1.0 + e);
     assert!((got / (1.0 + e) - 1.0).abs() < 0.01, "{got}");
 }
+
+#[test]
+fn a_big_bubble_and_a_small_one_push_each_other_equally() {
+    // One 3 mm bubble among 300 of 0.3 mm: the hash's reach follows the small
+    // ones, so the big one finds its touching partner by its own search and
+    // hands it the opposite force. Momentum change must balance.
+    let p = Params { gravity: Vector3::zeros(), ..Params::default() };
+    let mut b = Bubbles::default();
+    b.push(Vector3::zeros(), Vector3::zeros(), sphere_gas(3e-3));
+    b.push(Vector3::new(3.2e-3, 0.0, 0.0), Vector3::zeros(), sphere_gas(0.3e-3));
+    for k in 0..300 {
+        b.push(Vector3::new(1.0 + 0.01 * k as f64, 0.0, 0.0), Vector3::zeros(), sphere_gas(0.3e-3));
+    }
+    let mut hash = SpatialHash::new(1.0);
+    b.step(&WATER, &p, 1e-7, 0, &mut hash);
+    assert!(hash.support() < 3.2e-3, "the reach ({}) must not cover the pair", hash.support());
+    // The force each felt, from the exact drag relaxation it went through:
+    // v = (F / beta) (1 - exp(-beta dt / m)).
+    let l = LiquidAt { velocity: Vector3::zeros(), density: WATER.density, viscosity: WATER.viscosity };
+    let force = |r: f64, v: f64| {
+        let m = motion::effective_mass(r, p.gas_density, WATER.density);
+        let beta = motion::drag_beta(r, v.abs(), &l);
+        beta * v / (1.0 - (-beta * 1e-7 / m).exp())
+    };
+    let (fb, fs) = (force(3e-3, b.v[0].x), force(0.3e-3, b.v[1].x));
+    assert!(fs > 0.0 && fb < 0.0, "they push apart: {fb} {fs}");
+    assert!((fb + fs).abs() < 1e-9 * fs.abs(), "forces {fb} + {fs}");
+}
+
+/// Water streaming at 2 m/s into a wall filling x > 0.
+struct Stream;
+
+impl Liquid for Stream {
+    fn at(&self, _: &Vector3<f64>) -> (LiquidAt, f64) {
+        (LiquidAt { velocity: Vector3::new(2.0, 0.0, 0.0), density: 998.2, viscosity: 1.002e-3 }, 1.0)
+    }
+    fn solid(&self, p: &Vector3<f64>, _within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        Some((-p.x, Vector3::new(-1.0, 0.0, 0.0), Vector3::zeros()))
+    }
+}
+
+#[test]
+fn a_pour_cannot_push_a_bubble_through_a_wall() {
+    // The drag of a 2 m/s stream (3e-4 N on 0.5 mm) would need 3 cm of
+    // overlap from the paper's 0.01 N/m spring; the centre stays out.
+    let p = Params { gravity: Vector3::zeros(), ..Params::default() };
+    let mut b = Bubbles::default();
+    b.push(Vector3::new(-0.01, 0.0, 0.0), Vector3::zeros(), sphere_gas(0.5e-3));
+    let mut hash = SpatialHash::new(1.0);
+    let mut deepest: f64 = f64::NEG_INFINITY;
+    for s in 0..20_000 {
+        b.step(&Stream, &p, 1e-5, s, &mut hash);
+        deepest = deepest.max(b.x[0].x);
+    }
+    assert!(deepest <= 1e-12, "the centre went {deepest} m into the wall");
+    assert!(b.x[0].x > -0.5e-3, "it is pressed against the wall: {}", b.x[0].x);
+}

@@ -166,7 +166,9 @@ fn instance_writes_povray_spheres_and_icospheres_for_every_frame() {
     let obj = std::fs::read_to_string(out.join("instance/bubbles.0002.obj")).unwrap();
     assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 42 * bf.x.len());
     assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 80 * bf.x.len());
-    assert!(obj.contains("o bubbles_wet") && obj.contains("o bubbles_dry") == (dry > 0));
+    // Both objects always exist (an empty one when no bubble is of its kind),
+    // so a renderer's material assignment never loses its target.
+    assert!(obj.contains("o bubbles_wet") && obj.contains("o bubbles_dry"));
     let max_index = obj
         .lines()
         .filter(|l| l.starts_with("f "))
@@ -274,4 +276,82 @@ fn a_bubble_drinks_through_the_lattice_what_the_pairwise_sink_gives() {
     // Both sit within 2.1% of each other here (the pairwise sum itself
     // varies with where the bubble sits among the particles).
     assert!(worst < 0.025, "worst {worst}");
+}
+
+#[test]
+fn a_bubble_on_the_floor_is_in_the_liquid_and_one_above_the_surface_is_foam() {
+    // The liquid's own presence falls to 1/2 at a wall as at the free
+    // surface; the wall counts as filled, so only the second is dry.
+    // The floor's top is put where the liquid alone reads 0.44 just above
+    // it (the particle layers on the lattice's nodes).
+    let sets = [
+        "bubbles.nucleation_density=0",
+        "scene.gravity=[0,0,0]",
+        "solver.expected_speed=1",
+        "fluid.soda.box.0.min=[0.0,0.005,0.0]",
+        "fluid.soda.box.0.max=[0.1,0.065,0.1]",
+        "solid.tank.max=[0.13,0.005,0.13]",
+    ];
+    let scene = soda(&sets).scene;
+    let mut s = froth::sph::Solver::new(&scene, false).unwrap();
+    let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+    let g = froth::bubbles::motion::volume(0.4e-3);
+    for (at, dry) in [([0.05, 0.0055, 0.05], false), ([0.05, 0.04, 0.05], false), ([0.05, 0.073, 0.05], true)] {
+        sys.bubbles = Default::default();
+        sys.bubbles.push(Vector3::from(at), Vector3::zeros(), g);
+        let presence = sys.presence_at(&s, &Vector3::from(at));
+        if !dry {
+            // Liquid and wall together fill it (to the lattice's 1/16).
+            assert!((presence - 1.0).abs() <= 0.0625 + 1e-9, "presence {presence} at {at:?}");
+        }
+        sys.step(&mut s, 1e-5);
+        assert_eq!(sys.bubbles.dry[0], dry, "bubble at {at:?}");
+    }
+}
+
+/// Bubbles spread through the soda's liquid, stepped with it to time `t1`
+/// and then `t2`: (bubbles, dry ones, how far the lowest bubble sits below
+/// the highest liquid particle) at each.
+fn drain(half_life: f64, t1: f64, t2: f64) -> [(usize, usize, f64); 2] {
+    let hl = format!("bubbles.burst_half_life={half_life}");
+    let scene = soda(&["bubbles.nucleation_density=0", "bubbles.growth=false", &hl]).scene;
+    let mut s = froth::sph::Solver::new(&scene, false).unwrap();
+    let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+    for k in 0..400u32 {
+        let u = |p: u64| froth::bubbles::uniform(3, k, 0, p);
+        let at = Vector3::new(0.01 + 0.08 * u(1), 0.008 + 0.035 * u(2), 0.01 + 0.08 * u(3));
+        sys.bubbles.push(at, Vector3::zeros(), froth::bubbles::motion::volume(0.45e-3));
+    }
+    let mut out = [(0, 0, 0.0); 2];
+    for (k, t) in [t1, t2].into_iter().enumerate() {
+        s.advance_to(t, 1, |s| {
+            let dt = s.last_dt;
+            sys.step(s, dt);
+        })
+        .unwrap();
+        let top = s.p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max);
+        let low = sys.bubbles.x.iter().map(|x| x.y).fold(f64::INFINITY, f64::min);
+        out[k] = (sys.bubbles.len(), sys.bubbles.dry.iter().filter(|d| **d).count(), top - low);
+    }
+    out
+}
+
+#[test]
+fn a_bubble_layer_drains_to_the_surface_and_bursts_with_its_half_life() {
+    // Without bursting: every bubble rises out of the liquid into a dry
+    // layer at its surface, and none is lost.
+    let [(n, dry, below), _] = drain(0.0, 0.4, 0.41);
+    assert_eq!((n, dry), (400, 400), "drained by 0.4 s");
+    // The layer rests on the surface: no bubble deeper than the top
+    // particle layer (the spacing is 1 cm).
+    assert!(below < 0.01, "a bubble sits {below} m below the top particles");
+    // With a half-life of 0.2 s, once drained the count halves every 0.2 s:
+    // 2^(-2) = 1/4 of the layer is left 0.4 s later, within 3 sigma of the
+    // binomial draw.
+    let [(n1, d1, _), (n2, _, _)] = drain(0.2, 0.4, 0.8);
+    assert_eq!(d1, n1, "drained");
+    let p = 0.25;
+    let sigma = (n1 as f64 * p * (1.0 - p)).sqrt();
+    let want = n1 as f64 * p;
+    assert!((n2 as f64 - want).abs() < 3.0 * sigma, "{n2} left of {n1}, want {want:.1} +- {sigma:.1}");
 }

@@ -148,14 +148,41 @@ impl Bubbles {
         self.gas.iter().sum()
     }
 
-    /// The contact search radius: the largest bubble's diameter plus how
-    /// far a dry bond stretches. A function of the state alone (so a resumed
-    /// run visits pairs in the same order), rounded up to a quarter power of
-    /// two so the hash is remade only when bubbles grow a lot.
-    pub fn contact_reach(&self, p: &Params) -> f64 {
-        let gmax = self.gas.par_iter().cloned().reduce(|| 0.0, f64::max);
-        let reach = 2.0 * radius(gmax) + bond_length(p);
-        2f64.powf((reach.max(1e-9).log2() * 4.0).ceil() / 4.0)
+    /// The contact search radius of the hash: twice the radius `r_cut`
+    /// that all but the largest 1% of bubbles stay below, plus how far a dry
+    /// bond stretches (bubbles above `r_cut` search further themselves, see
+    /// `step_in`). A function of the state alone (so a resumed run visits
+    /// pairs in the same order), rounded up to a quarter power of two so the
+    /// hash is remade only when bubbles grow a lot. Returns it with `r_cut`.
+    pub fn contact_reach(&self, p: &Params) -> (f64, f64) {
+        let mut g = self.gas.clone();
+        let k = (g.len() * 99 / 100).min(g.len().saturating_sub(1));
+        let r_cut = if g.is_empty() { 0.0 } else { radius(*g.select_nth_unstable_by(k, f64::total_cmp).1) };
+        let reach = 2.0 * r_cut + bond_length(p);
+        let reach = 2f64.powf((reach.max(1e-9).log2() * 4.0).ceil() / 4.0);
+        (reach, (reach - bond_length(p)) / 2.0)
+    }
+
+    /// Whether the bubbles are sparse enough, at their mean density over
+    /// their bounding box, for the 8-cell hash: its box of 4 reaches a side
+    /// holds `64 x` candidates for `x` bubbles per reach^3 against the
+    /// 27-cell hash's `27 x`, and saves 19 bucket lookups, each worth about
+    /// 8 candidate checks (measured), so it wins below `x = 4`.
+    fn sparse(&self, reach: f64) -> bool {
+        let (lo, hi) = self
+            .x
+            .par_iter()
+            .fold(
+                || (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+                |(lo, hi), x| (lo.inf(x), hi.sup(x)),
+            )
+            .reduce(
+                || (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+                |a, b| (a.0.inf(&b.0), a.1.sup(&b.1)),
+            );
+        let ext = (hi - lo).add_scalar(reach);
+        let per_reach3 = self.len() as f64 * reach.powi(3) / (ext.x * ext.y * ext.z);
+        per_reach3 < 4.0
     }
 
     /// Put the bubbles in the order of the cells of size `cell` they are in
@@ -180,10 +207,6 @@ impl Bubbles {
         apply(&mut self.dry, &perm);
         apply(&mut self.id, &perm);
         apply(&mut self.age, &perm);
-    }
-
-    fn radius(&self, i: usize) -> f64 {
-        radius(self.gas[i])
     }
 
     /// One step of length `dt`: wet or dry, contacts, buoyancy and drag,
@@ -229,19 +252,26 @@ impl Bubbles {
         let mass: Vec<f64> =
             r.par_iter().zip(&media).map(|(&r, m)| motion::effective_mass(r, p.gas_density, m.0.density)).collect();
         let bond = bond_length(p);
-        let reach = self.contact_reach(p);
-        if hash.support() != reach {
-            *hash = SpatialHash::sparse(reach);
+        let (reach, r_cut) = self.contact_reach(p);
+        let rmax = r.iter().cloned().fold(0.0, f64::max);
+        let sparse = self.sparse(reach);
+        if hash.support() != reach || hash.is_sparse() != sparse {
+            *hash = if sparse { SpatialHash::sparse(reach) } else { SpatialHash::new(reach) };
         }
         hash.build(&self.x);
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
         // The damping ratio, worked out once per step.
         let zeta = contact::damping_ratio(p.restitution);
-        let forces: Vec<Vector3<f64>> = (0..n)
+        // Each bubble takes the pairs the hash's reach holds; one above
+        // `r_cut` searches its own larger ball and hands the pair force to a
+        // partner below `r_cut` that is out of that partner's reach.
+        let big = |i: usize| r[i] > r_cut;
+        let results: Vec<(Vector3<f64>, Vec<(u32, Vector3<f64>)>)> = (0..n)
             .into_par_iter()
             .map(|i| {
                 let mut f = Vector3::zeros();
-                hash.for_each_near(&x[i], |j, d2| {
+                let mut handed = Vec::new();
+                let mut pair = |j: usize, d2: f64| {
                     if j == i || d2 == 0.0 {
                         return;
                     }
@@ -252,8 +282,17 @@ impl Bubbles {
                     let m_red = mass[i] * mass[j] / (mass[i] + mass[j]);
                     let c = contact::dashpot(p.stiffness, m_red, zeta);
                     let coh = (dry[i] && dry[j] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
-                    f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
-                });
+                    let fij = nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
+                    f += fij;
+                    if big(i) && !big(j) && d >= reach {
+                        handed.push((j as u32, -fij));
+                    }
+                };
+                if big(i) {
+                    hash.for_each_in_ball(&x[i], r[i] + rmax + bond, &mut pair);
+                } else {
+                    hash.for_each_near(&x[i], &mut pair);
+                }
                 let within = r[i] + if dry[i] { bond } else { 0.0 };
                 if let Some((dist, nrm, vs)) = liquid.solid(&x[i], within) {
                     let overlap = r[i] - dist;
@@ -262,13 +301,32 @@ impl Bubbles {
                     let coh = (dry[i] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 }
-                f + motion::buoyancy(r[i], p.gravity, p.gas_density, media[i].0.density)
+                (f + motion::buoyancy(r[i], p.gravity, p.gas_density, media[i].0.density), handed)
             })
             .collect();
+        let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.0).collect();
+        for (_, handed) in &results {
+            for &(j, fj) in handed {
+                forces[j as usize] += fj;
+            }
+        }
         self.v.par_iter_mut().enumerate().for_each(|(i, vi)| {
             *vi = motion::relax(*vi, r[i], mass[i], forces[i], &media[i].0, dt);
         });
-        self.x.par_iter_mut().zip(&self.v).for_each(|(xi, vi)| *xi += vi * dt);
+        // Contacts with solids are the soft spring above, but a centre that
+        // ends inside a solid is put back on its surface with its inward
+        // speed removed: the paper's spring (0.01 N/m) cannot hold a bubble
+        // against the drag of a pour, and no bubble may pass through glass.
+        self.x.par_iter_mut().zip(self.v.par_iter_mut()).for_each(|(xi, vi)| {
+            *xi += *vi * dt;
+            if let Some((d, nrm, vs)) = liquid.solid(xi, 0.0).filter(|s| s.0 < 0.0) {
+                *xi -= nrm * d;
+                let vn = (*vi - vs).dot(&nrm);
+                if vn < 0.0 {
+                    *vi -= nrm * vn;
+                }
+            }
+        });
         self.age.iter_mut().for_each(|a| *a += dt);
         self.rules(p, dt, step, hash);
     }
@@ -281,17 +339,26 @@ impl Bubbles {
         if p.coalescence > 0.0 {
             let prob = 1.0 - (-p.coalescence * dt).exp();
             let x = self.x.clone();
+            let r: Vec<f64> = self.gas.par_iter().map(|&g| radius(g)).collect();
+            let rmax = r.iter().cloned().fold(0.0, f64::max);
+            let r_cut = (hash.support() - bond_length(p)) / 2.0;
             hash.build(&x);
             for i in 0..n {
                 if !alive[i] {
                     continue;
                 }
                 let mut partner = None;
-                hash.for_each_near(&x[i], |j, d2| {
-                    if partner.is_none() && j > i && alive[j] && d2.sqrt() < self.radius(i) + self.radius(j) {
+                let mut look = |j: usize, d2: f64| {
+                    if partner.is_none() && j > i && alive[j] && d2.sqrt() < r[i] + r[j] {
                         partner = Some(j);
                     }
-                });
+                };
+                // As for contacts: a bubble above `r_cut` searches its ball.
+                if r[i] > r_cut {
+                    hash.for_each_in_ball(&x[i], r[i] + rmax, &mut look);
+                } else {
+                    hash.for_each_near(&x[i], &mut look);
+                }
                 if let Some(j) = partner {
                     let pair = self.id[i] ^ self.id[j].rotate_left(16);
                     if uniform(p.seed, pair, step, MERGE) < prob {

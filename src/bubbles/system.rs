@@ -93,6 +93,13 @@ fn solid_normal(s: &Solver, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>, usiz
     (n > 0.0).then(|| (d, g / n, k))
 }
 
+/// What a solid adds to the presence at signed distance `d` from it: the
+/// mirror of the liquid's fall at a flat free surface (1/2 at the surface,
+/// over a width `2 w` for a field smoothed over `w`).
+fn solid_presence(d: f64, w: f64) -> f64 {
+    (0.5 - d / (2.0 * w)).clamp(0.0, 1.0)
+}
+
 /// The lattice's node spacing in particle spacings: coarse enough that a
 /// node sums about 8 particles (a smooth presence), fine enough to resolve
 /// the kernel's reach (2 spacings).
@@ -130,8 +137,16 @@ impl View<'_> {
 }
 
 impl Liquid for View<'_> {
+    /// The presence counts solids as filled: next to a wall the liquid's
+    /// own presence falls to 1/2 as at a free surface, and a bubble there
+    /// is in the liquid, not in foam.
     fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64) {
-        self.liquid(&self.lattice.corners(p))
+        let (l, presence) = self.liquid(&self.lattice.corners(p));
+        if presence <= 0.0 {
+            return (l, 0.0);
+        }
+        let d = self.s.boundary.nearest(p).map_or(f64::INFINITY, |n| n.0);
+        (l, presence + solid_presence(d, self.lattice.cube))
     }
     fn solid(&self, p: &Vector3<f64>, within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
         if self.s.boundary.nearest(p)?.0 >= within {
@@ -180,6 +195,14 @@ impl System {
             drink_rate,
             eta2,
         })
+    }
+
+    /// The presence a bubble at `p` sees (liquid, with solids counted as
+    /// filled; 1/2 and above is wet): for diagnostics and tests, it builds
+    /// the lattice.
+    pub fn presence_at(&self, s: &Solver, p: &Vector3<f64>) -> f64 {
+        let lattice = liquid_lattice(s, self.volume);
+        View { s, lattice: &lattice }.at(p).1
     }
 
     /// Gas (m^3 of free gas): dissolved, held by sites, in bubbles, burst.
@@ -238,7 +261,7 @@ impl System {
         if self.steps.is_multiple_of(SORT_EVERY) {
             // The contact hash's cells (twice the reach): a bubble's
             // neighbours then sit next to it in memory.
-            self.bubbles.sort_by_cell(2.0 * self.bubbles.contact_reach(&self.params));
+            self.bubbles.sort_by_cell(2.0 * self.bubbles.contact_reach(&self.params).0);
         }
         let lattice = liquid_lattice(s, self.volume);
         let view = View { s, lattice: &lattice };
@@ -267,8 +290,8 @@ impl System {
         let mut gas = std::mem::take(&mut s.p.gas);
         for k in 0..self.sites.x.len() {
             let at = self.sites.x[k];
-            // The SPH presence at the site.
-            let mut presence = 0.0;
+            // The SPH presence at the site, the wall counted as filled.
+            let mut presence = solid_presence(self.sites.wall[k], s.kernel.s);
             s.for_each_near_point(&at, |_, r2| presence += self.volume * s.kernel.w2(r2));
             if presence < self.params.dry_below {
                 continue;

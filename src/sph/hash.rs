@@ -130,6 +130,11 @@ impl SpatialHash {
         h
     }
 
+    /// Whether it was made by [`SpatialHash::sparse`].
+    pub fn is_sparse(&self) -> bool {
+        self.sparse
+    }
+
     /// The support radius the hash was made for.
     pub fn support(&self) -> f64 {
         self.s
@@ -161,6 +166,38 @@ impl SpatialHash {
             self.sorted[*c as usize] = i as u32;
             self.pos[*c as usize] = x[i];
             *c += 1;
+        }
+    }
+
+    /// Call `visit(j, r2)` for every point `j` within `radius` of `p`, which
+    /// may exceed the support (every cell the ball's box touches is visited;
+    /// open domains only), in a fixed order.
+    pub fn for_each_in_ball(&self, p: &Vector3<f64>, radius: f64, mut visit: impl FnMut(usize, f64)) {
+        if self.n == 0 {
+            return;
+        }
+        let lo = self.cells.of(&(p - Vector3::repeat(radius)));
+        let hi = self.cells.of(&(p + Vector3::repeat(radius)));
+        let f = if self.sparse { row_hash } else { hash };
+        let r2max = radius * radius;
+        let mut seen: Vec<usize> = Vec::new();
+        for cx in lo[0]..=hi[0] {
+            for cy in lo[1]..=hi[1] {
+                for cz in lo[2]..=hi[2] {
+                    let b = f([cx, cy, cz], self.n);
+                    if seen.contains(&b) {
+                        continue;
+                    }
+                    seen.push(b);
+                    let range = self.start[b] as usize..self.start[b + 1] as usize;
+                    for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
+                        let r2 = (p - q).norm_squared();
+                        if r2 < r2max {
+                            visit(j as usize, r2);
+                        }
+                    }
+                }
+            }
         }
     }
 
@@ -298,6 +335,24 @@ mod tests {
             let want: Vec<u32> =
                 (0..x.len()).filter(|&j| dom.delta(&x[i], &x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
             assert_eq!(got, want, "particle {i}");
+        }
+    }
+
+    #[test]
+    fn balls_larger_than_the_support_match_brute_force() {
+        let mut seed = 5;
+        let x: Vec<Vector3<f64>> =
+            (0..3000).map(|_| Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) * 0.3, lcg(&mut seed) - 2.0)).collect();
+        for mut h in [SpatialHash::sparse(0.02), SpatialHash::new(0.02)] {
+            h.build(&x);
+            for (i, p) in x.iter().enumerate().step_by(7) {
+                let radius = 0.013 * (1 + i % 6) as f64;
+                let mut got = Vec::new();
+                h.for_each_in_ball(p, radius, |j, _| got.push(j));
+                got.sort();
+                let want: Vec<usize> = (0..x.len()).filter(|&j| (p - x[j]).norm_squared() < radius * radius).collect();
+                assert_eq!(got, want, "point {i}");
+            }
         }
     }
 
