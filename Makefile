@@ -25,6 +25,7 @@ build:
 
 demo: deps build
 	$(MAKE) -C pipeline dambreak
+	$(MAKE) -C pipeline beer_ale VARIANT=demo
 
 test: deps
 	$(CARGO) test --release

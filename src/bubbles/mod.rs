@@ -266,7 +266,7 @@ impl Bubbles {
         // `r_cut` searches its own larger ball and hands the pair force to a
         // partner below `r_cut` that is out of that partner's reach.
         let big = |i: usize| r[i] > r_cut;
-        let results: Vec<(Vector3<f64>, Vec<(u32, Vector3<f64>)>)> = (0..n)
+        let results: Vec<(Vector3<f64>, Vec<Handed>)> = (0..n)
             .into_par_iter()
             .map(|i| {
                 let mut f = Vector3::zeros();
@@ -421,6 +421,9 @@ impl Bubbles {
         }
     }
 }
+
+/// A pair force a big bubble hands to a small partner out of its reach.
+type Handed = (u32, Vector3<f64>);
 
 /// How far a dry bond stretches before it breaks.
 fn bond_length(p: &Params) -> f64 {

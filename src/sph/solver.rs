@@ -103,7 +103,8 @@ impl Particles {
             self.c = c;
         }
     }
-    fn retain(&mut self, keep: &[bool]) {
+    /// Keep the particles whose `keep` is true, in order.
+    pub fn retain(&mut self, keep: &[bool]) {
         fn apply<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
             let mut k = keep.iter();
             v.retain(|_| *k.next().unwrap_or(&true));
