@@ -228,14 +228,16 @@ impl System {
     }
 
     /// Move gas from the particles near `p` into a sink; returns the amount.
-    fn drink(&self, s: &Solver, gas: &mut [f64], p: &Vector3<f64>, dt: f64) -> f64 {
+    /// `near` holds the particles around the sink and their distances^2.
+    fn drink(&self, s: &Solver, gas: &mut [f64], near: &[(u32, f64)], dt: f64) -> f64 {
         let mut got = 0.0;
-        s.for_each_near_point(p, |j, r2| {
+        for &(j, r2) in near {
+            let j = j as usize;
             let w = self.sink_weight(s, r2, j);
             let take = gas[j] * (1.0 - (-w * dt).exp());
             gas[j] -= take;
             got += take * self.volume;
-        });
+        }
         got
     }
 
@@ -287,16 +289,30 @@ impl System {
             return;
         }
         let (rmin, rmax) = (self.settings.nucleation_radius[0], self.settings.nucleation_radius[1]);
+        // The SPH presence at each site (the wall counted as filled) and
+        // the particles around the ones the liquid covers, in parallel; the
+        // drinking itself in site order, as neighbouring sites share
+        // particles.
+        let near: Vec<Option<Vec<(u32, f64)>>> = self
+            .sites
+            .x
+            .par_iter()
+            .zip(&self.sites.wall)
+            .map(|(at, &wall)| {
+                let mut presence = solid_presence(wall, s.kernel.s);
+                let mut list = Vec::new();
+                s.for_each_near_point(at, |j, r2| {
+                    presence += self.volume * s.kernel.w2(r2);
+                    list.push((j as u32, r2));
+                });
+                (presence >= self.params.dry_below).then_some(list)
+            })
+            .collect();
         let mut gas = std::mem::take(&mut s.p.gas);
-        for k in 0..self.sites.x.len() {
+        for (k, near) in near.iter().enumerate() {
+            let Some(near) = near else { continue };
             let at = self.sites.x[k];
-            // The SPH presence at the site, the wall counted as filled.
-            let mut presence = solid_presence(self.sites.wall[k], s.kernel.s);
-            s.for_each_near_point(&at, |_, r2| presence += self.volume * s.kernel.w2(r2));
-            if presence < self.params.dry_below {
-                continue;
-            }
-            let got = self.drink(s, &mut gas, &at, dt);
+            let got = self.drink(s, &mut gas, near, dt);
             self.sites.held[k] += got;
             loop {
                 let u = uniform(self.settings.seed, k as u32, self.sites.released[k] as u64, SITE_RADIUS);
