@@ -69,6 +69,13 @@ impl Lattice {
     /// Spread `vals[j]` (already multiplied by what each particle carries)
     /// from the particles at `x` onto nodes of spacing `cube`.
     pub fn build(cube: f64, x: &[Vector3<f64>], vals: &[[f64; CHANNELS]]) -> Lattice {
+        Self::build_in(cube, x, vals, Vec::new())
+    }
+
+    /// [`Lattice::build`] into the storage of an earlier lattice's `values`
+    /// (every step builds one: reusing it saves mapping and zeroing fresh
+    /// pages each time).
+    pub fn build_in(cube: f64, x: &[Vector3<f64>], vals: &[[f64; CHANNELS]], mut values: Vec<f64>) -> Lattice {
         let inv = 1.0 / cube;
         let cells: Vec<([i32; 3], [f64; 3])> = x.par_iter().map(|p| cell(p, inv)).collect();
         // Particles binned by the block of their lower corner node; those on
@@ -92,45 +99,65 @@ impl Lattice {
             }
         }
         let bin_of: KeyMap = bins.iter().enumerate().map(|(n, b)| (b.0, n as u32)).collect();
+        // The blocks each bin's particles reach: its own, and the next along
+        // the axes where a border particle sits on the last layer.
+        let axes = |j: u32| {
+            let b = cells[j as usize].0;
+            (0..3).fold(0u8, |m, a| m | (((b[a].rem_euclid(B) == B - 1) as u8) << a))
+        };
         let mut blocks: Vec<Key> = bins
             .iter()
-            .flat_map(|b| OFFSETS.iter().map(move |o| [b.0[0] + o[0], b.0[1] + o[1], b.0[2] + o[2]]))
+            .flat_map(|b| {
+                let mut reach = 1u8 << 0; // offset [0, 0, 0]
+                for &j in &edge[b.2[0]..b.2[1]] {
+                    let m = axes(j);
+                    for (k, o) in OFFSETS.iter().enumerate() {
+                        let need = (o[0] as u8) | ((o[1] as u8) << 1) | ((o[2] as u8) << 2);
+                        if need & m == need {
+                            reach |= 1 << k;
+                        }
+                    }
+                }
+                let key = b.0;
+                OFFSETS
+                    .iter()
+                    .enumerate()
+                    .filter(move |(k, _)| reach & (1 << k) != 0)
+                    .map(move |(_, o)| [key[0] + o[0], key[1] + o[1], key[2] + o[2]])
+            })
             .collect();
         blocks.sort_unstable();
         blocks.dedup();
         let index: KeyMap = blocks.iter().enumerate().map(|(n, k)| (*k, n as u32)).collect();
-        let per_block: Vec<Vec<f64>> = blocks
-            .par_iter()
-            .map(|b| {
-                let mut acc = vec![0.0; BV * CHANNELS];
-                let o = [b[0] * B, b[1] * B, b[2] * B];
-                let mut add = |j: u32| {
-                    let (base, t) = &cells[j as usize];
-                    for c in &OFFSETS {
-                        let l = [0, 1, 2].map(|a| base[a] + c[a] - o[a]);
-                        if l.iter().all(|&v| (0..B).contains(&v)) {
-                            let w = weight(*c, t);
-                            let at = local(l[0], l[1], l[2]) * CHANNELS;
-                            for (a, v) in acc[at..at + CHANNELS].iter_mut().zip(&vals[j as usize]) {
-                                *a += w * v;
-                            }
+        values.clear();
+        values.resize(blocks.len() * BV * CHANNELS, 0.0);
+        values.par_chunks_mut(BV * CHANNELS).zip(blocks.par_iter()).for_each(|(acc, b)| {
+            let o = [b[0] * B, b[1] * B, b[2] * B];
+            let mut add = |j: u32| {
+                let (base, t) = &cells[j as usize];
+                for c in &OFFSETS {
+                    let l = [0, 1, 2].map(|a| base[a] + c[a] - o[a]);
+                    if l.iter().all(|&v| (0..B).contains(&v)) {
+                        let w = weight(*c, t);
+                        let at = local(l[0], l[1], l[2]) * CHANNELS;
+                        for (a, v) in acc[at..at + CHANNELS].iter_mut().zip(&vals[j as usize]) {
+                            *a += w * v;
                         }
                     }
-                };
-                for off in OFFSETS.iter().rev() {
-                    let from = [b[0] - off[0], b[1] - off[1], b[2] - off[2]];
-                    let Some(&n) = bin_of.get(&from) else { continue };
-                    let (_, all, rim) = bins[n as usize];
-                    if *off == [0, 0, 0] {
-                        kv[all[0]..all[1]].iter().for_each(|e| add(e.1));
-                    } else {
-                        edge[rim[0]..rim[1]].iter().for_each(|&j| add(j));
-                    }
                 }
-                acc
-            })
-            .collect();
-        Lattice { cube, index, values: per_block.concat() }
+            };
+            for off in OFFSETS.iter().rev() {
+                let from = [b[0] - off[0], b[1] - off[1], b[2] - off[2]];
+                let Some(&n) = bin_of.get(&from) else { continue };
+                let (_, all, rim) = bins[n as usize];
+                if *off == [0, 0, 0] {
+                    kv[all[0]..all[1]].iter().for_each(|e| add(e.1));
+                } else {
+                    edge[rim[0]..rim[1]].iter().for_each(|&j| add(j));
+                }
+            }
+        });
+        Lattice { cube, index, values }
     }
 
     /// Number of nodes (present or not, over the active blocks).

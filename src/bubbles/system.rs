@@ -63,6 +63,8 @@ pub struct System {
     /// Steps taken (numbers the random draws).
     pub steps: u64,
     hash: SpatialHash,
+    /// The last lattice's storage, reused.
+    spare: Vec<f64>,
     /// `2 D I dx^3` of the growth (see `grow`): divided by the rest density,
     /// the m^3 of liquid a bubble clears of gas per second.
     drink_rate: f64,
@@ -108,7 +110,7 @@ const LATTICE_SPACINGS: f64 = 2.0;
 /// Spread the liquid onto the lattice (see `lattice`): each particle
 /// carries its presence share `dx^3 / c^3`, times its velocity, rest
 /// density and viscosity, and its dissolved gas (m^3).
-fn liquid_lattice(s: &Solver, volume: f64) -> Lattice {
+fn liquid_lattice(s: &Solver, volume: f64, spare: Vec<f64>) -> Lattice {
     let cube = LATTICE_SPACINGS * s.spacing;
     let share = volume / (cube * cube * cube);
     let vals: Vec<[f64; CHANNELS]> = (0..s.p.len())
@@ -120,7 +122,7 @@ fn liquid_lattice(s: &Solver, volume: f64) -> Lattice {
             [share, v.x, v.y, v.z, f.eos.rho0 * share, f.mu * share, g]
         })
         .collect();
-    Lattice::build(cube, &s.p.x, &vals)
+    Lattice::build_in(cube, &s.p.x, &vals, spare)
 }
 
 impl View<'_> {
@@ -191,6 +193,7 @@ impl System {
             sites,
             steps: 0,
             hash: SpatialHash::new(1.0),
+            spare: Vec::new(),
             volume: dx * dx * dx,
             drink_rate,
             eta2,
@@ -201,7 +204,7 @@ impl System {
     /// filled; 1/2 and above is wet): for diagnostics and tests, it builds
     /// the lattice.
     pub fn presence_at(&self, s: &Solver, p: &Vector3<f64>) -> f64 {
-        let lattice = liquid_lattice(s, self.volume);
+        let lattice = liquid_lattice(s, self.volume, Vec::new());
         View { s, lattice: &lattice }.at(p).1
     }
 
@@ -265,7 +268,7 @@ impl System {
             // neighbours then sit next to it in memory.
             self.bubbles.sort_by_cell(2.0 * self.bubbles.contact_reach(&self.params).0);
         }
-        let lattice = liquid_lattice(s, self.volume);
+        let lattice = liquid_lattice(s, self.volume, std::mem::take(&mut self.spare));
         let view = View { s, lattice: &lattice };
         let at: Vec<(LiquidAt, f64)> = self.bubbles.x.par_iter().map(|x| view.at(x)).collect();
         let t3 = Instant::now();
@@ -278,6 +281,7 @@ impl System {
         let view = View { s, lattice: &lattice };
         self.bubbles.step_in(&at, &view, &self.params, dt, self.steps, &mut self.hash);
         self.timing.motion += t4.elapsed();
+        self.spare = lattice.values;
         self.steps += 1;
     }
 
