@@ -328,20 +328,20 @@ impl Bubbles {
             }
         });
         self.age.iter_mut().for_each(|a| *a += dt);
-        self.rules(p, dt, step, hash);
+        self.rules(p, dt, step, hash, (&r, rmax, r_cut));
     }
 
     /// Coalescence, splitting and bursting, in bubble order (sequential,
-    /// so the outcome does not depend on the thread count).
-    fn rules(&mut self, p: &Params, dt: f64, step: u64, hash: &mut SpatialHash) {
+    /// so the outcome does not depend on the thread count). `radii` are the
+    /// step's radii, their largest and the hash's `r_cut` (motion changes no
+    /// bubble's gas).
+    fn rules(&mut self, p: &Params, dt: f64, step: u64, hash: &mut SpatialHash, radii: (&[f64], f64, f64)) {
+        let (r, rmax, r_cut) = radii;
         let n = self.len();
         let mut alive = vec![true; n];
         if p.coalescence > 0.0 {
             let prob = 1.0 - (-p.coalescence * dt).exp();
             let x = self.x.clone();
-            let r: Vec<f64> = self.gas.par_iter().map(|&g| radius(g)).collect();
-            let rmax = r.iter().cloned().fold(0.0, f64::max);
-            let r_cut = (hash.support() - bond_length(p)) / 2.0;
             hash.build(&x);
             for i in 0..n {
                 if !alive[i] {

@@ -220,8 +220,7 @@ impl System {
 
     /// Guarded gradient factor `|F|` of eq. 8 at distance^2 `r2`.
     fn f_abs(&self, s: &Solver, r2: f64) -> f64 {
-        let r = r2.sqrt();
-        -(r2 * s.kernel.f(r) / (r2 + self.eta2)).min(0.0)
+        guarded_f(s, self.eta2, r2)
     }
 
     /// Weight `w = 2 D dx^3 |F| / rho_j` with which a gas-free sink (a site
@@ -487,6 +486,11 @@ impl Reader<'_> {
     }
 }
 
+/// `|F| = -min(r^2 f(r) / (r^2 + eta^2), 0)` of eq. 8 at distance^2 `r2`.
+fn guarded_f(s: &Solver, eta2: f64, r2: f64) -> f64 {
+    -(r2 * s.kernel.f(r2.sqrt()) / (r2 + eta2)).min(0.0)
+}
+
 /// `I = integral of |F(r)| d^3 r` over the kernel's support (eq. 8's
 /// guarded gradient factor), by the midpoint rule on 4096 shells.
 fn sink_integral(s: &Solver, eta2: f64) -> f64 {
@@ -496,8 +500,7 @@ fn sink_integral(s: &Solver, eta2: f64) -> f64 {
         .map(|k| {
             let r = (k as f64 + 0.5) * dr;
             let r2 = r * r;
-            let f = -(r2 * s.kernel.f(r) / (r2 + eta2)).min(0.0);
-            4.0 * std::f64::consts::PI * r2 * f * dr
+            4.0 * std::f64::consts::PI * r2 * guarded_f(s, eta2, r2) * dr
         })
         .sum()
 }

@@ -169,6 +169,19 @@ impl SpatialHash {
         }
     }
 
+    /// Call `visit(j, r2)` for the points of bucket `b` closer to `p` than
+    /// `sqrt(r2max)` (distances through the domain's periodic axes, if any).
+    #[inline(always)]
+    fn scan(&self, b: usize, p: &Vector3<f64>, r2max: f64, visit: &mut impl FnMut(usize, f64)) {
+        let range = self.start[b] as usize..self.start[b + 1] as usize;
+        for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
+            let r2 = self.dom.delta(p, q).norm_squared();
+            if r2 < r2max {
+                visit(j as usize, r2);
+            }
+        }
+    }
+
     /// Call `visit(j, r2)` for every point `j` within `radius` of `p`, which
     /// may exceed the support (every cell the ball's box touches is visited;
     /// open domains only), in a fixed order.
@@ -189,13 +202,7 @@ impl SpatialHash {
                         continue;
                     }
                     seen.push(b);
-                    let range = self.start[b] as usize..self.start[b + 1] as usize;
-                    for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
-                        let r2 = (p - q).norm_squared();
-                        if r2 < r2max {
-                            visit(j as usize, r2);
-                        }
-                    }
+                    self.scan(b, p, r2max, &mut visit);
                 }
             }
         }
@@ -229,13 +236,7 @@ impl SpatialHash {
                         }
                         seen[nseen] = b;
                         nseen += 1;
-                        let range = self.start[b] as usize..self.start[b + 1] as usize;
-                        for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
-                            let r2 = (p - q).norm_squared();
-                            if r2 < s2 {
-                                visit(j as usize, r2);
-                            }
-                        }
+                        self.scan(b, p, s2, &mut visit);
                     }
                 }
             }
@@ -252,13 +253,7 @@ impl SpatialHash {
                     }
                     seen[nseen] = b;
                     nseen += 1;
-                    let range = self.start[b] as usize..self.start[b + 1] as usize;
-                    for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
-                        let r2 = self.dom.delta(p, q).norm_squared();
-                        if r2 < s2 {
-                            visit(j as usize, r2);
-                        }
-                    }
+                    self.scan(b, p, s2, &mut visit);
                 }
             }
         }
