@@ -4,8 +4,8 @@
 mod common;
 
 use froth::bubbles::motion::{self, LiquidAt};
+use froth::bubbles::Search;
 use froth::bubbles::{radius, Bubbles, Liquid, Params};
-use froth::sph::hash::SpatialHash;
 use nalgebra::Vector3;
 
 /// Still water (VALIDATION.md: 998.2 kg/m^3, 1.002e-3 Pa s) below `level`,
@@ -37,7 +37,7 @@ fn sphere_gas(r: f64) -> f64 {
 fn rise(r: f64, dt: f64, t: f64, p: &Params) -> f64 {
     let mut b = Bubbles::default();
     b.push(Vector3::zeros(), Vector3::zeros(), sphere_gas(r));
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     let steps = (t / dt).round() as u64;
     for s in 0..steps {
         b.step(&WATER, p, dt, s, &mut hash);
@@ -90,7 +90,7 @@ fn rebound(e: f64, r: f64, speed: f64) -> f64 {
     let m = motion::effective_mass(r, p.gas_density, 0.0);
     let tc = froth::bubbles::contact::contact_time(p.stiffness, m / 2.0, e);
     let dt = tc / 400.0;
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     let mut s = 0;
     // Until they have met and parted again.
     while s < 1_000_000 && !(b.x[1].x - b.x[0].x > 2.0 * r + 1e-9 && b.v[1].x > b.v[0].x) {
@@ -117,7 +117,7 @@ fn a_bubble_under_a_ceiling_settles_at_the_spring_equilibrium() {
     let tank = Still { level: f64::INFINITY, ceiling: Some(0.0), density: 998.2, viscosity: 1.002e-3 };
     let mut b = Bubbles::default();
     b.push(Vector3::new(0.0, -2.0 * r, 0.0), Vector3::zeros(), sphere_gas(r));
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     for s in 0..20_000 {
         b.step(&tank, &p, 1e-4, s, &mut hash);
     }
@@ -140,7 +140,7 @@ fn dry_foam_bursts_with_its_half_life() {
         b.push(Vector3::new((i % 200) as f64 * 0.01, 0.0, (i / 200) as f64 * 0.01), Vector3::zeros(), 1e-12);
     }
     let g0 = b.gas_total();
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     let dt = 1e-3;
     let mut s = 0u64;
     for k in 1..=3 {
@@ -182,7 +182,7 @@ fn gas_is_conserved_through_coalescence_splitting_and_bursting() {
     let tank = Still { level: 4e-3, ceiling: Some(6e-3), density: 998.2, viscosity: 1.002e-3 };
     let mut b = cloud();
     let g0 = b.gas_total();
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     for s in 0..2000 {
         b.step(&tank, &p, 1e-4, s, &mut hash);
         assert!(b.x.iter().chain(&b.v).all(|v| v.iter().all(|c| c.is_finite())));
@@ -199,13 +199,87 @@ fn bubbles_are_the_same_at_one_and_two_threads() {
     let tank = Still { level: 4e-3, ceiling: Some(6e-3), density: 998.2, viscosity: 1.002e-3 };
     let run = || {
         let mut b = cloud();
-        let mut hash = SpatialHash::new(1.0);
+        let mut hash = Search::default();
         for s in 0..500 {
             b.step(&tank, &p, 1e-4, s, &mut hash);
         }
         b
     };
     assert!(common::with_threads(1, run) == common::with_threads(2, run));
+}
+
+#[test]
+fn contact_lists_kept_or_rebuilt_every_step_give_the_same_bubbles() {
+    // What a resumed run does (fresh lists) must not change a bit: the
+    // lists only ever narrow the search, the pairs within the reach are
+    // summed in index order either way.
+    let p = Params { coalescence: 50.0, splitting: 5.0, half_life: 0.05, ..Params::default() };
+    let tank = Still { level: 4e-3, ceiling: Some(6e-3), density: 998.2, viscosity: 1.002e-3 };
+    let run = |fresh: bool| {
+        let mut b = cloud();
+        let mut search = Search::default();
+        for s in 0..500 {
+            if fresh {
+                search.pairs.clear();
+            }
+            b.step(&tank, &p, 1e-4, s, &mut search);
+        }
+        (b, search.pairs.builds)
+    };
+    let (kept, builds) = run(false);
+    let (fresh, fresh_builds) = run(true);
+    assert!(builds < fresh_builds / 2, "the kept lists were rebuilt {builds} times in 500 steps");
+    assert!(kept.merges > 0 && kept.splits > 0 && kept.bursts > 0);
+    assert!(kept == fresh, "kept and fresh lists differ");
+}
+
+/// Still water below a surface at y = 0 whose presence falls from 1 to 0
+/// over 2 mm (as the SPH colour does), air above.
+struct Pool;
+
+impl Liquid for Pool {
+    fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64) {
+        let l = LiquidAt { velocity: Vector3::zeros(), density: 998.2, viscosity: 1.002e-3 };
+        (l, (0.5 - p.y / 2e-3).clamp(0.0, 1.0))
+    }
+    fn solid(&self, _: &Vector3<f64>, _within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        None
+    }
+}
+
+#[test]
+fn a_foam_layer_on_the_surface_does_not_kick() {
+    // Three layers of 0.4 mm bubbles packed at the surface, half in the
+    // air: the wet ones float up, the dry ones, whose weight is the liquid
+    // of their films, rest on them held by cohesion, and the raft spreads.
+    // Contacts in the air must not kick: a dry bubble's own gas weighs
+    // almost nothing, a 0.01 N/m spring on it alone rings at 5 kHz, and a
+    // bond reaching far past the bubble ties it to a hundred others. No
+    // bubble may move faster than a wet one rises at its terminal speed.
+    let p = Params::default();
+    let mut b = Bubbles::default();
+    for k in 0..3 {
+        for j in 0..12 {
+            for i in 0..12 {
+                let x = Vector3::new(i as f64 * 0.8e-3, (k as f64 - 1.0) * 0.75e-3, j as f64 * 0.8e-3);
+                b.push(x, Vector3::zeros(), sphere_gas(0.4e-3));
+            }
+        }
+    }
+    let water = LiquidAt { velocity: Vector3::zeros(), density: 998.2, viscosity: 1.002e-3 };
+    let rise = motion::quadratic_speed(0.4e-3, 9.81, p.gas_density, &water);
+    let mut search = Search::default();
+    let mut fastest = 0.0f64;
+    for s in 0..3000 {
+        b.step(&Pool, &p, 1e-4, s, &mut search);
+        fastest = fastest.max(b.v.iter().map(|v| v.norm()).fold(0.0, f64::max));
+    }
+    let (lo, hi) = b.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| (a.0.min(x.y), a.1.max(x.y)));
+    let dry = b.dry.iter().filter(|d| **d).count();
+    eprintln!("foam raft: fastest {fastest:.3} m/s (terminal rise {rise:.3}), y in [{lo:.2e}, {hi:.2e}], {dry} dry");
+    assert!(dry > 100, "a layer stays dry: {dry}");
+    assert!(fastest < rise, "a bubble reached {fastest} m/s");
+    assert!(lo > -2e-3 && hi < 3e-3, "the raft spread over y in [{lo}, {hi}]");
 }
 
 /// A flat ceiling coming down at `speed` (position at the time held in
@@ -245,7 +319,7 @@ fn a_moving_wall_bats_a_bubble_away_at_one_plus_e_times_its_speed() {
     b.push(Vector3::zeros(), Vector3::zeros(), sphere_gas(r));
     let m = motion::effective_mass(r, p.gas_density, 0.0);
     let dt = froth::bubbles::contact::contact_time(p.stiffness, m, e) / 400.0;
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     let mut s = 0u64;
     loop {
         let t = s as f64 * dt;
@@ -274,9 +348,9 @@ fn a_big_bubble_and_a_small_one_push_each_other_equally() {
     for k in 0..300 {
         b.push(Vector3::new(1.0 + 0.01 * k as f64, 0.0, 0.0), Vector3::zeros(), sphere_gas(0.3e-3));
     }
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     b.step(&WATER, &p, 1e-7, 0, &mut hash);
-    assert!(hash.support() < 3.2e-3, "the reach ({}) must not cover the pair", hash.support());
+    assert!(hash.reach() < 3.2e-3, "the reach ({}) must not cover the pair", hash.reach());
     // The force each felt, from the exact drag relaxation it went through:
     // v = (F / beta) (1 - exp(-beta dt / m)).
     let l = LiquidAt { velocity: Vector3::zeros(), density: WATER.density, viscosity: WATER.viscosity };
@@ -309,7 +383,7 @@ fn a_pour_cannot_push_a_bubble_through_a_wall() {
     let p = Params { gravity: Vector3::zeros(), ..Params::default() };
     let mut b = Bubbles::default();
     b.push(Vector3::new(-0.01, 0.0, 0.0), Vector3::zeros(), sphere_gas(0.5e-3));
-    let mut hash = SpatialHash::new(1.0);
+    let mut hash = Search::default();
     let mut deepest: f64 = f64::NEG_INFINITY;
     for s in 0..20_000 {
         b.step(&Stream, &p, 1e-5, s, &mut hash);

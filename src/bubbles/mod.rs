@@ -16,6 +16,7 @@
 pub mod contact;
 pub mod lattice;
 pub mod motion;
+pub mod pairs;
 pub mod system;
 
 use nalgebra::Vector3;
@@ -23,6 +24,7 @@ use rayon::prelude::*;
 
 use crate::sph::hash::SpatialHash;
 use motion::LiquidAt;
+use pairs::Pairs;
 
 /// What the bubbles see of the liquid and the solids.
 pub trait Liquid: Sync {
@@ -60,6 +62,11 @@ pub struct Params {
     pub half_life: f64,
     /// Presence below which a bubble counts as dry foam.
     pub dry_below: f64,
+    /// Liquid a bubble out of the liquid carries in its films and Plateau
+    /// borders, kg per m^3 of gas (`phi / (1 - phi)` times the liquid's
+    /// density for a foam of liquid fraction `phi`), scaled by `1 -
+    /// presence`: the mass and weight of foam are its liquid's.
+    pub film: f64,
     pub seed: u64,
 }
 
@@ -73,13 +80,50 @@ impl Default for Params {
             restitution: 0.25,
             stiffness: 0.01,
             cohesion: 0.01,
-            breakage: 1e-5,
+            breakage: 1e-6,
             coalescence: 0.0,
             splitting: 0.0,
             half_life: 0.0,
             dry_below: 0.5,
+            film: film_density(DEFAULT_FOAM_LIQUID, 1000.0),
             seed: 1,
         }
+    }
+}
+
+/// Liquid volume fraction of foam by default (a fresh beer head holds
+/// 10-25% liquid, a drained foam a few percent).
+pub const DEFAULT_FOAM_LIQUID: f64 = 0.1;
+
+/// [`Params::film`] for foam of liquid fraction `phi` of a liquid of
+/// density `rho`.
+pub fn film_density(phi: f64, rho: f64) -> f64 {
+    phi / (1.0 - phi) * rho
+}
+
+/// The bubbles' neighbour search, kept from step to step.
+#[derive(Debug, Default, Clone)]
+pub struct Search {
+    /// A hash of the current positions, for what the lists do not reach:
+    /// bubbles above `r_cut`, insertions, coalescence.
+    hash: SpatialHash,
+    /// The contact lists.
+    pub pairs: Pairs,
+}
+
+impl Search {
+    /// The contact reach of the last step.
+    pub fn reach(&self) -> f64 {
+        self.pairs.reach()
+    }
+
+    /// Make the hash of the current positions `x` for this reach.
+    fn hash_now(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) -> &SpatialHash {
+        if self.hash.support() != reach || self.hash.is_sparse() != sparse {
+            self.hash = if sparse { SpatialHash::sparse(reach) } else { SpatialHash::new(reach) };
+        }
+        self.hash.build(x);
+        &self.hash
     }
 }
 
@@ -188,13 +232,14 @@ impl Bubbles {
     /// Put the bubbles in the order of the cells of size `cell` they are in
     /// (z, then y, then x; bubbles of one cell keep their order), so that
     /// neighbours sit together in memory and every search touches few
-    /// cache lines. The order depends only on the state.
-    pub fn sort_by_cell(&mut self, cell: f64) {
+    /// cache lines. The order depends only on the state. Returns whether
+    /// the order changed.
+    pub fn sort_by_cell(&mut self, cell: f64) -> bool {
         let inv = 1.0 / cell;
         let key = |p: &Vector3<f64>| [p.z, p.y, p.x].map(|v| (v * inv).floor() as i64);
         let mut order: Vec<([i64; 3], u32)> = self.x.par_iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
         if order.windows(2).all(|w| w[0] <= w[1]) {
-            return;
+            return false;
         }
         order.par_sort_unstable();
         let perm: Vec<usize> = order.iter().map(|o| o.1 as usize).collect();
@@ -207,14 +252,15 @@ impl Bubbles {
         apply(&mut self.dry, &perm);
         apply(&mut self.id, &perm);
         apply(&mut self.age, &perm);
+        true
     }
 
     /// One step of length `dt`: wet or dry, contacts, buoyancy and drag,
     /// motion, then coalescence, splitting and bursting. `step` numbers the
     /// step for the random draws.
-    pub fn step(&mut self, liquid: &impl Liquid, p: &Params, dt: f64, step: u64, hash: &mut SpatialHash) {
+    pub fn step(&mut self, liquid: &impl Liquid, p: &Params, dt: f64, step: u64, search: &mut Search) {
         let at: Vec<(LiquidAt, f64)> = self.x.par_iter().map(|x| liquid.at(x)).collect();
-        self.step_in(&at, liquid, p, dt, step, hash);
+        self.step_in(&at, liquid, p, dt, step, search);
     }
 
     /// [`Bubbles::step`] with the liquid at each bubble (`Liquid::at`)
@@ -226,7 +272,7 @@ impl Bubbles {
         p: &Params,
         dt: f64,
         step: u64,
-        hash: &mut SpatialHash,
+        search: &mut Search,
     ) {
         let n = self.len();
         if n == 0 {
@@ -249,23 +295,34 @@ impl Bubbles {
             *d = m.1 < p.dry_below;
         }
         let r: Vec<f64> = self.gas.par_iter().map(|&g| radius(g)).collect();
+        // A bubble's own density: its gas, and out of the liquid its films.
+        let body: Vec<f64> = media.par_iter().map(|m| p.gas_density + (1.0 - m.1) * p.film).collect();
         let mass: Vec<f64> =
-            r.par_iter().zip(&media).map(|(&r, m)| motion::effective_mass(r, p.gas_density, m.0.density)).collect();
+            (0..n).into_par_iter().map(|i| motion::effective_mass(r[i], body[i], media[i].0.density)).collect();
         let bond = bond_length(p);
         let (reach, r_cut) = self.contact_reach(p);
         let rmax = r.iter().cloned().fold(0.0, f64::max);
         let sparse = self.sparse(reach);
-        if hash.support() != reach || hash.is_sparse() != sparse {
-            *hash = if sparse { SpatialHash::sparse(reach) } else { SpatialHash::new(reach) };
+        let big = |i: usize| r[i] > r_cut;
+        if search.pairs.stale(&self.x, reach) {
+            search.pairs.build(&self.x, reach, self.sparse(reach * (1.0 + pairs::SKIN)));
         }
-        hash.build(&self.x);
+        let pending = search.pairs.pending(&self.x);
+        if pending || (0..n).into_par_iter().any(big) {
+            search.hash_now(&self.x, reach, sparse);
+        }
+        if pending {
+            search.pairs.refresh(&self.x, &search.hash);
+        }
+        let (hash, pairs) = (&search.hash, &search.pairs);
+        let reach2 = reach * reach;
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
         // The damping ratio, worked out once per step.
         let zeta = contact::damping_ratio(p.restitution);
-        // Each bubble takes the pairs the hash's reach holds; one above
-        // `r_cut` searches its own larger ball and hands the pair force to a
-        // partner below `r_cut` that is out of that partner's reach.
-        let big = |i: usize| r[i] > r_cut;
+        // Each bubble takes the pairs within the reach from its list, in
+        // ascending index; one above `r_cut` searches its own larger ball
+        // and hands the pair force to a partner below `r_cut` that is out of
+        // that partner's reach.
         let results: Vec<(Vector3<f64>, Vec<Handed>)> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -291,7 +348,12 @@ impl Bubbles {
                 if big(i) {
                     hash.for_each_in_ball(&x[i], r[i] + rmax + bond, &mut pair);
                 } else {
-                    hash.for_each_near(&x[i], &mut pair);
+                    for &j in pairs.of(i) {
+                        let d2 = (x[i] - x[j as usize]).norm_squared();
+                        if d2 < reach2 {
+                            pair(j as usize, d2);
+                        }
+                    }
                 }
                 let within = r[i] + if dry[i] { bond } else { 0.0 };
                 if let Some((dist, nrm, vs)) = liquid.solid(&x[i], within) {
@@ -301,7 +363,7 @@ impl Bubbles {
                     let coh = (dry[i] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
                     f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                 }
-                (f + motion::buoyancy(r[i], p.gravity, p.gas_density, media[i].0.density), handed)
+                (f + motion::buoyancy(r[i], p.gravity, body[i], media[i].0.density), handed)
             })
             .collect();
         let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.0).collect();
@@ -328,37 +390,60 @@ impl Bubbles {
             }
         });
         self.age.iter_mut().for_each(|a| *a += dt);
-        self.rules(p, dt, step, hash, (&r, rmax, r_cut));
+        self.rules(p, dt, step, search, (&r, rmax, r_cut, reach));
+    }
+
+    /// The touching pairs `(i, j > i)` after the motion, listed under `i`
+    /// in ascending `j`: two bubbles below `r_cut` touch within the reach,
+    /// so the lists hold them; a pair with one above is found by that
+    /// bubble's ball search.
+    fn touching(&self, search: &mut Search, radii: (&[f64], f64, f64, f64)) -> Vec<Vec<u32>> {
+        let (r, rmax, r_cut, reach) = radii;
+        let x = &self.x;
+        if search.pairs.stale(x, reach) {
+            search.pairs.build(x, reach, self.sparse(reach * (1.0 + pairs::SKIN)));
+        }
+        let pairs = &search.pairs;
+        let mut touching: Vec<Vec<u32>> = (0..x.len())
+            .into_par_iter()
+            .map(|i| {
+                let i_touches = |&&j: &&u32| j as usize > i && (x[i] - x[j as usize]).norm() < r[i] + r[j as usize];
+                pairs.of(i).iter().filter(i_touches).copied().collect()
+            })
+            .collect();
+        let big: Vec<usize> = (0..x.len()).filter(|&i| r[i] > r_cut).collect();
+        if !big.is_empty() {
+            let sparse = search.hash.is_sparse();
+            let hash = search.hash_now(x, reach, sparse);
+            for &b in &big {
+                hash.for_each_in_ball(&x[b], r[b] + rmax, |j, d2| {
+                    if j != b && d2.sqrt() < r[b] + r[j] {
+                        let (lo, hi) = (b.min(j), b.max(j) as u32);
+                        if let Err(at) = touching[lo].binary_search(&hi) {
+                            touching[lo].insert(at, hi);
+                        }
+                    }
+                });
+            }
+        }
+        touching
     }
 
     /// Coalescence, splitting and bursting, in bubble order (sequential,
     /// so the outcome does not depend on the thread count). `radii` are the
-    /// step's radii, their largest and the hash's `r_cut` (motion changes no
-    /// bubble's gas).
-    fn rules(&mut self, p: &Params, dt: f64, step: u64, hash: &mut SpatialHash, radii: (&[f64], f64, f64)) {
-        let (r, rmax, r_cut) = radii;
+    /// step's radii, their largest, the hash's `r_cut` and the reach
+    /// (motion changes no bubble's gas).
+    fn rules(&mut self, p: &Params, dt: f64, step: u64, search: &mut Search, radii: (&[f64], f64, f64, f64)) {
         let n = self.len();
         let mut alive = vec![true; n];
         if p.coalescence > 0.0 {
             let prob = 1.0 - (-p.coalescence * dt).exp();
-            let x = self.x.clone();
-            hash.build(&x);
+            let touching = self.touching(search, radii);
             for i in 0..n {
                 if !alive[i] {
                     continue;
                 }
-                let mut partner = None;
-                let mut look = |j: usize, d2: f64| {
-                    if partner.is_none() && j > i && alive[j] && d2.sqrt() < r[i] + r[j] {
-                        partner = Some(j);
-                    }
-                };
-                // As for contacts: a bubble above `r_cut` searches its ball.
-                if r[i] > r_cut {
-                    hash.for_each_in_ball(&x[i], r[i] + rmax, &mut look);
-                } else {
-                    hash.for_each_near(&x[i], &mut look);
-                }
+                let partner = touching[i].iter().map(|&j| j as usize).find(|&j| alive[j]);
                 if let Some(j) = partner {
                     let pair = self.id[i] ^ self.id[j].rotate_left(16);
                     if uniform(p.seed, pair, step, MERGE) < prob {
@@ -370,6 +455,7 @@ impl Bubbles {
                         self.gas[i] = g;
                         self.gas[j] = 0.0;
                         alive[j] = false;
+                        search.pairs.mark_moved(i);
                         self.merges += 1;
                     }
                 }
@@ -402,12 +488,14 @@ impl Bubbles {
                     self.gas[i] = half;
                     let xi = self.x[i];
                     self.x[i] = xi - off;
+                    search.pairs.mark_moved(i);
                     born.push((xi + off, self.v[i], rest, self.dry[i]));
                     self.splits += 1;
                 }
             }
         }
         if alive.iter().any(|a| !a) {
+            search.pairs.retain(&alive);
             keep_vec(&mut self.x, &alive);
             keep_vec(&mut self.v, &alive);
             keep_vec(&mut self.gas, &alive);

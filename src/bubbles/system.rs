@@ -21,14 +21,14 @@ use rayon::prelude::*;
 
 use super::lattice::{Corners, Lattice, CHANNELS, DENSITY, GAS, NONE, PRESENCE, VELOCITY, VISCOSITY};
 use super::motion::{self, LiquidAt};
-use super::{radius, uniform, Bubbles, Liquid, Params};
+use super::{radius, uniform, Bubbles, Liquid, Params, Search};
 use crate::scene::{BubbleSettings, Scene};
-use crate::sph::hash::SpatialHash;
 use crate::sph::Solver;
 
 /// Steps between sortings of the bubbles into contact-cell order (they
-/// move a fraction of a cell in that many steps).
-const SORT_EVERY: u64 = 10;
+/// move a fraction of a cell in that many steps); a sorting renumbers the
+/// bubbles, so the contact lists are rebuilt after it.
+const SORT_EVERY: u64 = 100;
 
 const SITE_X: u64 = 11;
 const SITE_RADIUS: u64 = 12;
@@ -62,7 +62,7 @@ pub struct System {
     pub sites: Sites,
     /// Steps taken (numbers the random draws).
     pub steps: u64,
-    hash: SpatialHash,
+    search: Search,
     /// The last lattice's storage, reused.
     spare: Vec<f64>,
     /// `2 D I dx^3` of the growth (see `grow`): divided by the rest density,
@@ -174,6 +174,20 @@ impl System {
             splitting: b.splitting,
             half_life: b.burst_half_life,
             seed: b.seed,
+            // The films are of the densest carbonated liquid (of any, if
+            // none starts with gas).
+            film: super::film_density(b.foam_liquid_fraction, {
+                let densest = |gassy: bool| {
+                    let d = scene.fluids.iter().filter(|f| !gassy || f.gas_fraction > 0.0).map(|f| f.density);
+                    d.fold(f64::NAN, f64::max)
+                };
+                let d = densest(true);
+                if d.is_nan() {
+                    densest(false)
+                } else {
+                    d
+                }
+            }),
             ..Params::default()
         };
         let dx = s.spacing;
@@ -192,7 +206,7 @@ impl System {
             bubbles: Bubbles::default(),
             sites,
             steps: 0,
-            hash: SpatialHash::new(1.0),
+            search: Search::default(),
             spare: Vec::new(),
             volume: dx * dx * dx,
             drink_rate,
@@ -265,7 +279,9 @@ impl System {
         if self.steps.is_multiple_of(SORT_EVERY) {
             // The contact hash's cells (twice the reach): a bubble's
             // neighbours then sit next to it in memory.
-            self.bubbles.sort_by_cell(2.0 * self.bubbles.contact_reach(&self.params).0);
+            if self.bubbles.sort_by_cell(2.0 * self.bubbles.contact_reach(&self.params).0) {
+                self.search.pairs.clear();
+            }
         }
         let lattice = liquid_lattice(s, self.volume, std::mem::take(&mut self.spare));
         let view = View { s, lattice: &lattice };
@@ -278,7 +294,7 @@ impl System {
         let t4 = Instant::now();
         self.timing.growth += t4 - t3;
         let view = View { s, lattice: &lattice };
-        self.bubbles.step_in(&at, &view, &self.params, dt, self.steps, &mut self.hash);
+        self.bubbles.step_in(&at, &view, &self.params, dt, self.steps, &mut self.search);
         self.timing.motion += t4.elapsed();
         self.spare = lattice.values;
         self.steps += 1;

@@ -85,6 +85,10 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         nonneg("bubbles.burst_half_life", b.burst_half_life)?;
         positive("bubbles.collision_stiffness", b.collision_stiffness)?;
         positive("bubbles.gas_density", b.gas_density)?;
+        let phi = b.foam_liquid_fraction;
+        if !(0.0..=0.9).contains(&phi) {
+            return Err(err(l, "bubbles.foam_liquid_fraction", format!("must be in 0 to 0.9, got {phi}")));
+        }
         let [r0, r1] = b.nucleation_radius;
         if !(r0 > 0.0 && r1 >= r0 && r1.is_finite()) {
             return Err(err(

@@ -188,6 +188,10 @@ pub struct BubbleSettings {
     /// Density of the gas, kg/m^3 (CO2 at 1 atm: 1.8).
     #[serde(default = "default_gas_density")]
     pub gas_density: f64,
+    /// Liquid volume fraction of the foam, 0 to 0.9: the films' liquid
+    /// gives a bubble out of the liquid its mass and weight.
+    #[serde(default = "default_foam_liquid")]
+    pub foam_liquid_fraction: f64,
     /// Seed of the random draws (sites, radii, foam rules).
     #[serde(default = "default_seed")]
     pub seed: u64,
@@ -209,10 +213,13 @@ fn default_bubble_k() -> f64 {
     0.01
 }
 fn default_breakage() -> f64 {
-    1e-5
+    1e-6
 }
 fn default_gas_density() -> f64 {
     1.8
+}
+fn default_foam_liquid() -> f64 {
+    crate::bubbles::DEFAULT_FOAM_LIQUID
 }
 fn default_seed() -> u64 {
     1

@@ -1,0 +1,317 @@
+//! Verlet contact lists for the bubbles (Verlet 1967; the standard
+//! molecular-dynamics skin method).
+//!
+//! Each bubble keeps the bubbles that were within `reach + skin` of it
+//! when the lists were built, in ascending index order. While no bubble has
+//! moved more than half the skin since, every pair closer than `reach`
+//! is in the lists, so a step reads a short list instead of searching the
+//! hash's buckets: in sparse bubbles most lists are empty, in dense foam a
+//! list holds about a third of the candidates of the 27 cells around a
+//! bubble. Bubbles rise some microns per step, so the lists last tens to
+//! hundreds of steps.
+//!
+//! The results never depend on when the lists were built: a step keeps the
+//! pairs closer than `reach` (the same set whatever the list) and sums them
+//! in ascending index (the same order). A resumed run, which builds fresh
+//! lists, therefore gives the same bytes as one that did not stop.
+//!
+//! Bubbles added since a build (nucleation, splitting) are inserted
+//! through a hash of the current positions, and so are bubbles a rule
+//! moved at once (a merged or a split bubble jumps by a fraction of its
+//! radius); removed ones are dropped and the indices renumbered, which keeps
+//! every list ascending. The lists stay symmetric: `j` is in `i`'s list
+//! exactly when `i` is in `j`'s.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use crate::sph::hash::SpatialHash;
+
+/// The skin, in contact reaches: larger lists that last longer.
+pub const SKIN: f64 = 0.3;
+
+/// Above this many bubbles added since the build (and a tenth of the
+/// bubbles), a rebuild is cheaper than inserting them one by one.
+const MAX_INSERT: usize = 4096;
+
+/// The lists and what they were built for.
+#[derive(Debug, Default, Clone)]
+pub struct Pairs {
+    /// Per bubble, its partners in ascending index.
+    near: Vec<Vec<u32>>,
+    /// Where each bubble was when it entered the lists.
+    x_ref: Vec<Vector3<f64>>,
+    /// Listed bubbles a rule moved, to list again (ascending).
+    moved: Vec<u32>,
+    /// The contact reach the lists hold (pairs within `reach (1 + SKIN)`).
+    reach: f64,
+    /// The hash the lists are built with (support `reach (1 + SKIN)`).
+    hash: SpatialHash,
+    /// Builds so far (a diagnostic).
+    pub builds: u64,
+}
+
+impl Pairs {
+    /// Bubbles the lists cover (the first `len` of the set).
+    pub fn len(&self) -> usize {
+        self.near.len()
+    }
+
+    /// The contact reach the lists were built for.
+    pub fn reach(&self) -> f64 {
+        self.reach
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.near.is_empty()
+    }
+
+    /// Forget the lists (after the bubbles were reordered).
+    pub fn clear(&mut self) {
+        self.near.clear();
+        self.x_ref.clear();
+        self.moved.clear();
+    }
+
+    /// Note that a rule moved listed bubble `i` by more than the motion
+    /// does: [`Pairs::refresh`] lists it again.
+    pub fn mark_moved(&mut self, i: usize) {
+        if i < self.near.len() {
+            if let Err(at) = self.moved.binary_search(&(i as u32)) {
+                self.moved.insert(at, i as u32);
+            }
+        }
+    }
+
+    /// Whether bubbles at `x` wait for [`Pairs::refresh`] (added or moved
+    /// since the build).
+    pub fn pending(&self, x: &[Vector3<f64>]) -> bool {
+        self.near.len() < x.len() || !self.moved.is_empty()
+    }
+
+    /// The partners of bubble `i` within `reach (1 + SKIN)` at the build.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.near[i]
+    }
+
+    /// Whether the lists must be rebuilt for bubbles at `x` and this
+    /// `reach`: the reach changed, a listed bubble moved more than half the
+    /// skin (bubbles a rule moved aside), bubbles went missing, or too many
+    /// were added or moved to insert.
+    pub fn stale(&self, x: &[Vector3<f64>], reach: f64) -> bool {
+        let listed = self.near.len();
+        if reach != self.reach || listed == 0 || listed > x.len() {
+            return true;
+        }
+        let added = x.len() - listed + self.moved.len();
+        if added > MAX_INSERT.max(x.len() / 10) {
+            return true;
+        }
+        let half = 0.5 * SKIN * reach;
+        let half2 = half * half;
+        let moved = &self.moved;
+        x[..listed]
+            .par_iter()
+            .zip(self.x_ref.par_iter())
+            .enumerate()
+            .any(|(i, (a, b))| (a - b).norm_squared() > half2 && moved.binary_search(&(i as u32)).is_err())
+    }
+
+    /// Build the lists for bubbles at `x`; `sparse` picks the hash's kind
+    /// as for the contact hash.
+    pub fn build(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) {
+        let support = reach * (1.0 + SKIN);
+        if self.hash.support() != support || self.hash.is_sparse() != sparse {
+            self.hash = if sparse { SpatialHash::sparse(support) } else { SpatialHash::new(support) };
+        }
+        self.hash.build(x);
+        self.reach = reach;
+        let hash = &self.hash;
+        self.near = (0..x.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut list = Vec::new();
+                hash.for_each_near(&x[i], |j, _| {
+                    if j != i {
+                        list.push(j as u32);
+                    }
+                });
+                list.sort_unstable();
+                list
+            })
+            .collect();
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(x);
+        self.moved.clear();
+        self.builds += 1;
+    }
+
+    /// List the moved bubbles again and insert the ones past the listed,
+    /// `now` a hash of the current positions `x` (any support). A bubble
+    /// entering the lists takes every bubble within `reach + 1.5 skin` now,
+    /// which holds all within `reach + skin` of where they entered.
+    pub fn refresh(&mut self, x: &[Vector3<f64>], now: &SpatialHash) {
+        let radius = self.reach * (1.0 + 1.5 * SKIN);
+        let listed = self.near.len();
+        for i in std::mem::take(&mut self.moved) {
+            let i = i as usize;
+            for j in std::mem::take(&mut self.near[i]) {
+                let l = &mut self.near[j as usize];
+                if let Ok(at) = l.binary_search(&(i as u32)) {
+                    l.remove(at);
+                }
+            }
+            let mut list = Vec::new();
+            now.for_each_in_ball(&x[i], radius, |j, _| {
+                if j != i && j < listed {
+                    list.push(j as u32);
+                }
+            });
+            list.sort_unstable();
+            for &j in &list {
+                let l = &mut self.near[j as usize];
+                if let Err(at) = l.binary_search(&(i as u32)) {
+                    l.insert(at, i as u32);
+                }
+            }
+            self.near[i] = list;
+            self.x_ref[i] = x[i];
+        }
+        for (k, xk) in x.iter().enumerate().skip(listed) {
+            let mut list = Vec::new();
+            now.for_each_in_ball(xk, radius, |j, _| {
+                if j < k {
+                    list.push(j as u32);
+                }
+            });
+            list.sort_unstable();
+            // Every entry of an earlier bubble's list is below `k`, so the
+            // push keeps it ascending.
+            for &j in &list {
+                self.near[j as usize].push(k as u32);
+            }
+            self.near.push(list);
+            self.x_ref.push(*xk);
+        }
+    }
+
+    /// Drop the bubbles whose `alive` is false and renumber the rest (the
+    /// order kept, so the lists stay ascending).
+    pub fn retain(&mut self, alive: &[bool]) {
+        if alive.len() != self.near.len() {
+            self.clear();
+            return;
+        }
+        self.moved.retain(|&i| alive[i as usize]);
+        let mut index = vec![u32::MAX; alive.len()];
+        let mut k = 0u32;
+        for (i, &a) in alive.iter().enumerate() {
+            if a {
+                index[i] = k;
+                k += 1;
+            }
+        }
+        let near = std::mem::take(&mut self.near);
+        self.near = near
+            .into_par_iter()
+            .zip(alive.par_iter())
+            .filter(|(_, &a)| a)
+            .map(|(list, _)| {
+                list.into_iter().filter_map(|j| Some(index[j as usize]).filter(|&n| n != u32::MAX)).collect()
+            })
+            .collect();
+        for m in &mut self.moved {
+            *m = index[*m as usize];
+        }
+        let mut i = 0;
+        self.x_ref.retain(|_| {
+            i += 1;
+            alive[i - 1]
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn points(n: usize, side: f64, seed: u32) -> Vec<Vector3<f64>> {
+        (0..n as u32)
+            .map(|k| {
+                let u = |p| crate::bubbles::uniform(seed as u64, k, 0, p);
+                Vector3::new(side * u(1), side * u(2), side * u(3))
+            })
+            .collect()
+    }
+
+    /// Every pair closer than `reach`, brute force, per bubble ascending.
+    fn brute(x: &[Vector3<f64>], reach: f64) -> Vec<Vec<u32>> {
+        (0..x.len())
+            .map(|i| {
+                (0..x.len())
+                    .filter(|&j| j != i && (x[i] - x[j]).norm_squared() < reach * reach)
+                    .map(|j| j as u32)
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn within(p: &Pairs, x: &[Vector3<f64>], reach: f64) -> Vec<Vec<u32>> {
+        (0..x.len())
+            .map(|i| {
+                p.of(i).iter().copied().filter(|&j| (x[i] - x[j as usize]).norm_squared() < reach * reach).collect()
+            })
+            .collect()
+    }
+
+    /// After moves below half the skin, insertions and removals, the lists
+    /// still hold exactly the pairs a brute-force search finds, ascending.
+    #[test]
+    fn lists_stay_complete_through_moves_insertions_and_removals() {
+        let reach = 0.05;
+        for sparse in [false, true] {
+            let mut x = points(600, 0.5, 3);
+            let mut p = Pairs::default();
+            p.build(&x, reach, sparse);
+            assert_eq!(within(&p, &x, reach), brute(&x, reach));
+            // Move every point by just under half the skin.
+            let step = 0.49 * SKIN * reach;
+            for (k, xi) in x.iter_mut().enumerate() {
+                let u = |q| crate::bubbles::uniform(5, k as u32, 1, q) - 0.5;
+                let d = Vector3::new(u(1), u(2), u(3));
+                *xi += d.normalize() * step;
+            }
+            assert!(!p.stale(&x, reach));
+            // Add 50 points, some on top of old ones.
+            let mut extra = points(50, 0.5, 9);
+            extra[0] = x[7] + Vector3::new(0.01, 0.0, 0.0);
+            x.extend(extra);
+            // Jump two listed points (as a merge or a split does).
+            x[10] += Vector3::new(0.02, 0.0, 0.0);
+            x[11] = x[10] + Vector3::new(0.0, 0.003, 0.0);
+            p.mark_moved(11);
+            p.mark_moved(10);
+            assert!(!p.stale(&x, reach) && p.pending(&x));
+            let mut now = SpatialHash::new(reach);
+            now.build(&x);
+            p.refresh(&x, &now);
+            assert!(!p.pending(&x));
+            assert_eq!(within(&p, &x, reach), brute(&x, reach));
+            for l in 0..x.len() {
+                assert!(p.of(l).windows(2).all(|w| w[0] < w[1]));
+            }
+            // Remove every third.
+            let alive: Vec<bool> = (0..x.len()).map(|i| i % 3 != 1).collect();
+            p.retain(&alive);
+            let mut i = 0;
+            x.retain(|_| {
+                i += 1;
+                alive[i - 1]
+            });
+            assert_eq!(within(&p, &x, reach), brute(&x, reach));
+            // A move past half the skin makes the lists stale.
+            x[4].x += SKIN * reach;
+            assert!(p.stale(&x, reach));
+        }
+    }
+}
