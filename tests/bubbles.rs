@@ -282,6 +282,29 @@ fn a_foam_layer_on_the_surface_does_not_kick() {
     assert!(lo > -2e-3 && hi < 3e-3, "the raft spread over y in [{lo}, {hi}]");
 }
 
+#[test]
+fn a_dry_bubble_that_falls_out_of_the_scene_bursts() {
+    // A foam bubble knocked out of a glass falls (its film's liquid weighs
+    // it down) and, below the scene's floor, bursts with its gas counted.
+    let air = Still { level: f64::NEG_INFINITY, ceiling: None, density: 998.2, viscosity: 1.002e-3 };
+    let p = Params { floor: -0.01, ..Params::default() };
+    let mut b = Bubbles::default();
+    b.push(Vector3::zeros(), Vector3::zeros(), sphere_gas(0.5e-3));
+    b.push(Vector3::new(0.0, -0.02, 0.0), Vector3::zeros(), sphere_gas(0.5e-3));
+    let g0 = b.gas_total();
+    let mut search = Search::default();
+    b.step(&air, &p, 1e-4, 0, &mut search);
+    assert_eq!((b.len(), b.bursts), (1, 1), "the one below the floor bursts at once");
+    let mut steps = 1;
+    while !b.is_empty() && steps < 10_000 {
+        assert!(b.v[0].y < 0.0, "it falls");
+        b.step(&air, &p, 1e-4, steps, &mut search);
+        steps += 1;
+    }
+    assert!(b.is_empty(), "still falling after {steps} steps");
+    assert!((b.burst / g0 - 1.0).abs() < 1e-12);
+}
+
 /// A flat ceiling coming down at `speed` (position at the time held in
 /// `t`, in f64 bits), no liquid, no weight.
 struct FallingCeiling {

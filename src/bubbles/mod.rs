@@ -67,6 +67,9 @@ pub struct Params {
     /// density for a foam of liquid fraction `phi`), scaled by `1 -
     /// presence`: the mass and weight of foam are its liquid's.
     pub film: f64,
+    /// Dry bubbles below this height have fallen out of the scene (over a
+    /// glass's rim, off a splash) and burst; `-inf`: never.
+    pub floor: f64,
     pub seed: u64,
 }
 
@@ -86,6 +89,7 @@ impl Default for Params {
             half_life: 0.0,
             dry_below: 0.5,
             film: film_density(DEFAULT_FOAM_LIQUID, 1000.0),
+            floor: f64::NEG_INFINITY,
             seed: 1,
         }
     }
@@ -461,10 +465,11 @@ impl Bubbles {
                 }
             }
         }
-        if p.half_life > 0.0 {
-            let prob = 1.0 - 0.5f64.powf(dt / p.half_life);
+        if p.half_life > 0.0 || p.floor > f64::NEG_INFINITY {
+            let prob = if p.half_life > 0.0 { 1.0 - 0.5f64.powf(dt / p.half_life) } else { 0.0 };
             for (i, a) in alive.iter_mut().enumerate() {
-                if *a && self.dry[i] && uniform(p.seed, self.id[i], step, BURST) < prob {
+                let fallen = self.x[i].y < p.floor;
+                if *a && self.dry[i] && (fallen || uniform(p.seed, self.id[i], step, BURST) < prob) {
                     self.burst += self.gas[i];
                     self.gas[i] = 0.0;
                     *a = false;

@@ -30,6 +30,27 @@ use crate::sph::Solver;
 /// bubbles, so the contact lists are rebuilt after it.
 const SORT_EVERY: u64 = 100;
 
+/// How far below the lowest fixed solid a dry bubble bursts, in spacings.
+const FLOOR_SPACINGS: f64 = 10.0;
+
+/// The lowest point of the solids that do not move (`-inf` without any):
+/// nothing the scene holds is below it.
+fn floor_of(s: &Solver) -> f64 {
+    let b = &s.boundary;
+    let low = |lo: f64, x: &Vector3<f64>| lo.min(x.y);
+    let y = if b.moving() {
+        let fixed = b.base.iter().zip(&b.owner).filter(|(_, &o)| b.motions[o as usize].is_none());
+        fixed.map(|(x, _)| x).fold(f64::INFINITY, low)
+    } else {
+        b.x.iter().fold(f64::INFINITY, low)
+    };
+    if y.is_finite() {
+        y
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
 const SITE_X: u64 = 11;
 const SITE_RADIUS: u64 = 12;
 
@@ -188,6 +209,7 @@ impl System {
                     d
                 }
             }),
+            floor: floor_of(s) - FLOOR_SPACINGS * s.spacing,
             ..Params::default()
         };
         let dx = s.spacing;
