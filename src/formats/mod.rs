@@ -1,5 +1,5 @@
 //! File formats: the particle cache (PLY), the resume state, mesh frames
-//! (OBJ and PLY), atomic writes.
+//! (OBJ and PLY), OpenVDB volumes (`.vdb`), atomic writes.
 
 pub mod atomic;
 pub mod bubbles;
@@ -7,3 +7,4 @@ pub mod mesh;
 pub mod obj_mesh;
 pub mod particles;
 pub mod state;
+pub mod vdb;
