@@ -11,3 +11,4 @@ pub mod sph;
 pub mod stages;
 pub mod surface;
 pub mod validate;
+pub mod volume;

@@ -1,7 +1,9 @@
 //! The `froth` command line: parse arguments, call the library, print errors.
 
 use clap::{Parser, Subcommand};
-use froth::stages::{self, instance::InstanceOptions, simulate::SimulateOptions, surface::SurfaceOptions};
+use froth::stages::{
+    self, instance::InstanceOptions, simulate::SimulateOptions, surface::SurfaceOptions, volume::VolumeOptions,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -64,6 +66,13 @@ enum Cmd {
     },
     /// Turn the particle cache into closed meshes (OBJ and PLY per frame).
     Surface {
+        #[command(flatten)]
+        scene: SceneArgs,
+        #[command(flatten)]
+        frames: FrameArgs,
+    },
+    /// Write OpenVDB grids per frame: fog densities, level sets, velocity.
+    Volume {
         #[command(flatten)]
         scene: SceneArgs,
         #[command(flatten)]
@@ -140,6 +149,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 s.frames_skipped,
                 s.triangles,
                 s.open.len(),
+                s.seconds
+            );
+        }
+        Cmd::Volume { scene, frames: fa } => {
+            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
+            let opts = VolumeOptions { out: out.clone(), frames, force: fa.force, quiet: false };
+            let s = stages::volume::volume(&loaded, &opts)?;
+            eprintln!(
+                "volume: wrote {} frames to {} ({} up to date, {} active voxels, {:.1} MB, {:.1} s)",
+                s.frames_written,
+                out.join("volume").display(),
+                s.frames_skipped,
+                s.voxels,
+                s.bytes as f64 / 1e6,
                 s.seconds
             );
         }

@@ -146,6 +146,30 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             ));
         }
     }
+    let vo = &s.volume;
+    if let Some(v) = vo.voxel_size {
+        positive("volume.voxel_size", v)?;
+        if v < 0.1 * sv.spacing {
+            return Err(err(
+                l,
+                "volume.voxel_size",
+                format!("{v} m is below a tenth of the particle spacing: the fields hold no detail that fine"),
+            ));
+        }
+        if radius < 2.0 * v {
+            return Err(err(
+                l,
+                "volume.voxel_size",
+                format!("{v} m is more than half the field's kernel radius {radius} m (surface.radius)"),
+            ));
+        }
+    }
+    if !(1.0..=10.0).contains(&vo.band) {
+        return Err(err(l, "volume.band", format!("must be 1 to 10 voxels, got {}", vo.band)));
+    }
+    if !(0.0..1.0).contains(&vo.cutoff) {
+        return Err(err(l, "volume.cutoff", format!("must be in [0, 1), got {}", vo.cutoff)));
+    }
     if sv.max_steps_per_frame == 0 {
         return Err(err(l, "solver.max_steps_per_frame", "must be at least 1".into()));
     }

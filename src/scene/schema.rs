@@ -30,6 +30,9 @@ pub struct Scene {
     /// Settings of `froth surface`.
     #[serde(default, skip_serializing_if = "SurfaceSettings::is_default")]
     pub surface: SurfaceSettings,
+    /// Settings of `froth volume`.
+    #[serde(default, skip_serializing_if = "VolumeSettings::is_default")]
+    pub volume: VolumeSettings,
     /// Named override tables, applied by `--variant NAME`; kept raw here and
     /// emptied once applied.
     #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
@@ -258,6 +261,70 @@ pub enum SurfaceGroups {
     /// One mesh per fluid, named by the fluid (miscible fluids split where
     /// their mass fractions are equal).
     Fluid,
+}
+
+/// `[volume]`: the OpenVDB grids of `froth volume`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VolumeSettings {
+    /// Voxel edge in m; default the surface's cube (`solver.spacing`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel_size: Option<f64>,
+    /// Half width of the level sets' narrow band, in voxels.
+    #[serde(default = "default_band")]
+    pub band: f64,
+    /// Store values as 16-bit halves (half the size, 3 significant digits).
+    #[serde(default)]
+    pub half: bool,
+    /// zlib-compress the values.
+    #[serde(default = "default_true")]
+    pub zip: bool,
+    /// Write `density_<fluid>` fog volumes.
+    #[serde(default = "default_true")]
+    pub density: bool,
+    /// Write `surface_<group>` level sets.
+    #[serde(default = "default_true")]
+    pub surface: bool,
+    /// Write the `velocity` vec3s grid.
+    #[serde(default)]
+    pub velocity: bool,
+    /// Densities (and presences, for the velocity) at or below this are
+    /// empty, inactive voxels.
+    #[serde(default = "default_cutoff")]
+    pub cutoff: f64,
+}
+
+fn default_band() -> f64 {
+    3.0
+}
+fn default_cutoff() -> f64 {
+    1e-4
+}
+
+impl Default for VolumeSettings {
+    fn default() -> Self {
+        VolumeSettings {
+            voxel_size: None,
+            band: default_band(),
+            half: false,
+            zip: true,
+            density: true,
+            surface: true,
+            velocity: false,
+            cutoff: default_cutoff(),
+        }
+    }
+}
+
+impl VolumeSettings {
+    fn is_default(&self) -> bool {
+        *self == VolumeSettings::default()
+    }
+
+    /// The voxel edge: `voxel_size`, else the surface's cube.
+    pub fn voxel(&self, surface: &SurfaceSettings, spacing: f64) -> f64 {
+        self.voxel_size.unwrap_or_else(|| surface.lengths(spacing).0)
+    }
 }
 
 /// `[surface]`: marching over the particles' colour fields.

@@ -6,6 +6,7 @@ pub mod frames;
 pub mod instance;
 pub mod simulate;
 pub mod surface;
+pub mod volume;
 
 use std::path::PathBuf;
 

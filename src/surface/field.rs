@@ -141,83 +141,85 @@ impl Bins {
     }
 }
 
-impl Grid {
-    /// Sample every material's field with a cubic spline of support `radius`.
-    pub fn build(input: &FieldInput, cube: f64, radius: f64, threshold: f32) -> Grid {
-        let nm = input.materials;
-        let side = cube * B as f64;
-        let kernel = Kernel::new(KernelKind::Cubic, radius);
-        let bins = Bins::new(input.x, side);
-        // Blocks any particle's support touches, sorted and unique; gathered
-        // per bin first so the list never holds a key per particle.
-        let mut blocks: Vec<Key> = (0..bins.keys.len())
-            .into_par_iter()
-            .flat_map_iter(|b| {
-                let mut keys: Vec<Key> = Vec::new();
-                let mut limit = 4096;
-                for &pi in &bins.idx[bins.start[b] as usize..bins.start[b + 1] as usize] {
-                    let p = &input.x[pi as usize];
-                    let lo = [0, 1, 2].map(|a| ((p[a] - radius) / cube).ceil() as i32).map(|v| v.div_euclid(B));
-                    let hi = [0, 1, 2].map(|a| ((p[a] + radius) / cube).floor() as i32).map(|v| v.div_euclid(B));
-                    for k in lo[2]..=hi[2] {
-                        for j in lo[1]..=hi[1] {
-                            for i in lo[0]..=hi[0] {
-                                keys.push([i, j, k]);
-                            }
+/// Every channel's field `sum_j V s_jc W(|x - x_j|)` at the vertices of
+/// the blocks the particles' support touches (sorted), per block `BV *
+/// channels` sums, vertex-major. The channels are `FieldInput::share`'s
+/// columns: material shares for marching, or any per-particle quantity
+/// (mass fractions, velocity components) for the volume stage.
+pub fn sample(input: &FieldInput, cube: f64, radius: f64) -> (Vec<Key>, Vec<Vec<f64>>) {
+    let nm = input.materials;
+    let side = cube * B as f64;
+    let kernel = Kernel::new(KernelKind::Cubic, radius);
+    let bins = Bins::new(input.x, side);
+    // Blocks any particle's support touches, sorted and unique; gathered
+    // per bin first so the list never holds a key per particle.
+    let mut blocks: Vec<Key> = (0..bins.keys.len())
+        .into_par_iter()
+        .flat_map_iter(|b| {
+            let mut keys: Vec<Key> = Vec::new();
+            let mut limit = 4096;
+            for &pi in &bins.idx[bins.start[b] as usize..bins.start[b + 1] as usize] {
+                let p = &input.x[pi as usize];
+                let lo = [0, 1, 2].map(|a| ((p[a] - radius) / cube).ceil() as i32).map(|v| v.div_euclid(B));
+                let hi = [0, 1, 2].map(|a| ((p[a] + radius) / cube).floor() as i32).map(|v| v.div_euclid(B));
+                for k in lo[2]..=hi[2] {
+                    for j in lo[1]..=hi[1] {
+                        for i in lo[0]..=hi[0] {
+                            keys.push([i, j, k]);
                         }
                     }
-                    if keys.len() > limit {
-                        keys.sort_unstable();
-                        keys.dedup();
-                        limit = limit.max(2 * keys.len());
-                    }
                 }
-                keys.sort_unstable();
-                keys.dedup();
-                keys
-            })
-            .collect();
-        blocks.par_sort_unstable();
-        blocks.dedup();
-        let reach = (radius / side).ceil() as i32;
-        let r2 = radius * radius;
-        let inv = 1.0 / cube;
-        let per_block: Vec<(Vec<f32>, Vec<f32>, Vec<u8>)> = blocks
-            .par_iter()
-            .map(|b| {
-                let mut acc = vec![0.0f64; BV * nm];
-                let o = [b[0] * B, b[1] * B, b[2] * B];
-                for dk in -reach..=reach {
-                    for dj in -reach..=reach {
-                        for di in -reach..=reach {
-                            for &pi in bins.get(&[b[0] + di, b[1] + dj, b[2] + dk]) {
-                                let p = &input.x[pi as usize];
-                                let sh = &input.share[pi as usize * nm..(pi as usize + 1) * nm];
-                                let rng = |a: usize| {
-                                    let lo = (((p[a] - radius) * inv).ceil() as i32 - o[a]).max(0);
-                                    let hi = (((p[a] + radius) * inv).floor() as i32 - o[a]).min(B - 1);
-                                    (lo, hi)
-                                };
-                                let (ri, rj, rk) = (rng(0), rng(1), rng(2));
-                                for k in rk.0..=rk.1 {
-                                    let dz = (o[2] + k) as f64 * cube - p[2];
-                                    for j in rj.0..=rj.1 {
-                                        let dy = (o[1] + j) as f64 * cube - p[1];
-                                        let dyz = dy * dy + dz * dz;
-                                        if dyz >= r2 {
+                if keys.len() > limit {
+                    keys.sort_unstable();
+                    keys.dedup();
+                    limit = limit.max(2 * keys.len());
+                }
+            }
+            keys.sort_unstable();
+            keys.dedup();
+            keys
+        })
+        .collect();
+    blocks.par_sort_unstable();
+    blocks.dedup();
+    let reach = (radius / side).ceil() as i32;
+    let r2 = radius * radius;
+    let inv = 1.0 / cube;
+    let acc: Vec<Vec<f64>> = blocks
+        .par_iter()
+        .map(|b| {
+            let mut acc = vec![0.0f64; BV * nm];
+            let o = [b[0] * B, b[1] * B, b[2] * B];
+            for dk in -reach..=reach {
+                for dj in -reach..=reach {
+                    for di in -reach..=reach {
+                        for &pi in bins.get(&[b[0] + di, b[1] + dj, b[2] + dk]) {
+                            let p = &input.x[pi as usize];
+                            let sh = &input.share[pi as usize * nm..(pi as usize + 1) * nm];
+                            let rng = |a: usize| {
+                                let lo = (((p[a] - radius) * inv).ceil() as i32 - o[a]).max(0);
+                                let hi = (((p[a] + radius) * inv).floor() as i32 - o[a]).min(B - 1);
+                                (lo, hi)
+                            };
+                            let (ri, rj, rk) = (rng(0), rng(1), rng(2));
+                            for k in rk.0..=rk.1 {
+                                let dz = (o[2] + k) as f64 * cube - p[2];
+                                for j in rj.0..=rj.1 {
+                                    let dy = (o[1] + j) as f64 * cube - p[1];
+                                    let dyz = dy * dy + dz * dz;
+                                    if dyz >= r2 {
+                                        continue;
+                                    }
+                                    for i in ri.0..=ri.1 {
+                                        let dx = (o[0] + i) as f64 * cube - p[0];
+                                        let d2 = dx * dx + dyz;
+                                        if d2 >= r2 {
                                             continue;
                                         }
-                                        for i in ri.0..=ri.1 {
-                                            let dx = (o[0] + i) as f64 * cube - p[0];
-                                            let d2 = dx * dx + dyz;
-                                            if d2 >= r2 {
-                                                continue;
-                                            }
-                                            let w = kernel.w2(d2) * input.volume;
-                                            let base = local(i, j, k) * nm;
-                                            for m in 0..nm {
-                                                acc[base + m] += w * sh[m] as f64;
-                                            }
+                                        let w = kernel.w2(d2) * input.volume;
+                                        let base = local(i, j, k) * nm;
+                                        for m in 0..nm {
+                                            acc[base + m] += w * sh[m] as f64;
                                         }
                                     }
                                 }
@@ -225,6 +227,21 @@ impl Grid {
                         }
                     }
                 }
+            }
+            acc
+        })
+        .collect();
+    (blocks, acc)
+}
+
+impl Grid {
+    /// Sample every material's field with a cubic spline of support `radius`.
+    pub fn build(input: &FieldInput, cube: f64, radius: f64, threshold: f32) -> Grid {
+        let nm = input.materials;
+        let (blocks, sums) = sample(input, cube, radius);
+        let per_block: Vec<(Vec<f32>, Vec<f32>, Vec<u8>)> = sums
+            .into_par_iter()
+            .map(|acc| {
                 let mut total = vec![0.0f32; BV];
                 let mut label = vec![0u8; BV];
                 for v in 0..BV {

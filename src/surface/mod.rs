@@ -168,8 +168,10 @@ fn kind_normals(m: &tets::Marched) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// Reconstruct every material's closed surface and the interfaces.
-pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
+/// The materials' fields on the grid and the marched (and, if asked,
+/// smoothed) surface over them: what the meshes are cut from, and what the
+/// volume stage's level sets measure their distances to.
+pub fn march(input: &Input, p: &Params) -> (Grid, tets::Marched) {
     let nm = input.materials.len();
     let grid = Grid::build(
         &FieldInput { x: &input.x, share: &input.share, materials: nm, volume: input.spacing.powi(3) },
@@ -194,6 +196,13 @@ pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
             sigma2 / 2.0,
         );
     }
+    (grid, marched)
+}
+
+/// Reconstruct every material's closed surface and the interfaces.
+pub fn reconstruct(input: &Input, p: &Params) -> Surfaces {
+    let nm = input.materials.len();
+    let (_, marched) = march(input, p);
     let kernel = Kernel::new(KernelKind::Cubic, p.radius);
     let bins = Bins::new(&input.x, p.radius);
     let build = |tris: &[[u32; 3]], m: Option<usize>| {

@@ -1,0 +1,280 @@
+//! `froth volume` as a stage: per-frame .vdb files that OpenVDB itself
+//! reads (`vdb_print`, `pyopenvdb`) with froth's values, level sets whose
+//! zero crossing lies on `froth surface`'s mesh, skipping and forcing.
+
+mod common;
+
+use froth::formats::vdb::{self, AnyGrid, GridClass};
+use froth::scene::Loaded;
+use froth::stages::surface::{surface, SurfaceOptions};
+use froth::stages::volume::{volume, volume_path, VolumeOptions};
+use std::path::Path;
+use std::process::Command;
+
+/// Water beside a block of ink (miscible, polar) and an oil blob above
+/// (non-polar): three densities, two level sets. 10 mm spacing, 2 frames.
+const SCENE: &str = r#"
+[scene]
+name = "vol"
+fps = 25
+frames = 2
+
+[solver]
+spacing = 0.01
+
+[volume]
+velocity = true
+
+[[fluid]]
+name = "water"
+density = 1000.0
+viscosity = 1.0e-3
+polarity = 1
+diffusion = 1.5
+
+[[fluid.box]]
+min = [0.0, 0.0, 0.0]
+max = [0.08, 0.08, 0.12]
+
+[[fluid]]
+name = "ink"
+density = 1000.0
+viscosity = 1.0e-3
+polarity = 1
+diffusion = 1.5
+
+[[fluid.box]]
+min = [0.08, 0.0, 0.0]
+max = [0.16, 0.08, 0.12]
+
+[[fluid]]
+name = "oil"
+density = 900.0
+viscosity = 1.0e-3
+polarity = -1
+
+[[fluid.box]]
+min = [0.05, 0.1, 0.03]
+max = [0.11, 0.14, 0.09]
+hydrostatic = false
+
+[[solid]]
+name = "tank"
+min = [-0.03, -0.03, -0.03]
+max = [0.19, 0.0, 0.15]
+"#;
+
+fn scene(sets: &[&str]) -> Loaded {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    froth::scene::load_str("vol.toml", SCENE, None, &sets).unwrap()
+}
+
+fn opts(out: &Path, force: bool) -> VolumeOptions {
+    VolumeOptions { out: out.to_path_buf(), frames: None, force, quiet: true }
+}
+
+const PY: &str = "/usr/bin/python3";
+
+fn have_openvdb() -> bool {
+    let ok = Command::new(PY).args(["-c", "import pyopenvdb"]).status().is_ok_and(|s| s.success())
+        && Command::new("vdb_print").arg("-version").output().is_ok();
+    if !ok {
+        eprintln!("OpenVDB tools missing (make deps installs libopenvdb-tools and python3-openvdb): skipped");
+    }
+    ok
+}
+
+#[test]
+fn volume_writes_grids_openvdb_reads_with_froths_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let l = scene(&[]);
+    common::sim(&l, &common::opts(dir.path(), None));
+    let s = volume(&l, &opts(dir.path(), false)).unwrap();
+    assert_eq!((s.frames_written, s.frames_skipped), (2, 0));
+    let path = volume_path(dir.path(), &l.scene, 2);
+    assert!(path.ends_with("volume/vol.0002.vdb"), "{}", path.display());
+    let grids = vdb::read_file(&path).unwrap();
+    let names: Vec<&str> = grids.iter().map(|g| g.name()).collect();
+    assert_eq!(names, ["density_water", "density_ink", "density_oil", "velocity", "surface_polar", "surface_nonpolar"]);
+    // Densities in 0..1, summing to the presence: 1 deep inside the water.
+    let float = |n: &str| match grids.iter().find(|g| g.name() == n) {
+        Some(AnyGrid::Float(g)) => g,
+        _ => panic!("no float grid {n}"),
+    };
+    let voxel = float("density_water").voxel_size();
+    let ijk = |p: [f64; 3]| p.map(|c| (c / voxel).round() as i32);
+    let deep = ijk([0.03, 0.03, 0.06]);
+    let sum: f32 =
+        ["density_water", "density_ink", "density_oil"].iter().map(|n| float(n).get(deep).unwrap_or(0.0)).sum();
+    assert!((sum - 1.0).abs() < 0.05, "presence deep in the water: {sum}");
+    let ink = float("density_ink").get(ijk([0.13, 0.03, 0.06])).unwrap();
+    assert!(ink > 0.9, "inside the ink: {ink}");
+    let mixed = float("density_ink").get(ijk([0.08, 0.03, 0.06])).unwrap();
+    assert!((mixed - 0.5).abs() < 0.2, "where water and ink meet: {mixed}");
+    for n in ["density_water", "density_ink", "density_oil"] {
+        assert!(float(n).active().all(|(_, v)| v > 0.0 && v <= 1.0), "{n} out of 0..1");
+    }
+    let polar = float("surface_polar");
+    assert_eq!(polar.class(), GridClass::LevelSet);
+    let bg = polar.background();
+    assert!((bg as f64 - 3.0 * voxel).abs() < 1e-6);
+    if !have_openvdb() {
+        return;
+    }
+    // vdb_print lists every grid with its class and voxel count.
+    let out = Command::new("vdb_print").args(["-l", "-m"]).arg(&path).output().unwrap();
+    assert!(out.status.success(), "vdb_print: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for g in &grids {
+        let class = match g.class() {
+            GridClass::FogVolume => "fog volume",
+            GridClass::LevelSet => "level set",
+            GridClass::Unknown => "unknown",
+        };
+        let block = text.split("Name: ").find(|b| b.starts_with(g.name())).unwrap_or_else(|| panic!("{text}"));
+        assert!(block.contains(&format!("class: {class}")), "{}: {block}", g.name());
+        let count = g.active_voxels().to_string();
+        assert!(
+            block.contains(&count) || block.contains(&group_digits(g.active_voxels())),
+            "{} {count}: {block}",
+            g.name()
+        );
+    }
+    // pyopenvdb reads the values at every active voxel of two grids and at
+    // points deep inside and outside.
+    let probe = format!(
+        r#"
+import pyopenvdb as vdb, sys
+grids = {{g.name: g for g in vdb.readAll("{path}")[0]}}
+for name in ["density_ink", "surface_polar"]:
+    g = grids[name]
+    acc = g.getConstAccessor()
+    n = 0; s = 0.0
+    for it in g.citerOnValues():
+        if it.count != 1: continue
+        n += 1; s += float(it.value)
+    print(name, n, repr(s))
+acc = grids["surface_polar"].getConstAccessor()
+print("deep", repr(float(acc.getValue(({d0}, {d1}, {d2})))))
+print("far", repr(float(acc.getValue((1000, 1000, 1000)))))
+print("vel", grids["velocity"].activeVoxelCount())
+"#,
+        path = path.display(),
+        d0 = deep[0],
+        d1 = deep[1],
+        d2 = deep[2]
+    );
+    let out = Command::new(PY).args(["-c", &probe]).output().unwrap();
+    assert!(out.status.success(), "pyopenvdb: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    eprintln!("pyopenvdb:\n{text}");
+    for name in ["density_ink", "surface_polar"] {
+        let line = text.lines().find(|l| l.starts_with(name)).unwrap();
+        let mut w = line.split_whitespace().skip(1);
+        let n: u64 = w.next().unwrap().parse().unwrap();
+        let sum: f64 = w.next().unwrap().parse().unwrap();
+        let g = float(name);
+        let ours: f64 = g.active().map(|(_, v)| v as f64).sum();
+        assert_eq!(n, g.active_voxels(), "{name}: active voxels");
+        assert!((sum - ours).abs() <= 1e-9 * ours.abs().max(1.0), "{name}: sum {sum} against {ours}");
+    }
+    let value =
+        |key: &str| -> f64 { text.lines().find(|l| l.starts_with(key)).unwrap()[key.len()..].trim().parse().unwrap() };
+    assert_eq!(value("deep"), -(bg as f64), "inside the water, beyond the band: -background");
+    assert_eq!(value("far"), bg as f64, "far outside: +background");
+    let vel = grids.iter().find(|g| g.name() == "velocity").unwrap();
+    assert_eq!(value("vel") as u64, vel.active_voxels());
+}
+
+/// `vdb_print` may group digits ("12,345").
+fn group_digits(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+#[test]
+fn level_set_zero_crossing_lies_on_the_surface_mesh() {
+    // Each vertex of `froth surface`'s mesh, where OpenVDB interpolates
+    // the level set trilinearly, reads within half a voxel of zero.
+    let dir = tempfile::tempdir().unwrap();
+    let l = scene(&[]);
+    common::sim(&l, &common::opts(dir.path(), None));
+    volume(&l, &opts(dir.path(), false)).unwrap();
+    surface(&l, &SurfaceOptions { out: dir.path().to_path_buf(), frames: None, force: false, quiet: true }).unwrap();
+    if !have_openvdb() {
+        return;
+    }
+    for group in ["polar", "nonpolar"] {
+        let obj = dir.path().join(format!("surface/{group}.0002.obj"));
+        let vdbf = volume_path(dir.path(), &l.scene, 2);
+        let script = format!(
+            r#"
+import pyopenvdb as vdb, math
+g = vdb.read("{vdbf}", "surface_{group}")
+acc = g.getConstAccessor()
+h = g.transform.voxelSize()[0]
+worst = 0.0; n = 0
+for line in open("{obj}"):
+    if not line.startswith("v "): continue
+    x, y, z = (float(c) / h for c in line.split()[1:4])
+    i, j, k = math.floor(x), math.floor(y), math.floor(z)
+    fx, fy, fz = x - i, y - j, z - k
+    v = 0.0
+    for a in (0, 1):
+        for b in (0, 1):
+            for c in (0, 1):
+                w = (fx if a else 1 - fx) * (fy if b else 1 - fy) * (fz if c else 1 - fz)
+                v += w * acc.getValue((i + a, j + b, k + c))
+    worst = max(worst, abs(v) / h); n += 1
+print(n, worst)
+"#,
+            vdbf = vdbf.display(),
+            obj = obj.display()
+        );
+        let out = Command::new(PY).args(["-c", &script]).output().unwrap();
+        assert!(out.status.success(), "pyopenvdb: {}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout);
+        let mut w = text.split_whitespace();
+        let n: usize = w.next().unwrap().parse().unwrap();
+        let worst: f64 = w.next().unwrap().parse().unwrap();
+        eprintln!("{group}: {n} mesh vertices, level set at most {worst:.3} voxels from zero");
+        assert!(n > 100, "{group}: {n} vertices");
+        assert!(worst < 0.5, "{group}: {worst} voxels");
+    }
+}
+
+#[test]
+fn volume_skips_up_to_date_frames_and_forces_and_names_a_missing_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let l = scene(&["volume.surface=false"]);
+    let err = volume(&l, &opts(dir.path(), false)).unwrap_err().to_string();
+    assert!(err.contains("fluid.0001.ply") && err.contains("froth simulate"), "{err}");
+    common::sim(&l, &common::opts(dir.path(), None));
+    let first = volume(&l, &opts(dir.path(), false)).unwrap();
+    assert_eq!(first.frames_written, 2);
+    let bytes = std::fs::read(volume_path(dir.path(), &l.scene, 1)).unwrap();
+    let again = volume(&l, &opts(dir.path(), false)).unwrap();
+    assert_eq!((again.frames_written, again.frames_skipped), (0, 2));
+    let forced = volume(&l, &opts(dir.path(), true)).unwrap();
+    assert_eq!(forced.frames_written, 2);
+    assert_eq!(std::fs::read(volume_path(dir.path(), &l.scene, 1)).unwrap(), bytes, "same bytes when redone");
+    // Other settings: the frames are redone, not skipped.
+    let half = scene(&["volume.surface=false", "volume.half=true"]);
+    let redo = volume(&half, &opts(dir.path(), false)).unwrap();
+    assert_eq!(redo.frames_written, 2);
+    // Same bytes at one and two threads.
+    let one = tempfile::tempdir().unwrap();
+    common::sim(&l, &common::opts(one.path(), None));
+    common::with_threads(1, || volume(&l, &opts(one.path(), false)).unwrap());
+    assert_eq!(std::fs::read(volume_path(one.path(), &l.scene, 2)).unwrap(), {
+        volume(&l, &opts(dir.path(), true)).unwrap();
+        std::fs::read(volume_path(dir.path(), &l.scene, 2)).unwrap()
+    });
+}
