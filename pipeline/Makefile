@@ -10,9 +10,11 @@
 
 FROTH ?= ../target/release/froth
 OUT ?= ../out
-# Scenes with bubbles also run `froth instance`.
+# Scenes with bubbles also run `froth instance`; scenes of several liquids
+# also run `froth volume`.
 BUBBLE_SCENES := bubble_tank beer_ale beer_stout
-SCENES := dambreak ink immiscible three_fluids oil_spill $(BUBBLE_SCENES)
+VOLUME_SCENES := ink immiscible three_fluids oil_spill
+SCENES := dambreak $(VOLUME_SCENES) $(BUBBLE_SCENES)
 VARIANT ?=
 SET ?=
 THREADS ?=
@@ -50,7 +52,13 @@ $(OUT)/%/instance.stamp: $(OUT)/%/simulate.stamp
 	$(FROTH) instance $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
 	touch $@
 
+# volume: <out>/<scene>/volume/<scene>.<f>.vdb (scenes of several liquids)
+$(OUT)/%/volume.stamp: $(OUT)/%/simulate.stamp
+	$(FROTH) volume $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
+	touch $@
+
 $(BUBBLE_SCENES): %: $(OUT)/%/instance.stamp
+$(VOLUME_SCENES): %: $(OUT)/%/volume.stamp
 
 $(SCENES): %: $(OUT)/%/surface.stamp
-	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)); resolved settings in $(OUT)/$@/check.txt"
+	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)$(if $(filter $@,$(VOLUME_SCENES)), volume/)); resolved settings in $(OUT)/$@/check.txt"
