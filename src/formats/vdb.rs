@@ -45,6 +45,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use flate2::write::ZlibEncoder;
+use rayon::prelude::*;
 use flate2::{Compression, Decompress, FlushDecompress, Status};
 use sha2::{Digest, Sha256};
 
@@ -80,7 +81,7 @@ mod sealed {
 /// A value type a grid holds: `f32` (a `float` grid, `Tree_float_5_4_3`) or
 /// `[f32; 3]` (a `vec3s` grid, `Tree_vec3s_5_4_3`, stored as x, y, z).
 /// Sealed: these are the two tree types the writer and reader know.
-pub trait Value: Copy + PartialEq + std::fmt::Debug + sealed::Sealed + 'static {
+pub trait Value: Copy + PartialEq + Send + Sync + std::fmt::Debug + sealed::Sealed + 'static {
     /// OpenVDB tree type name, without the `_HalfFloat` suffix.
     #[doc(hidden)]
     const TREE_TYPE: &'static str;
@@ -732,13 +733,23 @@ fn uuid(grids: &[AnyGrid], opts: &WriteOptions, file_meta: &[(&str, &str)]) -> S
         put_value(g.background, false, buf);
         h.update(&buf[..]);
         h.update((g.leaves.len() as u64).to_le_bytes());
-        for (o, leaf) in &g.leaves {
-            buf.clear();
-            o.iter().for_each(|c| buf.extend_from_slice(&c.to_le_bytes()));
-            leaf.mask.iter().for_each(|w| buf.extend_from_slice(&w.to_le_bytes()));
-            leaf.values.iter().for_each(|&v| put_value(v, false, buf));
-            h.update(&buf[..]);
-        }
+        // Each leaf's content folded to 64 bits in parallel (FNV-1a over
+        // its bytes), the digests then hashed in order: the UUID stays a
+        // function of the content at a fraction of hashing every byte.
+        let leaves: Vec<(&[i32; 3], &Leaf<T>)> = g.leaves.iter().map(|(o, l)| (o, &**l)).collect();
+        let digests: Vec<u64> = leaves
+            .par_iter()
+            .map(|(o, leaf)| {
+                let mut b = Vec::with_capacity(LEAF_SLOTS * 12 + 76);
+                o.iter().for_each(|c| b.extend_from_slice(&c.to_le_bytes()));
+                leaf.mask.iter().for_each(|w| b.extend_from_slice(&w.to_le_bytes()));
+                leaf.values.iter().for_each(|&v| put_value(v, false, &mut b));
+                b.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| (h ^ x as u64).wrapping_mul(0x0100_0000_01b3))
+            })
+            .collect();
+        buf.clear();
+        digests.iter().for_each(|d| buf.extend_from_slice(&d.to_le_bytes()));
+        h.update(&buf[..]);
     }
     let mut h = Sha256::new();
     h.update(b"froth vdb");
@@ -765,6 +776,15 @@ fn uuid(grids: &[AnyGrid], opts: &WriteOptions, file_meta: &[(&str, &str)]) -> S
     format!("{}-{}-{}-{}-{}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
 
+/// Leaves encoded in parallel before they are written in order.
+const LEAF_CHUNK: usize = 1024;
+/// Leaves one encoder compresses in a row.
+const LEAF_RUN: usize = 128;
+
+/// zlib level: 1, the fastest, measured (`cargo bench --bench vdb`) at a
+/// fraction of level 6's time for files a little larger.
+const ZIP_LEVEL: u32 = 1;
+
 /// Writes "code 6, all values" value arrays, zlib-compressing one at a time
 /// with a reused encoder and buffers.
 struct ValueArrays {
@@ -780,8 +800,8 @@ impl ValueArrays {
             half: opts.half,
             raw: Vec::new(),
             spare: Vec::new(),
-            // Level 6 is zlib's default, which OpenVDB uses.
-            zip: opts.zip.then(|| ZlibEncoder::new(Vec::new(), Compression::new(6))),
+            // zlib format, as OpenVDB reads it; the level is ours (ZIP_LEVEL).
+            zip: opts.zip.then(|| ZlibEncoder::new(Vec::new(), Compression::new(ZIP_LEVEL))),
         }
     }
 
@@ -1113,11 +1133,15 @@ fn write_grid<T: Value, W: Write + Seek>(
         }
     }
 
-    // Leaf buffers, in the same order.
+    // Leaf buffers, in the same order: encoded (and compressed) in
+    // parallel a chunk of leaves at a time, written in order, so memory
+    // stays one chunk's buffers above the grid's own.
     let block_pos = out.pos;
-    let mut values = [outside; LEAF_SLOTS];
-    for (_, leaf) in &layout.leaves {
-        out.words(&leaf.mask)?;
+    let encode = |arrays: &mut ValueArrays, leaf: &Leaf<T>| -> io::Result<Vec<u8>> {
+        let mut buf = Vec::new();
+        let mut o = Out { w: &mut buf, pos: 0 };
+        o.words(&leaf.mask)?;
+        let mut values = [outside; LEAF_SLOTS];
         if level_set {
             fill_leaf(leaf, inside, outside, &mut values);
         } else {
@@ -1125,7 +1149,21 @@ fn write_grid<T: Value, W: Write + Seek>(
                 *v = if bit(&leaf.mask, s) { leaf.values[s] } else { bg };
             }
         }
-        arrays.write(out, values.iter().copied())?;
+        arrays.write(&mut o, values.iter().copied())?;
+        Ok(buf)
+    };
+    for chunk in layout.leaves.chunks(LEAF_CHUNK) {
+        // One encoder per run of leaves: making one zeroes some 300 KB.
+        let bufs: Vec<Vec<io::Result<Vec<u8>>>> = chunk
+            .par_chunks(LEAF_RUN)
+            .map(|run| {
+                let mut arrays = ValueArrays::new(opts);
+                run.iter().map(|(_, leaf)| encode(&mut arrays, leaf)).collect()
+            })
+            .collect();
+        for b in bufs.into_iter().flatten() {
+            out.bytes(&b?)?;
+        }
     }
     let end_pos = out.pos;
 
