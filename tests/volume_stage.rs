@@ -278,3 +278,95 @@ fn volume_skips_up_to_date_frames_and_forces_and_names_a_missing_cache() {
         std::fs::read(volume_path(dir.path(), &l.scene, 2)).unwrap()
     });
 }
+
+#[test]
+fn vdb_rs_reads_the_stages_float_grids() {
+    // A Blender-style reader (vdb-rs 0.6: floats only, see tests/vdb.rs).
+    let dir = tempfile::tempdir().unwrap();
+    let l = scene(&["volume.velocity=false"]);
+    common::sim(&l, &common::opts(dir.path(), Some((1, 1))));
+    volume(&l, &VolumeOptions { out: dir.path().to_path_buf(), frames: Some((1, 1)), force: false, quiet: true })
+        .unwrap();
+    let path = volume_path(dir.path(), &l.scene, 1);
+    let ours = vdb::read_file(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut r = vdb_rs::VdbReader::new(std::io::Cursor::new(&bytes[..])).unwrap();
+    for g in &ours {
+        let AnyGrid::Float(g) = g else { panic!("{} is not a float grid", g.name()) };
+        let got = r.read_grid::<f32>(g.name()).unwrap();
+        let mut n = 0u64;
+        for n5 in &got.tree.root_nodes {
+            for n4 in n5.nodes.values() {
+                for leaf in n4.nodes.values() {
+                    let o = [leaf.origin.x, leaf.origin.y, leaf.origin.z];
+                    for s in 0..512 {
+                        if leaf.value_mask[s] {
+                            let p = [o[0] + (s as i32 >> 6), o[1] + ((s as i32 >> 3) & 7), o[2] + (s as i32 & 7)];
+                            assert_eq!(Some(leaf.buffer[s]), g.get(p), "{} {p:?}", g.name());
+                            n += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(n, g.active_voxels(), "{}", g.name());
+    }
+}
+
+#[test]
+fn two_drops_a_kilometre_apart_make_a_small_file() {
+    // Unbounded scenes: only the 8^3 blocks the liquid reaches exist, so
+    // two drops 1 km apart cost what two drops cost.
+    let blob = |c: [f64; 3]| -> Vec<[f64; 3]> {
+        let mut x = Vec::new();
+        for i in -3..=3 {
+            for j in -3..=3 {
+                for k in -3..=3 {
+                    x.push([c[0] + i as f64 * 0.01, c[1] + j as f64 * 0.01, c[2] + k as f64 * 0.01]);
+                }
+            }
+        }
+        x
+    };
+    let mut x = blob([0.0, 0.0, 0.0]);
+    x.extend(blob([1000.0, -3.0, 500.0]));
+    let n = x.len();
+    let input = froth::surface::Input {
+        x,
+        v: vec![[0.0; 3]; n],
+        spacing: 0.01,
+        materials: vec!["polar".into()],
+        share: vec![1.0; n],
+        fluids: vec!["water".into()],
+        fractions: vec![1.0; n],
+    };
+    let p = froth::volume::Params {
+        voxel: 0.01,
+        radius: 0.02,
+        threshold: 0.5,
+        smoothing: 0,
+        smoothing_radius: 0.03,
+        band: 3.0,
+        cutoff: 1e-4,
+        density: true,
+        surface: true,
+        velocity: true,
+    };
+    let grids = froth::volume::grids(&input, &[("polar".into(), vec![1.0; n])], &p);
+    let one = froth::volume::grids(
+        &froth::surface::Input { x: input.x[..n / 2].to_vec(), ..input.clone() },
+        &[("polar".into(), vec![1.0; n / 2])],
+        &p,
+    );
+    for (a, b) in grids.iter().zip(&one) {
+        assert_eq!(a.active_voxels(), 2 * b.active_voxels(), "{}", a.name());
+    }
+    let mut file = std::io::Cursor::new(Vec::new());
+    vdb::write(&mut file, &grids, &vdb::WriteOptions::default()).unwrap();
+    let bytes = file.into_inner();
+    // Most of it is the eight 4096^3 top nodes the drop at the origin
+    // straddles (two 4 KB masks each); a dense grid would be 10^15 voxels.
+    eprintln!("two drops 1 km apart: {} bytes", bytes.len());
+    assert!(bytes.len() < 400_000, "{} bytes", bytes.len());
+    assert_eq!(vdb::read(&bytes).unwrap().len(), grids.len());
+}

@@ -45,8 +45,8 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use flate2::write::ZlibEncoder;
-use rayon::prelude::*;
 use flate2::{Compression, Decompress, FlushDecompress, Status};
+use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
 /// `" BDV"` as a little-endian i64.
