@@ -7,6 +7,7 @@
 #   make -C pipeline dambreak VARIANT=preview    # a variant of the scene
 #   make -C pipeline dambreak SET="solver.spacing=0.01 scene.frames=10"
 #   make -C pipeline dambreak THREADS=2 FRAMES=1-12
+#   make -C pipeline beer_ale VARIANT=demo RENDER_FRAMES=15-15   # render one frame
 
 FROTH ?= ../target/release/froth
 OUT ?= ../out
@@ -22,6 +23,9 @@ FRAMES ?=
 
 ARGS := $(if $(VARIANT),--variant $(VARIANT)) $(foreach s,$(SET),--set $(s))
 RUN := $(if $(THREADS),--threads $(THREADS)) $(if $(FRAMES),--frames $(FRAMES))
+# Frames rendered and composited (default: FRAMES): renders are the slow part.
+RENDER_FRAMES ?= $(FRAMES)
+RENDER_RUN := $(if $(THREADS),--threads $(THREADS)) $(if $(RENDER_FRAMES),--frames $(RENDER_FRAMES))
 .PHONY: all $(SCENES) $(FROTH) FORCE
 # Stamps and settings files are kept, not treated as intermediate.
 .SECONDARY:
@@ -57,8 +61,28 @@ $(OUT)/%/volume.stamp: $(OUT)/%/simulate.stamp
 	$(FROTH) volume $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
 	touch $@
 
+# scene: <out>/<scene>/povray/<scene>.<f>.pov, .ini, the includes and
+# <scene>.mk, the rules that render each frame's layers; it needs the
+# surfaces (and the bubble includes).
+$(OUT)/%/scene.stamp: $(OUT)/%/surface.stamp
+	$(FROTH) scene $*/scene.toml $(ARGS) $(RENDER_RUN) --out $(OUT)/$*
+	touch $@
+$(foreach s,$(BUBBLE_SCENES),$(OUT)/$(s)/scene.stamp): $(OUT)/%/scene.stamp: $(OUT)/%/instance.stamp
+
+# render: every frame's layers with POV-Ray (<out>/<scene>/render/<layer>/),
+# through froth's make rules, so `-j N` renders N pictures at once.
+$(OUT)/%/render.stamp: $(OUT)/%/scene.stamp
+	$(MAKE) -C $(OUT)/$* -f povray/$*.mk all
+	touch $@
+
+# composite: <out>/<scene>/composite/<scene>.<f>.png and .sheet.png
+$(OUT)/%/composite.stamp: $(OUT)/%/render.stamp
+	$(FROTH) composite $*/scene.toml $(ARGS) $(RENDER_RUN) --out $(OUT)/$*
+	touch $@
+
 $(BUBBLE_SCENES): %: $(OUT)/%/instance.stamp
 $(VOLUME_SCENES): %: $(OUT)/%/volume.stamp
+$(SCENES): %: $(OUT)/%/composite.stamp
 
 $(SCENES): %: $(OUT)/%/surface.stamp
-	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)$(if $(filter $@,$(VOLUME_SCENES)), volume/)); resolved settings in $(OUT)/$@/check.txt"
+	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)$(if $(filter $@,$(VOLUME_SCENES)), volume/), povray/, render/); pictures in $(OUT)/$@/composite/; resolved settings in $(OUT)/$@/check.txt"

@@ -6,6 +6,7 @@
 pub mod bubbles;
 pub mod formats;
 pub mod mixing;
+pub mod render;
 pub mod scene;
 pub mod sph;
 pub mod stages;

@@ -2,7 +2,8 @@
 
 use clap::{Parser, Subcommand};
 use froth::stages::{
-    self, instance::InstanceOptions, simulate::SimulateOptions, surface::SurfaceOptions, volume::VolumeOptions,
+    self, composite::CompositeOptions, instance::InstanceOptions, scene::SceneOptions, simulate::SimulateOptions,
+    surface::SurfaceOptions, volume::VolumeOptions,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -80,6 +81,20 @@ enum Cmd {
     },
     /// Write the bubbles as POV-Ray spheres (and icosphere OBJs) per frame.
     Instance {
+        #[command(flatten)]
+        scene: SceneArgs,
+        #[command(flatten)]
+        frames: FrameArgs,
+    },
+    /// Write the POV-Ray scenes of every frame (and the make rules that render their layers).
+    Scene {
+        #[command(flatten)]
+        scene: SceneArgs,
+        #[command(flatten)]
+        frames: FrameArgs,
+    },
+    /// Composite the rendered layers by the id mask, and a contact sheet per frame.
+    Composite {
         #[command(flatten)]
         scene: SceneArgs,
         #[command(flatten)]
@@ -177,6 +192,38 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 s.frames_skipped,
                 s.bubbles
             );
+        }
+        Cmd::Scene { scene, frames: fa } => {
+            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
+            let s = stages::scene::scene(&loaded, &SceneOptions { out: out.clone(), frames, quiet: false })?;
+            let name = &loaded.scene.scene.name;
+            eprintln!(
+                "scene: wrote {} frames to {} (layers {}); render them with `make -C {} -f povray/{name}.mk all`",
+                s.frames_written,
+                out.join("povray").display(),
+                s.layers.join(", "),
+                out.display()
+            );
+        }
+        Cmd::Composite { scene, frames: fa } => {
+            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
+            let layers = stages::scene::layers(&loaded.scene);
+            let layers: Vec<&str> = layers.iter().map(String::as_str).collect();
+            let opts = CompositeOptions { out: out.clone(), frames, force: fa.force, quiet: false };
+            let s = stages::composite::composite(&loaded, &layers, &opts)?;
+            eprintln!(
+                "composite: wrote {} frames to {} ({} up to date, {:.1} s)",
+                s.frames_written,
+                out.join("composite").display(),
+                s.frames_skipped,
+                s.seconds
+            );
+            if let Some(w) = s.worst {
+                eprintln!(
+                    "composite: largest difference from the beauty pass at frame {}: {:?}",
+                    w.frame, w.difference
+                );
+            }
         }
         Cmd::Validate { cases, report, quick } => {
             froth::validate::run(&cases, &report, quick)?;

@@ -143,6 +143,8 @@ fn up_to_date_frames_are_skipped_and_settings_changes_redo_them() {
     let l3 = scene(&["surface.groups=\"fluid\""]);
     surface(&l3, &opts(out, false)).unwrap();
     assert!(mesh_file(out, "water", 3, "ply").exists() && mesh_file(out, "oil", 3, "obj").exists());
+    let inc = std::fs::read_to_string(mesh_file(out, "water", 3, "inc")).unwrap();
+    assert!(inc.contains("#declare Surface_water = mesh2 {"), "per-fluid include names");
 }
 
 #[test]
@@ -219,4 +221,131 @@ fn snapshot_of_the_drop_scene_meshes() {
         }
     }
     insta::assert_snapshot!(text);
+}
+
+/// The numbers of `key { n, <..>, .. }` in a mesh2 include: its count and
+/// its vectors.
+fn inc_block(text: &str, key: &str) -> (usize, Vec<[f64; 3]>) {
+    let start = text.find(&format!("{key} {{")).unwrap_or_else(|| panic!("no {key}")) + key.len() + 2;
+    let body = &text[start..start + text[start..].find('}').unwrap()];
+    let (count, rest) = body.split_once(',').unwrap_or((body, ""));
+    let vecs = rest
+        .split('>')
+        .filter_map(|v| v.trim().trim_start_matches(',').trim().strip_prefix('<'))
+        .map(|v| {
+            let c: Vec<f64> = v.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect();
+    (count.trim().parse().unwrap(), vecs)
+}
+
+/// Render `object { <name> }` from `inc` with POV-Ray, the camera in front
+/// of `target` (POV-Ray coordinates) looking at it from `dist` away, 60
+/// degrees wide; the picture, or None if `povray` is not installed.
+fn render_inc(dir: &Path, inc: &Path, name: &str, target: [f64; 3], dist: f64) -> Option<image::RgbaImage> {
+    let pov = dir.join(format!("{name}.pov"));
+    let png = dir.join(format!("{name}.png"));
+    let [x, y, z] = target;
+    std::fs::write(
+        &pov,
+        format!(
+            "#version 3.7;\nglobal_settings {{ assumed_gamma 1.0 }}\n#include \"{}\"\n\
+             camera {{ perspective location <{x}, {y}, {}> look_at <{x}, {y}, {z}> right x*64/48 angle 60 }}\n\
+             light_source {{ <{}, {}, {}> color rgb 1 }}\n\
+             object {{ {name} pigment {{ rgb <0.3, 0.5, 0.9> }} finish {{ specular 0.5 }} interior {{ ior 1.33 }} }}\n",
+            inc.display(),
+            z - dist,
+            x + dist,
+            y + 2.0 * dist,
+            z - 2.0 * dist
+        ),
+    )
+    .unwrap();
+    let o = match Command::new("povray")
+        .args([format!("+I{}", pov.display()), format!("+O{}", png.display())])
+        .args(["+W64", "+H48", "-D", "-GA", "+UA", "+FN"])
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("skipping the POV-Ray render: cannot run `povray` ({e}); `make deps` installs it");
+            return None;
+        }
+    };
+    assert!(o.status.success(), "povray failed on {}:\n{}", inc.display(), String::from_utf8_lossy(&o.stderr));
+    Some(image::open(&png).unwrap().to_rgba8())
+}
+
+#[test]
+fn povray_parses_and_renders_the_mesh2_includes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path();
+    let l = scene(&[]);
+    common::sim(&l, &common::opts(out, None));
+    surface(&l, &opts(out, false)).unwrap();
+    let inc = |name: &str, f: u32| froth::stages::surface::inc_path(out, name, f);
+    assert_eq!(inc("polar", 3), mesh_file(out, "polar", 3, "inc"));
+    // Every mesh's include holds its PLY's vertices with z negated, the
+    // same triangles, and the declared triangle count.
+    for f in 1..=3 {
+        for name in ["polar", "nonpolar", "interface"] {
+            let (_, m) = read_mesh_ply(&mesh_file(out, name, f, "ply")).unwrap();
+            let text = std::fs::read_to_string(inc(name, f)).unwrap();
+            let id = format!("Surface_{name}");
+            assert!(text.starts_with("// froth ") && text.lines().next().unwrap().contains(&id), "{text:.200}");
+            assert!(text.contains(&format!("#declare {id}_Triangles = {};\n", m.tris.len())));
+            assert!(text.contains(&format!("#declare {id} = mesh2 {{")));
+            if m.tris.is_empty() {
+                continue;
+            }
+            let (n, v) = inc_block(&text, "vertex_vectors");
+            assert_eq!((n, v.len()), (m.pos.len(), m.pos.len()));
+            // The include has 8 decimals of the f64 positions, the PLY
+            // their f32 rounding.
+            let near = |a: f64, b: f64| (a - b).abs() <= 5e-9 + 1e-7 * a.abs();
+            for (p, q) in m.pos.iter().zip(&v) {
+                let ok = near(p[0], q[0]) && near(p[1], q[1]) && near(p[2], -q[2]);
+                assert!(ok, "frame {f} {name}: {p:?} written as {q:?}");
+            }
+            let (n, nv) = inc_block(&text, "normal_vectors");
+            assert_eq!(n, m.pos.len());
+            for (a, b) in m.normal.iter().zip(&nv) {
+                assert!((a[0] as f64 - b[0]).abs() < 1e-5 && (a[2] as f64 + b[2]).abs() < 1e-5, "{a:?} {b:?}");
+            }
+            let (n, t) = inc_block(&text, "face_indices");
+            assert_eq!((n, t.len()), (m.tris.len(), m.tris.len()));
+            assert!(m.tris.iter().zip(&t).all(|(a, b)| a.map(f64::from) == *b));
+        }
+    }
+    // POV-Ray parses and renders frame 3's water: the camera looks at the
+    // middle of its vertices from the front (POV-Ray's -z, froth's +z),
+    // where the picture is opaque; nothing covers the corners.
+    let (_, m) = read_mesh_ply(&mesh_file(out, "polar", 3, "ply")).unwrap();
+    let mut c = [0.0; 3];
+    for p in &m.pos {
+        for a in 0..3 {
+            c[a] += p[a] / m.pos.len() as f64;
+        }
+    }
+    let target = [c[0], c[1], -c[2]];
+    let Some(img) = render_inc(out, &inc("polar", 3), "Surface_polar", target, 0.3) else { return };
+    let opaque = img.pixels().filter(|p| p[3] > 0).count();
+    assert_eq!(img.get_pixel(32, 24)[3], 255, "the water fills the middle of the picture");
+    for (x, y) in [(0, 0), (63, 0), (0, 47), (63, 47)] {
+        assert_eq!(img.get_pixel(x, y)[3], 0, "corner ({x}, {y}) shows nothing");
+    }
+    // The 0.2 m block at 0.3 m spans about 0.2 / (2 * 0.3 * tan 30) = 58 %
+    // of the width.
+    assert!(opaque > 64 * 48 / 10 && opaque < 64 * 48 * 9 / 10, "{opaque} opaque pixels");
+    let lit = img.pixels().filter(|p| p[3] > 0 && p[2] > 40).count();
+    assert!(lit > opaque / 2, "lit by the light: {lit} of {opaque}");
+    // Frame 1 has no interface: its include still parses and renders nothing.
+    let img = render_inc(out, &inc("interface", 1), "Surface_interface", target, 0.3).unwrap();
+    assert!(img.pixels().all(|p| p[3] == 0), "the empty mesh renders nothing");
+    // A missing include has its frame redone.
+    std::fs::remove_file(inc("nonpolar", 2)).unwrap();
+    let s = surface(&l, &opts(out, false)).unwrap();
+    assert_eq!((s.frames_written, s.frames_skipped), (1, 2));
+    assert!(inc("nonpolar", 2).exists());
 }

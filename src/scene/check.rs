@@ -164,6 +164,36 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             ));
         }
     }
+    let r = &s.render;
+    if !(1..=8192).contains(&r.width) || !(1..=8192).contains(&r.height) {
+        return Err(err(
+            l,
+            "render.width",
+            format!("image size {}x{} must be 1 to 8192 pixels a side", r.width, r.height),
+        ));
+    }
+    if !(r.angle > 0.0 && r.angle < 180.0) {
+        return Err(err(l, "render.angle", format!("must be in (0, 180) degrees, got {}", r.angle)));
+    }
+    if !(0.0..=3.0).contains(&r.antialias) {
+        return Err(err(l, "render.antialias", format!("must be 0 (off) to 3, got {}", r.antialias)));
+    }
+    for layer in r.layers.iter().flatten() {
+        if !crate::render::LAYERS.contains(&layer.as_str()) {
+            let hint = crate::scene::nearest(layer, crate::render::LAYERS)
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
+            return Err(err(l, "render.layers", format!("unknown layer `{layer}` (liquid, bubbles, glass){hint}")));
+        }
+    }
+    for (key, m) in &r.materials {
+        if !crate::render::MATERIALS.contains(&m.as_str()) {
+            let hint = crate::scene::nearest(m, crate::render::MATERIALS)
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
+            return Err(err(l, &format!("render.materials.{key}"), format!("unknown material `{m}`{hint}")));
+        }
+    }
     if !(1.0..=10.0).contains(&vo.band) {
         return Err(err(l, "volume.band", format!("must be 1 to 10 voxels, got {}", vo.band)));
     }

@@ -33,6 +33,9 @@ pub struct Scene {
     /// Settings of `froth volume`.
     #[serde(default, skip_serializing_if = "VolumeSettings::is_default")]
     pub volume: VolumeSettings,
+    /// Settings of `froth scene` (POV-Ray).
+    #[serde(default, skip_serializing_if = "RenderSettings::is_default")]
+    pub render: RenderSettings,
     /// Named override tables, applied by `--variant NAME`; kept raw here and
     /// emptied once applied.
     #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
@@ -261,6 +264,78 @@ pub enum SurfaceGroups {
     /// One mesh per fluid, named by the fluid (miscible fluids split where
     /// their mass fractions are equal).
     Fluid,
+}
+
+/// `[render]`: the POV-Ray scenes of `froth scene`. Positions are froth's
+/// (right-handed, y up, m); the templates turn them into POV-Ray's frame.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSettings {
+    /// Image size in pixels.
+    #[serde(default = "default_width")]
+    pub width: u32,
+    #[serde(default = "default_height")]
+    pub height: u32,
+    /// Antialiasing threshold (POV-Ray `+A`); 0: off.
+    #[serde(default = "default_antialias")]
+    pub antialias: f64,
+    /// Camera position and target, m; default: framing the liquid of
+    /// frame 1 and the solids from the front, a little above.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub look_at: Option<[f64; 3]>,
+    /// Horizontal field of view, degrees.
+    #[serde(default = "default_angle")]
+    pub angle: f64,
+    /// Layers rendered apart, of `liquid`, `bubbles`, `glass`; default:
+    /// those the scene has.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layers: Option<Vec<String>>,
+    /// Material per surface mesh (`polar`, `nonpolar`, a fluid's name),
+    /// per solid (by name), and `bubbles_wet`, `bubbles_dry`: one of the
+    /// templates' materials (`water`, `ink`, `oil`, `ale`, `stout`,
+    /// `glass`, `bubble_wet`, `bubble_dry`, `matte`).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub materials: std::collections::BTreeMap<String, String>,
+    /// A floor plane under everything (in the glass layer).
+    #[serde(default)]
+    pub floor: bool,
+}
+
+fn default_width() -> u32 {
+    640
+}
+fn default_height() -> u32 {
+    360
+}
+fn default_antialias() -> f64 {
+    0.3
+}
+fn default_angle() -> f64 {
+    40.0
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: default_width(),
+            height: default_height(),
+            antialias: default_antialias(),
+            camera: None,
+            look_at: None,
+            angle: default_angle(),
+            layers: None,
+            materials: Default::default(),
+            floor: false,
+        }
+    }
+}
+
+impl RenderSettings {
+    fn is_default(&self) -> bool {
+        *self == RenderSettings::default()
+    }
 }
 
 /// `[volume]`: the OpenVDB grids of `froth volume`.

@@ -2,8 +2,10 @@
 //! loop (`frames.rs`). A stage reads the cache, never another stage's types.
 
 pub mod check;
+pub mod composite;
 pub mod frames;
 pub mod instance;
+pub mod scene;
 pub mod simulate;
 pub mod surface;
 pub mod volume;

@@ -1,16 +1,18 @@
 //! `froth surface`: `<out>/particles/fluid.<f>.ply` -> per frame
 //! `<out>/surface/<mesh>.<f>.obj` and `.ply`, one closed mesh per polarity
 //! group (`polar`, `nonpolar`) or per fluid, and `interface.<f>.obj|ply`
-//! where two liquids meet.
+//! where two liquids meet; and each mesh as a POV-Ray include,
+//! `<mesh>.<f>.inc`, declaring `Surface_<mesh>` (see [`pov_name`]).
 //!
 //! A frame is up to date when every mesh PLY of it carries this scene's and
-//! these settings' `surface_hash`; `--force` redoes it. The stage reads only
-//! the particle cache.
+//! these settings' `surface_hash` and its OBJ and include exist; `--force`
+//! redoes it. The stage reads only the particle cache.
 
 use super::frames::{frame_path, Progress};
 use super::StageError;
 use crate::formats::mesh::{read_mesh_header, write_mesh, MeshHeader};
 use crate::formats::particles::{read_particle_ply, ParticleFrame};
+use crate::render::mesh2::write_mesh2;
 use crate::scene::{Loaded, Scene, SurfaceGroups};
 use crate::surface::{self, Input, MeshReport, Params};
 use rayon::prelude::*;
@@ -111,10 +113,28 @@ fn paths(out: &Path, name: &str, f: u32) -> (PathBuf, PathBuf) {
     (frame_path(out, "surface", name, f, "obj"), frame_path(out, "surface", name, f, "ply"))
 }
 
+/// `<out>/surface/<mesh>.<f:04>.inc`, the mesh as a POV-Ray `mesh2`.
+pub fn inc_path(out: &Path, name: &str, f: u32) -> PathBuf {
+    frame_path(out, "surface", name, f, "inc")
+}
+
+/// The POV-Ray identifier a mesh's include declares: `Surface_polar`,
+/// `Surface_nonpolar`, `Surface_interface`, or `Surface_<fluid>`
+/// (characters outside `[A-Za-z0-9_]` become `_`). Capitalised, so no
+/// POV-Ray keyword (all lower case) can clash with it.
+pub fn pov_name(mesh: &str) -> String {
+    crate::render::mesh2::pov_identifier(&format!("Surface_{mesh}"))
+}
+
+/// Each mesh's include and OBJ are written before its PLY, so a current PLY
+/// means they are current too; one that is missing (deleted, or from a
+/// froth that wrote no includes) has the frame redone.
 fn up_to_date(out: &Path, names: &[String], f: u32, hash: &str) -> bool {
     names.iter().all(|n| {
         let (obj, ply) = paths(out, n, f);
-        obj.exists() && read_mesh_header(&ply).is_ok_and(|h| h.surface_hash == hash && h.frame == f)
+        obj.exists()
+            && inc_path(out, n, f).exists()
+            && read_mesh_header(&ply).is_ok_and(|h| h.surface_hash == hash && h.frame == f)
     })
 }
 
@@ -189,6 +209,11 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
                 name: n.to_string(),
                 surface_hash: hash.clone(),
             };
+            // The include first, the PLY last: the PLY's hash then vouches
+            // for both files beside it (see `up_to_date`).
+            let inc = inc_path(out, n, f);
+            write_mesh2(&inc, &pov_name(n), &m.pos, Some(&m.normal), &m.tris)
+                .map_err(|source| StageError::Io { path: inc.clone(), source })?;
             write_mesh(&obj, &ply, &h, m)?;
             summary.triangles += m.tris.len();
         }
