@@ -286,9 +286,11 @@ pub fn make_rules(scene: &Scene, layers: &[String], first: u32, last: u32) -> St
         env!("CARGO_PKG_VERSION")
     );
     let mut targets = Vec::new();
+    let mut rules = String::new();
     for f in first..=last {
         let stem = format!("{name}.{f:04}");
         let mut deps = vec![format!("povray/{stem}.pov")];
+        deps.extend(scene.solids.iter().map(|s| format!("povray/solids/{}.inc", s.name)));
         if layers.iter().any(|l| l == "liquid") {
             deps.extend(meshes.iter().map(|m| format!("surface/{m}.{f:04}.inc")));
         }
@@ -299,7 +301,7 @@ pub fn make_rules(scene: &Scene, layers: &[String], first: u32, last: u32) -> St
             let target = format!("render/{layer}/{stem}.png");
             let aa = if layer == "id" { " -A" } else { "" };
             let _ = writeln!(
-                s,
+                rules,
                 "{target}: {}\n\t@mkdir -p render/{layer}\n\tcd povray && $(POVRAY) {name}.ini +I{stem}.pov +O../{target}.tmp.png Declare=Layer={}{aa} -GA && mv ../{target}.tmp.png ../{target}",
                 deps.join(" "),
                 layer_id(layer)
@@ -307,6 +309,8 @@ pub fn make_rules(scene: &Scene, layers: &[String], first: u32, last: u32) -> St
             targets.push(target);
         }
     }
+    // `all` first: the default goal.
     let _ = writeln!(s, "all: {}", targets.join(" "));
+    s.push_str(&rules);
     s
 }
