@@ -25,7 +25,8 @@ build:
 
 demo: deps build
 	$(MAKE) -C pipeline dambreak
-	$(MAKE) -C pipeline beer_ale VARIANT=demo
+	$(MAKE) -C pipeline beer_ale VARIANT=demo RENDER_FRAMES=13-15
+	@echo "demo: pictures in out/beer_ale/composite/ (composited frames and contact sheets of every layer), layers in out/beer_ale/render/"
 
 test: deps
 	$(CARGO) test --release

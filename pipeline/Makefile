@@ -16,7 +16,9 @@ OUT ?= ../out
 BUBBLE_SCENES := bubble_tank beer_ale beer_stout
 VOLUME_SCENES := ink immiscible three_fluids oil_spill
 SCENES := dambreak $(VOLUME_SCENES) $(BUBBLE_SCENES)
-VARIANT ?=
+# RES=preview is the same as VARIANT=preview.
+RES ?=
+VARIANT ?= $(RES)
 SET ?=
 THREADS ?=
 FRAMES ?=
@@ -86,3 +88,17 @@ $(SCENES): %: $(OUT)/%/composite.stamp
 
 $(SCENES): %: $(OUT)/%/surface.stamp
 	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)$(if $(filter $@,$(VOLUME_SCENES)), volume/), povray/, render/); pictures in $(OUT)/$@/composite/; resolved settings in $(OUT)/$@/check.txt"
+
+# The README's pictures: one composited frame of each seed scene, from its
+# preview (the beers from their first 0.6 s, the `demo` variant), copied to
+# docs/pictures/<scene>.png.
+PICTURES := ink:preview:20 three_fluids:preview:20 oil_spill:preview:20 bubble_tank:preview:26 beer_ale:demo:15 beer_stout:demo:15
+.PHONY: pictures
+pictures:
+	@mkdir -p ../docs/pictures
+	@set -e; for p in $(PICTURES); do \
+		s=$${p%%:*}; rest=$${p#*:}; v=$${rest%%:*}; f=$${rest#*:}; \
+		$(MAKE) $$s VARIANT=$$v RENDER_FRAMES=$$f-$$f; \
+		cp $(OUT)/$$s/composite/$$s.$$(printf %04d $$f).png ../docs/pictures/$$s.png; \
+		cp $(OUT)/$$s/composite/$$s.$$(printf %04d $$f).sheet.png ../docs/pictures/$$s.sheet.png; \
+	done

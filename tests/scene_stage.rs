@@ -88,7 +88,8 @@ fn a_missing_include_is_an_error_before_povray_runs() {
     let l = scene_with(&[]);
     prepare(dir.path(), &l);
     std::fs::remove_file(dir.path().join("surface/nonpolar.0002.inc")).unwrap();
-    let err = scene(&l, &SceneOptions { out: dir.path().to_path_buf(), frames: None, quiet: true }).unwrap_err().to_string();
+    let err =
+        scene(&l, &SceneOptions { out: dir.path().to_path_buf(), frames: None, quiet: true }).unwrap_err().to_string();
     assert!(err.contains("nonpolar.0002.inc") && err.contains("froth surface"), "{err}");
     // An unknown material or layer is a scene error naming the key.
     let sets = vec!["render.materials.polar=watr".to_string()];
@@ -113,8 +114,14 @@ fn povray_renders_every_layer_of_a_generated_frame_and_they_composite() {
     let l = scene_with(&[]);
     prepare(dir.path(), &l);
     scene(&l, &SceneOptions { out: dir.path().to_path_buf(), frames: Some((2, 2)), quiet: true }).unwrap();
-    let run = Command::new("make").arg("-C").arg(dir.path()).args(["-f", "povray/render.mk", "-j2", "all"]).output().unwrap();
-    assert!(run.status.success(), "make: {}\n{}", String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
+    let run =
+        Command::new("make").arg("-C").arg(dir.path()).args(["-f", "povray/render.mk", "-j2", "all"]).output().unwrap();
+    assert!(
+        run.status.success(),
+        "make: {}\n{}",
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr)
+    );
     let png = |layer: &str| load_png(&dir.path().join(format!("render/{layer}/render.0002.png")));
     let (beauty, liquid, glass, id) = (png("beauty"), png("liquid"), png("glass"), png("id"));
     assert_eq!(beauty.dimensions(), (96, 64));
