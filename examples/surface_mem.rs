@@ -22,7 +22,7 @@ fn main() {
     eprintln!("input: {}", hwm());
     let prm = froth::stages::surface::params(&l.scene);
     let grid = froth::surface::field::Grid::build(
-        &froth::surface::field::FieldInput { x: &input.x, share: &input.share, materials: 1, volume: 1e-6 },
+        &froth::surface::field::FieldInput { walls: &[], x: &input.x, share: &input.share, materials: 1, volume: 1e-6 },
         prm.cube,
         prm.radius,
         0.5,

@@ -51,6 +51,7 @@ fn input(parts: &[([f64; 3], usize)], materials: &[&str]) -> Input {
         share: share.clone(),
         fluids: materials.iter().map(|s| format!("f_{s}")).collect(),
         fractions: share,
+        walls: Vec::new(),
     }
 }
 

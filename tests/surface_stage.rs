@@ -349,3 +349,74 @@ fn povray_parses_and_renders_the_mesh2_includes() {
     assert_eq!((s.frames_written, s.frames_skipped), (1, 2));
     assert!(inc("nonpolar", 2).exists());
 }
+
+/// Water standing in a glass (8 mm spacing), 4 frames: the surface's
+/// radial offsets from the glass's inner wall at mid height, without and
+/// with `[surface] walls`.
+fn wall_offsets() -> [(f64, f64, f64); 2] {
+    const GLASS: &str = r#"
+[scene]
+name = "glass"
+fps = 25
+frames = 4
+
+[solver]
+spacing = 0.008
+
+[[fluid]]
+name = "water"
+density = 1000.0
+viscosity = 1.0e-3
+
+[[fluid.cylinder]]
+center = [0.0, 0.0, 0.0]
+radius = 0.06
+height = 0.06
+
+[[solid]]
+name = "glass"
+shape = "glass"
+center = [0.0, 0.0, 0.0]
+radius = 0.06
+height = 0.1
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let mut out = [(0.0, 0.0, 0.0); 2];
+    for (k, walls) in [false, true].into_iter().enumerate() {
+        let sets = vec![format!("surface.walls={walls}"), "surface.smoothing=0".to_string()];
+        let l = froth::scene::load_str("glass.toml", GLASS, None, &sets).unwrap();
+        if k == 0 {
+            common::sim(&l, &common::opts(dir.path(), None));
+        }
+        surface(&l, &opts(dir.path(), false)).unwrap();
+        let (_, m) = read_mesh_ply(&mesh_file(dir.path(), "polar", 4, "ply")).unwrap();
+        let dx = 0.008;
+        let mut off: Vec<f64> = m
+            .pos
+            .iter()
+            .filter(|p| p[1] > 0.015 && p[1] < 0.035)
+            .map(|p| ((p[0] * p[0] + p[2] * p[2]).sqrt() - 0.06) / dx)
+            .filter(|o| *o > -0.75)
+            .collect();
+        off.sort_by(f64::total_cmp);
+        assert!(off.len() > 100, "{} vertices at the wall", off.len());
+        out[k] = (off[0], off[off.len() / 2], off[off.len() - 1]);
+    }
+    out
+}
+
+#[test]
+fn with_walls_the_surface_meets_the_glass_without_a_gap() {
+    // In spacings from the inner wall (negative: short of it, a gap of air).
+    let [plain, walls] = wall_offsets();
+    eprintln!(
+        "plain: min {:.3} median {:.3} max {:.3}; walls: min {:.3} median {:.3} max {:.3}",
+        plain.0, plain.1, plain.2, walls.0, walls.1, walls.2
+    );
+    // Measured: plain -0.38 to +0.19 spacings (median -0.015); with walls
+    // -0.087 to +0.95 (median +0.37): the worst gap is a quarter of what it
+    // was, left where the marching's diagonal edges cut the round wall.
+    assert!(plain.0 < -0.3, "the plain field falls well short of the wall somewhere: {plain:?}");
+    assert!(walls.0 > -0.1, "with walls the surface reaches the wall: {walls:?}");
+    assert!(walls.1 > 0.0 && walls.2 < 1.0, "into the glass, by less than a cube: {walls:?}");
+}

@@ -339,6 +339,7 @@ fn two_drops_a_kilometre_apart_make_a_small_file() {
         share: vec![1.0; n],
         fluids: vec!["water".into()],
         fractions: vec![1.0; n],
+        walls: Vec::new(),
     };
     let p = froth::volume::Params {
         voxel: 0.01,

@@ -428,6 +428,11 @@ pub struct SurfaceSettings {
     /// Also write the interface between liquids as its own mesh.
     #[serde(default = "default_true")]
     pub interface: bool,
+    /// The surface reaches the solids where liquid touches them (into them
+    /// by less than a cube, never short of them): no gap of air between
+    /// liquid and glass in a render.
+    #[serde(default)]
+    pub walls: bool,
 }
 
 fn default_threshold() -> f64 {
@@ -450,6 +455,7 @@ impl Default for SurfaceSettings {
             smoothing_radius: None,
             groups: SurfaceGroups::Polarity,
             interface: true,
+            walls: false,
         }
     }
 }

@@ -65,6 +65,9 @@ fn surface_hash(scene: &Scene) -> String {
     let mut h = Sha256::new();
     h.update(scene.sim_hash().as_bytes());
     h.update(format!("{:?}", (p, scene.surface.groups, scene.surface.interface)).as_bytes());
+    if scene.surface.walls {
+        h.update(b"walls");
+    }
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
@@ -106,7 +109,25 @@ pub fn input(scene: &Scene, pf: &ParticleFrame, path: &Path) -> Result<Input, St
         share,
         fluids,
         fractions,
+        walls: walls(scene, pf.time),
     })
+}
+
+/// The solids the surface reaches (`[surface] walls`), each at its offset
+/// at time `t`.
+pub fn walls(scene: &Scene, t: f64) -> Vec<crate::surface::field::Wall> {
+    if !scene.surface.walls {
+        return Vec::new();
+    }
+    let (dx, support) = (scene.solver.spacing, scene.solver.support * scene.solver.spacing);
+    scene
+        .solids
+        .iter()
+        .map(|s| {
+            let offset = s.motion.as_ref().map_or([0.0; 3], |m| m.at(t).0);
+            (crate::sph::boundary::Shape::from_scene(s, support, dx), nalgebra::Vector3::from(offset))
+        })
+        .collect()
 }
 
 fn paths(out: &Path, name: &str, f: u32) -> (PathBuf, PathBuf) {

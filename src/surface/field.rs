@@ -77,8 +77,18 @@ pub fn split(v: Key) -> (Key, usize) {
     (b, local(v[0].rem_euclid(B), v[1].rem_euclid(B), v[2].rem_euclid(B)))
 }
 
+/// A solid the liquid's surface reaches: its shape at rest and where it is.
+pub type Wall = (crate::sph::boundary::Shape, nalgebra::Vector3<f64>);
+
+/// Presence below which a vertex next to a wall is not lifted (no liquid
+/// there, or only the tail of its kernel).
+const WALL_MIN: f32 = 0.2;
+
 /// What the field is made from.
 pub struct FieldInput<'a> {
+    /// Solids the liquid's surface reaches (see [`Grid::build`]); empty:
+    /// the plain colour field.
+    pub walls: &'a [Wall],
     pub x: &'a [[f64; 3]],
     /// `n * materials` shares, row per particle.
     pub share: &'a [f32],
@@ -236,18 +246,50 @@ pub fn sample(input: &FieldInput, cube: f64, radius: f64) -> (Vec<Key>, Vec<Vec<
 
 impl Grid {
     /// Sample every material's field with a cubic spline of support `radius`.
+    ///
+    /// With walls, a vertex within `w = radius / 2` of a solid's surface,
+    /// either side of it, where there is liquid (presence at least
+    /// `WALL_MIN`), has its presence raised by `(1 - d / w) / 2` (`d` the
+    /// signed distance, negative inside the solid): next to a wall the
+    /// liquid's own presence falls to about 1/2 as at a free surface, and
+    /// with the disorder of the particles there the surface wanders a third
+    /// of a spacing either side of the wall, leaving gaps of air. Lifted,
+    /// the vertices at and just inside the wall are liquid, so the surface
+    /// reaches into the solid (by less than a cube, measured in
+    /// `tests/surface_stage.rs`) instead of falling short of it: a renderer
+    /// sees liquid meeting glass, the liquid's interior taking over inside
+    /// the glass's.
     pub fn build(input: &FieldInput, cube: f64, radius: f64, threshold: f32) -> Grid {
         let nm = input.materials;
         let (blocks, sums) = sample(input, cube, radius);
+        let w = 0.5 * radius;
+        let lift = |b: &Key, v: usize| -> f32 {
+            let l = v as i32;
+            let p = nalgebra::Vector3::new(
+                (b[0] * B + l % B) as f64 * cube,
+                (b[1] * B + (l / B) % B) as f64 * cube,
+                (b[2] * B + l / (B * B)) as f64 * cube,
+            );
+            let d = input.walls.iter().map(|(s, o)| s.distance(&(p - o))).fold(f64::INFINITY, f64::min);
+            if (-w..w).contains(&d) {
+                (0.5 * (1.0 - d / w)) as f32
+            } else {
+                0.0
+            }
+        };
         let per_block: Vec<(Vec<f32>, Vec<f32>, Vec<u8>)> = sums
             .into_par_iter()
-            .map(|acc| {
+            .zip(blocks.par_iter())
+            .map(|(acc, key)| {
                 let mut total = vec![0.0f32; BV];
                 let mut label = vec![0u8; BV];
                 for v in 0..BV {
                     let row = &acc[v * nm..(v + 1) * nm];
                     let l: f64 = row.iter().sum();
                     total[v] = l as f32;
+                    if !input.walls.is_empty() && total[v] >= WALL_MIN {
+                        total[v] += lift(key, v);
+                    }
                     if total[v] >= threshold {
                         let mut best = 0;
                         for m in 1..nm {

@@ -49,6 +49,9 @@ pub struct Input {
     pub fluids: Vec<String>,
     /// `n * fluids.len()`: each particle's mass fraction of each fluid.
     pub fractions: Vec<f32>,
+    /// Solids the surface reaches (`[surface] walls`), placed at the
+    /// frame's time; empty: none.
+    pub walls: Vec<field::Wall>,
 }
 
 /// The meshes of one frame.
@@ -174,7 +177,13 @@ fn kind_normals(m: &tets::Marched) -> Vec<[f64; 3]> {
 pub fn march(input: &Input, p: &Params) -> (Grid, tets::Marched) {
     let nm = input.materials.len();
     let grid = Grid::build(
-        &FieldInput { x: &input.x, share: &input.share, materials: nm, volume: input.spacing.powi(3) },
+        &FieldInput {
+            walls: &input.walls,
+            x: &input.x,
+            share: &input.share,
+            materials: nm,
+            volume: input.spacing.powi(3),
+        },
         p.cube,
         p.radius,
         p.threshold as f32,

@@ -71,7 +71,9 @@ pub fn grids(input: &Input, groups: &[(String, Vec<f32>)], p: &Params) -> Vec<An
                 row[1 + nf..].copy_from_slice(&input.v[i]);
             }
         }
-        let fi = FieldInput { x: &input.x, share: &share, materials: nc, volume: input.spacing.powi(3) };
+        // The densities are the plain colour field: the walls only move
+        // where a surface is cut (the level sets below).
+        let fi = FieldInput { walls: &[], x: &input.x, share: &share, materials: nc, volume: input.spacing.powi(3) };
         let (blocks, sums) = field::sample(&fi, p.voxel, p.radius);
         if p.density {
             for (k, name) in input.fluids.iter().enumerate() {
