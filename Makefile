@@ -24,9 +24,9 @@ build:
 	$(CARGO) build --release
 
 demo: deps build
-	$(MAKE) -C pipeline dambreak
+	$(MAKE) -C pipeline dambreak RENDER_FRAMES=25-25
 	$(MAKE) -C pipeline beer_ale VARIANT=demo RENDER_FRAMES=13-15
-	@echo "demo: pictures in out/beer_ale/composite/ (composited frames and contact sheets of every layer), layers in out/beer_ale/render/"
+	@echo "demo: pictures in out/beer_ale/composite/ and out/dambreak/composite/ (composited frames and contact sheets of every layer), layers in out/<scene>/render/"
 
 test: deps
 	$(CARGO) test --release
