@@ -80,9 +80,12 @@ pub fn split(v: Key) -> (Key, usize) {
 /// A solid the liquid's surface reaches: its shape at rest and where it is.
 pub type Wall = (crate::sph::boundary::Shape, nalgebra::Vector3<f64>);
 
-/// Presence below which a vertex next to a wall is not lifted (no liquid
-/// there, or only the tail of its kernel).
-const WALL_MIN: f32 = 0.2;
+/// Presence below which a vertex next to a wall is not lifted: outside the
+/// solid, above a lone particle's own peak (1/pi), so spray on a glass
+/// stays spray; inside it, lower, as the liquid's presence there is its
+/// kernel's tail from the particles at the wall.
+const WALL_MIN_OUTSIDE: f32 = 0.35;
+const WALL_MIN_INSIDE: f32 = 0.2;
 
 /// What the field is made from.
 pub struct FieldInput<'a> {
@@ -249,7 +252,7 @@ impl Grid {
     ///
     /// With walls, a vertex within `w = radius / 2` of a solid's surface,
     /// either side of it, where there is liquid (presence at least
-    /// `WALL_MIN`), has its presence raised by `(1 - d / w) / 2` (`d` the
+    /// `WALL_MIN_OUTSIDE` outside the solid, `WALL_MIN_INSIDE` in it), has its presence raised by `(1 - d / w) / 2` (`d` the
     /// signed distance, negative inside the solid): next to a wall the
     /// liquid's own presence falls to about 1/2 as at a free surface, and
     /// with the disorder of the particles there the surface wanders a third
@@ -263,7 +266,7 @@ impl Grid {
         let nm = input.materials;
         let (blocks, sums) = sample(input, cube, radius);
         let w = 0.5 * radius;
-        let lift = |b: &Key, v: usize| -> f32 {
+        let lift = |b: &Key, v: usize, total: f32| -> f32 {
             let l = v as i32;
             let p = nalgebra::Vector3::new(
                 (b[0] * B + l % B) as f64 * cube,
@@ -271,7 +274,8 @@ impl Grid {
                 (b[2] * B + l / (B * B)) as f64 * cube,
             );
             let d = input.walls.iter().map(|(s, o)| s.distance(&(p - o))).fold(f64::INFINITY, f64::min);
-            if (-w..w).contains(&d) {
+            let gate = if d < 0.0 { WALL_MIN_INSIDE } else { WALL_MIN_OUTSIDE };
+            if (-w..w).contains(&d) && total >= gate {
                 (0.5 * (1.0 - d / w)) as f32
             } else {
                 0.0
@@ -287,8 +291,8 @@ impl Grid {
                     let row = &acc[v * nm..(v + 1) * nm];
                     let l: f64 = row.iter().sum();
                     total[v] = l as f32;
-                    if !input.walls.is_empty() && total[v] >= WALL_MIN {
-                        total[v] += lift(key, v);
+                    if !input.walls.is_empty() && total[v] >= WALL_MIN_INSIDE {
+                        total[v] += lift(key, v, total[v]);
                     }
                     if total[v] >= threshold {
                         let mut best = 0;
