@@ -123,9 +123,7 @@ impl Search {
 
     /// Make the hash of the current positions `x` for this reach.
     fn hash_now(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) -> &SpatialHash {
-        if self.hash.support() != reach || self.hash.is_sparse() != sparse {
-            self.hash = if sparse { SpatialHash::sparse(reach) } else { SpatialHash::new(reach) };
-        }
+        self.hash.reshape(reach, sparse);
         self.hash.build(x);
         &self.hash
     }

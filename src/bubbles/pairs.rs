@@ -121,9 +121,7 @@ impl Pairs {
     /// as for the contact hash.
     pub fn build(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) {
         let support = reach * (1.0 + SKIN);
-        if self.hash.support() != support || self.hash.is_sparse() != sparse {
-            self.hash = if sparse { SpatialHash::sparse(support) } else { SpatialHash::new(support) };
-        }
+        self.hash.reshape(support, sparse);
         self.hash.build(x);
         self.reach = reach;
         let hash = &self.hash;

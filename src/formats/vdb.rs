@@ -330,7 +330,8 @@ fn node4_origin(ijk: [i32; 3]) -> [i32; 3] {
 fn node5_origin(ijk: [i32; 3]) -> [i32; 3] {
     ijk.map(|c| c & !4095)
 }
-fn leaf_slot(ijk: [i32; 3]) -> usize {
+/// A voxel's slot in its leaf (z fastest).
+pub fn leaf_slot(ijk: [i32; 3]) -> usize {
     ((ijk[0] & 7) as usize) << 6 | ((ijk[1] & 7) as usize) << 3 | (ijk[2] & 7) as usize
 }
 fn node4_slot(ijk: [i32; 3]) -> usize {

@@ -130,6 +130,14 @@ impl SpatialHash {
         h
     }
 
+    /// Make it an open-domain hash of this support and kind (sparse or
+    /// not), unless it is one already (its buffers are then kept).
+    pub fn reshape(&mut self, support: f64, sparse: bool) {
+        if self.s != support || self.sparse != sparse {
+            *self = if sparse { Self::sparse(support) } else { Self::new(support) };
+        }
+    }
+
     /// Whether it was made by [`SpatialHash::sparse`].
     pub fn is_sparse(&self) -> bool {
         self.sparse

@@ -50,6 +50,28 @@ pub fn particles_path(out: &Path, f: u32) -> PathBuf {
     frame_path(out, "particles", "fluid", f, "ply")
 }
 
+/// The cached particle frame `f` for a later stage, with its path: an error
+/// naming the file if it is missing or was made from other simulation
+/// settings (`sim_hash`).
+pub fn read_cached_frame(
+    out: &Path,
+    f: u32,
+    sim_hash: &str,
+) -> Result<(PathBuf, crate::formats::particles::ParticleFrame), StageError> {
+    let pp = particles_path(out, f);
+    if !pp.exists() {
+        return Err(StageError::Missing { file: pp, what: "run `froth simulate` for this frame first".into() });
+    }
+    let pf = crate::formats::particles::read_particle_ply(&pp)?;
+    if pf.scene_hash != sim_hash {
+        return Err(StageError::Stale {
+            file: pp,
+            what: "a different scene (its settings hash differs); run `froth simulate` again".into(),
+        });
+    }
+    Ok((pp, pf))
+}
+
 pub fn state_path(out: &Path, f: u32) -> PathBuf {
     frame_path(out, "state", "state", f, "bin")
 }

@@ -11,7 +11,7 @@
 use super::frames::{frame_path, Progress};
 use super::StageError;
 use crate::formats::mesh::{read_mesh_header, write_mesh, MeshHeader};
-use crate::formats::particles::{read_particle_ply, ParticleFrame};
+use crate::formats::particles::ParticleFrame;
 use crate::render::mesh2::write_mesh2;
 use crate::scene::{Loaded, Scene, SurfaceGroups};
 use crate::surface::{self, Input, MeshReport, Params};
@@ -181,17 +181,7 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
             summary.frames_skipped += 1;
             continue;
         }
-        let pp = super::simulate::particles_path(out, f);
-        if !pp.exists() {
-            return Err(StageError::Missing { file: pp, what: "run `froth simulate` for this frame first".into() });
-        }
-        let pf = read_particle_ply(&pp)?;
-        if pf.scene_hash != sim_hash {
-            return Err(StageError::Stale {
-                file: pp,
-                what: "a different scene (its settings hash differs); run `froth simulate` again".into(),
-            });
-        }
+        let (pp, pf) = super::simulate::read_cached_frame(out, f, &sim_hash)?;
         let (time, particles) = (pf.time, pf.len());
         let inp = input(scene, &pf, &pp)?;
         drop(pf);

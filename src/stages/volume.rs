@@ -9,7 +9,6 @@
 
 use super::frames::{frame_path, Progress};
 use super::StageError;
-use crate::formats::particles::read_particle_ply;
 use crate::formats::vdb::{self, WriteOptions};
 use crate::scene::{Loaded, Scene};
 use crate::volume::{self, Params};
@@ -105,17 +104,7 @@ pub fn volume(loaded: &Loaded, opts: &VolumeOptions) -> Result<VolumeSummary, St
             summary.frames_skipped += 1;
             continue;
         }
-        let pp = super::simulate::particles_path(out, f);
-        if !pp.exists() {
-            return Err(StageError::Missing { file: pp, what: "run `froth simulate` for this frame first".into() });
-        }
-        let pf = read_particle_ply(&pp)?;
-        if pf.scene_hash != sim_hash {
-            return Err(StageError::Stale {
-                file: pp,
-                what: "a different scene (its settings hash differs); run `froth simulate` again".into(),
-            });
-        }
+        let (pp, pf) = super::simulate::read_cached_frame(out, f, &sim_hash)?;
         let input = super::surface::input(scene, &pf, &pp)?;
         let groups = groups(scene, &pf.fluid);
         let time = pf.time;

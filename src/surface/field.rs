@@ -70,6 +70,13 @@ pub fn local(i: i32, j: i32, k: i32) -> usize {
     (i + B * (j + B * k)) as usize
 }
 
+/// Global vertex of block `b`'s local vertex `l` (the inverse of [`split`]).
+#[inline]
+pub fn vertex(b: &Key, l: usize) -> Key {
+    let l = l as i32;
+    [b[0] * B + l % B, b[1] * B + (l / B) % B, b[2] * B + l / (B * B)]
+}
+
 /// Block key and local index of global vertex `v`.
 #[inline]
 pub fn split(v: Key) -> (Key, usize) {
@@ -267,12 +274,7 @@ impl Grid {
         let (blocks, sums) = sample(input, cube, radius);
         let w = 0.5 * radius;
         let lift = |b: &Key, v: usize, total: f32| -> f32 {
-            let l = v as i32;
-            let p = nalgebra::Vector3::new(
-                (b[0] * B + l % B) as f64 * cube,
-                (b[1] * B + (l / B) % B) as f64 * cube,
-                (b[2] * B + l / (B * B)) as f64 * cube,
-            );
+            let p = nalgebra::Vector3::from(vertex(b, v).map(|c| c as f64 * cube));
             let d = input.walls.iter().map(|(s, o)| s.distance(&(p - o))).fold(f64::INFINITY, f64::min);
             let gate = if d < 0.0 { WALL_MIN_INSIDE } else { WALL_MIN_OUTSIDE };
             if (-w..w).contains(&d) && total >= gate {

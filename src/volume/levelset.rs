@@ -84,9 +84,11 @@ pub fn leaf_of(v: [i32; 3]) -> [i32; 3] {
     v.map(|c| c & !(LEAF - 1))
 }
 
-/// OpenVDB's slot of voxel `v` in its leaf.
-pub fn slot(v: [i32; 3]) -> usize {
-    (((v[0] & 7) << 6) | ((v[1] & 7) << 3) | (v[2] & 7)) as usize
+/// The voxel at `slot` of the leaf at `origin` (the inverse of
+/// [`crate::formats::vdb::leaf_slot`]).
+pub fn voxel(origin: [i32; 3], slot: usize) -> [i32; 3] {
+    let s = slot as i32;
+    [origin[0] + (s >> 6), origin[1] + ((s >> 3) & 7), origin[2] + (s & 7)]
 }
 
 /// The narrow band of half width `band` (m) around the triangles, on voxels
@@ -156,7 +158,7 @@ pub fn narrow_band(
                         }
                         if best < band2 {
                             let d = best.sqrt() as f32;
-                            let n = slot(v);
+                            let n = crate::formats::vdb::leaf_slot(v);
                             values[n] = if inside(v) { -d } else { d };
                             active[n / 64] |= 1 << (n % 64);
                             any = true;
@@ -217,11 +219,7 @@ mod tests {
             for n in 0..LEAF_VOXELS {
                 if l.active[n / 64] >> (n % 64) & 1 == 1 {
                     count += 1;
-                    let v = [
-                        l.origin[0] + (n as i32 >> 6),
-                        l.origin[1] + ((n as i32 >> 3) & 7),
-                        l.origin[2] + (n as i32 & 7),
-                    ];
+                    let v = super::voxel(l.origin, n);
                     let p = v.map(|c| c as f64 * voxel);
                     // Octahedron distance: outside, to the nearest face, edge
                     // or vertex; brute force over the faces here.

@@ -22,7 +22,7 @@
 pub mod levelset;
 
 use crate::formats::vdb::{AnyGrid, Grid, GridClass};
-use crate::surface::field::{self, FieldInput, Grid as Field, Key, B, BV};
+use crate::surface::field::{self, FieldInput, Grid as Field, BV};
 use crate::surface::{self, Input};
 
 /// What to make and how.
@@ -44,12 +44,6 @@ pub struct Params {
     pub density: bool,
     pub surface: bool,
     pub velocity: bool,
-}
-
-/// Global node of block `b`'s local vertex `l` (x fastest, `field::local`).
-fn node(b: &Key, l: usize) -> [i32; 3] {
-    let l = l as i32;
-    [b[0] * B + l % B, b[1] * B + (l / B) % B, b[2] * B + l / (B * B)]
 }
 
 /// The grids of one frame, in a fixed order: densities by fluid, surfaces
@@ -83,7 +77,7 @@ pub fn grids(input: &Input, groups: &[(String, Vec<f32>)], p: &Params) -> Vec<An
                         let row = &acc[l * nc..(l + 1) * nc];
                         let d = row[1 + k] / row[0].max(1.0);
                         if d > p.cutoff {
-                            g.set(node(b, l), d.min(1.0) as f32);
+                            g.set(field::vertex(b, l), d.min(1.0) as f32);
                         }
                     }
                 }
@@ -97,7 +91,7 @@ pub fn grids(input: &Input, groups: &[(String, Vec<f32>)], p: &Params) -> Vec<An
                     let row = &acc[l * nc..(l + 1) * nc];
                     if row[0] > p.cutoff {
                         let v = [0, 1, 2].map(|a| (row[1 + nf + a] / row[0]) as f32);
-                        g.set(node(b, l), v);
+                        g.set(field::vertex(b, l), v);
                     }
                 }
             }
@@ -139,9 +133,7 @@ fn level_set(input: &Input, groups: &[(String, Vec<f32>)], m: usize, name: &str,
     for l in &leaves {
         for (s, &v) in l.values.iter().enumerate() {
             if l.active[s / 64] >> (s % 64) & 1 == 1 {
-                let ijk =
-                    [l.origin[0] + (s as i32 >> 6), l.origin[1] + ((s as i32 >> 3) & 7), l.origin[2] + (s as i32 & 7)];
-                g.set(ijk, v);
+                g.set(levelset::voxel(l.origin, s), v);
             }
         }
     }
