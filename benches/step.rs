@@ -114,6 +114,32 @@ fn bench(c: &mut Criterion) {
     step_bench(&mut g, "liquid_step_100k", Solver::new(&scene, false).unwrap());
     g.bench_function("bubble_step_200k", |b| b.iter(|| sys.step(&mut s, 1e-5)));
     g.finish();
+
+    // Pressure solvers: the 10 mm dam break (1000 particles) advanced by
+    // 0.05 s from T = 2 (the surge running along the floor), WCSPH's many
+    // explicit steps against DFSPH's few implicit ones. The front error of
+    // each is in `froth validate dambreak dambreak-dfsph`.
+    let mut g = c.benchmark_group("pressure");
+    g.sample_size(10);
+    for (name, sets) in [("wcsph_dambreak_50ms", vec![]), ("dfsph_dambreak_50ms", vec!["solver.method=dfsph".to_string()])] {
+        let mut sets = sets;
+        sets.push("solver.spacing=0.01".into());
+        let loaded = froth::validate::dambreak::load(&sets).unwrap();
+        let start = || {
+            let mut s = Solver::new(&loaded.scene, false).unwrap();
+            s.advance_to(0.1, 2, |_| {}).unwrap();
+            s.reorder();
+            s
+        };
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                start,
+                |mut s| s.advance_to(0.15, 3, |_| {}).unwrap(),
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
 }
 
 /// One solver step of `s` (reordered first), as benchmark `name`.

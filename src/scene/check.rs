@@ -54,6 +54,23 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     if let Some(v) = sv.expected_speed {
         positive("solver.expected_speed", v)?;
     }
+    if sv.method == crate::scene::Method::Dfsph && sv.kernel == crate::scene::KernelKind::Paper {
+        return Err(err(
+            l,
+            "solver.method",
+            "dfsph needs a kernel whose gradient is its density kernel's: solver.kernel = \"cubic\" or \"wendland\"".into(),
+        ));
+    }
+    if let Some(d) = &sv.dfsph {
+        for (key, v) in [("solver.dfsph.density_error", d.density_error), ("solver.dfsph.divergence_error", d.divergence_error)] {
+            if !(v > 0.0 && v < 0.1) {
+                return Err(err(l, key, format!("must be a fraction in (0, 0.1), got {v}")));
+            }
+        }
+        if d.max_iterations < 1 {
+            return Err(err(l, "solver.dfsph.max_iterations", "must be at least 1".into()));
+        }
+    }
     if !(s.interface.tension >= 0.0 && s.interface.tension.is_finite()) {
         return Err(err(l, "interface.tension", format!("must be >= 0 N/m, got {}", s.interface.tension)));
     }

@@ -116,6 +116,70 @@ pub struct Solver {
     /// Curvature model of surface and interface tension.
     #[serde(default, skip_serializing_if = "TensionModel::is_default")]
     pub tension_model: TensionModel,
+    /// Pressure solver: `wcsph` (equation of state) or `dfsph` (implicit,
+    /// divergence-free SPH).
+    #[serde(default, skip_serializing_if = "Method::is_default")]
+    pub method: Method,
+    /// DFSPH tolerances and iteration cap (used with `method = "dfsph"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dfsph: Option<Dfsph>,
+}
+
+/// Pressure solver (`sph::solver`, `sph::dfsph`).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Weakly compressible: pressure from the Tait or linear EOS, an
+    /// explicit step limited by the speed of sound.
+    #[default]
+    Wcsph,
+    /// Divergence-free SPH (Bender & Koschier): pressure solved each step so
+    /// the density stays at rest and the velocity divergence-free; the step
+    /// is limited by the flow speed, not the speed of sound.
+    Dfsph,
+}
+
+impl Method {
+    fn is_default(&self) -> bool {
+        *self == Method::Wcsph
+    }
+}
+
+/// DFSPH's solver settings.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Dfsph {
+    /// Mean compression left after the density solve, as a fraction of the
+    /// rest density.
+    #[serde(default = "default_density_error")]
+    pub density_error: f64,
+    /// Mean compression rate left after the divergence solve, times the step,
+    /// as a fraction of the rest density.
+    #[serde(default = "default_divergence_error")]
+    pub divergence_error: f64,
+    /// Iteration cap of each solve (a solve that reaches it is reported).
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: u32,
+}
+
+impl Default for Dfsph {
+    fn default() -> Self {
+        Dfsph {
+            density_error: default_density_error(),
+            divergence_error: default_divergence_error(),
+            max_iterations: default_max_iterations(),
+        }
+    }
+}
+
+fn default_density_error() -> f64 {
+    1e-3
+}
+fn default_divergence_error() -> f64 {
+    1e-3
+}
+fn default_max_iterations() -> u32 {
+    100
 }
 
 /// Curvature model of the colour-field tension force (`sph::tension`).
@@ -508,6 +572,8 @@ impl Default for Solver {
             periodic: None,
             max_steps_per_frame: default_max_steps(),
             tension_model: TensionModel::Pairwise,
+            method: Method::Wcsph,
+            dfsph: None,
         }
     }
 }

@@ -2,6 +2,7 @@
 //! equations of state, forces, surface tension and the time-stepping solver.
 
 pub mod boundary;
+pub mod dfsph;
 pub mod domain;
 pub mod emitter;
 pub mod eos;

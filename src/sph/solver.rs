@@ -16,6 +16,7 @@
 //! so a run resumed from a frame's state continues bit for bit.
 
 use super::boundary::Boundary;
+use super::dfsph::{Dfsph, View};
 use super::domain::Domain;
 use super::emitter::Emitter;
 use super::eos::Eos;
@@ -24,7 +25,7 @@ use super::hash::{NeighborLists, SpatialHash, CHUNK};
 use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
 use super::tension::{Inputs, Tension};
 use crate::mixing::Mixing;
-use crate::scene::{EosKind, KernelKind, Scene};
+use crate::scene::{EosKind, KernelKind, Method, Scene};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -50,6 +51,8 @@ pub struct PhaseTimes {
     pub forces: Duration,
     pub diffusion: Duration,
     pub tension: Duration,
+    /// DFSPH's factors and solves.
+    pub pressure_solve: Duration,
 }
 
 /// Per-fluid constants.
@@ -144,6 +147,10 @@ pub struct FrameReport {
     pub substepped: u64,
     pub limit_name: &'static str,
     pub removed: u64,
+    /// DFSPH iterations in this frame (density, divergence), and solves
+    /// that stopped at `max_iterations` above their tolerance.
+    pub iterations: (u64, u64),
+    pub capped: u64,
 }
 
 /// The solver's time-step limits for the current state.
@@ -246,6 +253,8 @@ pub struct Solver {
     pub next_id: u32,
     nbr: NeighborLists,
     bnbr: NeighborLists,
+    /// The implicit pressure solver, with `solver.method = "dfsph"`.
+    pub dfsph: Option<Dfsph>,
 }
 
 /// The expected top speed: the scene's, or free fall over the fluid's
@@ -349,6 +358,8 @@ fn hydrostatic_compress(pts: &mut [Vector3<f64>], eos: &Eos, g: f64, up: &Vector
 pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) -> Particles {
     let gvec = Vector3::from(scene.scene.gravity);
     let dx = scene.solver.spacing;
+    // An incompressible solver starts from the uncompressed lattice.
+    let compressible = scene.solver.method == Method::Wcsph;
     let mut p = Particles::default();
     let mut grid = SpatialHash::new(0.5 * dx * 0.999);
     // Filters on the uncompressed lattice, then applies `post` (the
@@ -395,7 +406,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
                 }
             }
             let compress = |pts: &mut [Vector3<f64>]| {
-                if b.hydrostatic {
+                if b.hydrostatic && compressible {
                     compress_volume(pts, &params[fi].eos, &gvec, &min, &max);
                 }
             };
@@ -435,7 +446,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams]) 
             let (min, max) =
                 (base - Vector3::new(cy.radius, 0.0, cy.radius), base + Vector3::new(cy.radius, cy.height, cy.radius));
             let compress = |pts: &mut [Vector3<f64>]| {
-                if cy.hydrostatic {
+                if cy.hydrostatic && compressible {
                     compress_volume(pts, &params[fi].eos, &gvec, &min, &max);
                 }
             };
@@ -551,6 +562,10 @@ impl Solver {
             }
         }
         let initial_count = p.len() as u32;
+        let dfsph = (sv.method == Method::Dfsph).then(|| {
+            let c = fluids.iter().map(|f| f.eos.c0).fold(0.0, f64::max);
+            Dfsph::new(sv.dfsph.unwrap_or_default(), 10.0 * kernel.h / c.max(1e-300))
+        });
         let laminar = scene.fluids.iter().any(|f| f.viscosity > 0.0);
         let forces = ForceParams {
             kernel,
@@ -611,6 +626,7 @@ impl Solver {
             bgrid,
             nbr: NeighborLists::default(),
             bnbr: NeighborLists::default(),
+            dfsph,
         })
     }
 
@@ -766,6 +782,7 @@ impl Solver {
         self.sound.resize(n, 0.0);
         self.local.resize(n, Local::default());
         let (v, bsum, mix, cfr) = (&self.p.v, &self.bsum, self.mix.as_ref(), &self.p.c);
+        let implicit = self.dfsph.as_ref();
         self.rho
             .par_iter_mut()
             .zip(self.pressure.par_iter_mut())
@@ -779,18 +796,31 @@ impl Solver {
                     Some(m) => mixture(fluids, &cfr[i * m.nf..(i + 1) * m.nf], f),
                     None => (f.eos, f.mu),
                 };
-                // Boundary particles count as fluid of this particle's own
-                // density: rho = rho_f + rho V_b-sum, so rho = rho_f / (1 - V);
-                // V is at most about 0.75 (a fluid particle in a corner).
-                *rho /= (1.0 - bsum[i]).max(0.25);
-                *p = eos.pressure(*rho);
-                *c = eos.sound_speed(*rho);
+                let pf = if let Some(d) = implicit {
+                    // DFSPH: a boundary particle is fluid at rest density
+                    // (Akinci), the additive form its constraint is written
+                    // in; the force pass gets no pressure (the solves add it),
+                    // and the artificial viscosity keeps the EOS's sound speed.
+                    *rho += eos.rho0 * bsum[i];
+                    *c = eos.c0;
+                    let l = Local { rho: *rho, mass: f.mass, ..Local::default() };
+                    *p = d.pressure(i, &l);
+                    0.0
+                } else {
+                    // Boundary particles count as fluid of this particle's own
+                    // density: rho = rho_f + rho V_b-sum, so rho = rho_f / (1 - V);
+                    // V is at most about 0.75 (a fluid particle in a corner).
+                    *rho /= (1.0 - bsum[i]).max(0.25);
+                    *p = eos.pressure(*rho);
+                    *c = eos.sound_speed(*rho);
+                    *p
+                };
                 *loc = Local {
                     x: x[i],
                     v: v[i],
                     rho: *rho,
-                    p: *p,
-                    p_rho2: *p / (*rho * *rho),
+                    p: pf,
+                    p_rho2: pf / (*rho * *rho),
                     inv_rho: 1.0 / *rho,
                     c: *c,
                     mass: f.mass,
@@ -802,7 +832,7 @@ impl Solver {
             });
         let t2 = Instant::now();
         self.timing.density += t2 - t1;
-        if !self.bactive.is_empty() {
+        if !self.bactive.is_empty() && self.dfsph.is_none() {
             self.compute_boundary_pressure();
         }
         self.timing.boundary_pressure += t2.elapsed();
@@ -977,9 +1007,20 @@ impl Solver {
         let vmax = self.p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
         let amax = self.acc.par_iter().map(|a| a.norm()).reduce(|| 0.0, f64::max);
         let cmax = self.sound.par_iter().copied().reduce(|| 0.0, f64::max);
-        let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(0.0, f64::max);
         let h = self.kernel.h;
-        let mut limits = Limits::new(self.settings.cfl, h, cmax + vmax, amax, nu, diffusion);
+        // Monaghan's viscosity acts as nu = alpha h c / 10 (in 3-D).
+        let nu_art = self.forces.alpha * h * cmax / 10.0;
+        let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(nu_art, f64::max);
+        // WCSPH's signal travels at the speed of sound; DFSPH's at the flow's.
+        let signal = if self.dfsph.is_some() { vmax } else { cmax + vmax };
+        let mut limits = Limits::new(self.settings.cfl, h, signal, amax, nu, diffusion);
+        let g = self.forces.gravity.norm();
+        if self.dfsph.is_some() && g > 0.0 {
+            // DFSPH's step must also keep the fall under gravity in one step
+            // to 1% of h, 0.1 sqrt(h / g) (measured: a column at rest
+            // bounces at 0.19 sqrt(h / g) and settles at 0.13).
+            limits.force = limits.force.min(0.1 * (h / g).sqrt());
+        }
         limits.capillary = capillary;
         limits
     }
@@ -1021,6 +1062,12 @@ impl Solver {
     ) -> Result<FrameReport, SimError> {
         let mut rep = FrameReport { min_dt: f64::INFINITY, ..Default::default() };
         let mut steps = 0u64;
+        // DFSPH's warm start lives within one frame, so a resumed run (which
+        // starts a frame from its saved state) takes the same steps.
+        let counts0 = self.dfsph.as_ref().map(|d| d.counts).unwrap_or_default();
+        if let Some(d) = self.dfsph.as_mut() {
+            d.reset();
+        }
         while self.time < t_end {
             if self.p.is_empty() {
                 // Nothing to step until an emitter starts.
@@ -1052,6 +1099,9 @@ impl Solver {
                 self.lists_valid = false;
             }
             self.compute_density();
+            if self.dfsph.is_some() {
+                self.implicit_divergence();
+            }
             let limits = self.compute_forces();
             if let Some((i, what)) =
                 self.acc.iter().position(|a| !a.iter().all(|c| c.is_finite())).map(|i| (i, "acceleration"))
@@ -1090,11 +1140,20 @@ impl Solver {
             }
             let acc = &self.acc;
             let dom = self.forces.domain;
-            self.p.v.par_iter_mut().zip(self.p.x.par_iter_mut()).zip(acc.par_iter()).for_each(|((v, x), a)| {
-                *v += a * dt;
-                *x += *v * dt;
-                dom.wrap(x);
-            });
+            if self.dfsph.is_some() {
+                self.p.v.par_iter_mut().zip(acc.par_iter()).for_each(|(v, a)| *v += a * dt);
+                self.implicit_density(dt);
+                self.p.v.par_iter().zip(self.p.x.par_iter_mut()).for_each(|(v, x)| {
+                    *x += *v * dt;
+                    dom.wrap(x);
+                });
+            } else {
+                self.p.v.par_iter_mut().zip(self.p.x.par_iter_mut()).zip(acc.par_iter()).for_each(|((v, x), a)| {
+                    *v += a * dt;
+                    *x += *v * dt;
+                    dom.wrap(x);
+                });
+            }
             if let Some(m) = &self.mix {
                 m.integrate(dt, &self.p.fluid, &mut self.p.c);
             }
@@ -1116,6 +1175,9 @@ impl Solver {
                     let keep: Vec<bool> = self.p.x.iter().map(inside).collect();
                     self.p.retain(&keep);
                     self.lists_valid = false;
+                    if let Some(d) = self.dfsph.as_mut() {
+                        d.reset();
+                    }
                     self.removed += gone;
                     rep.removed += gone;
                 }
@@ -1129,7 +1191,93 @@ impl Solver {
         if steps == 0 {
             rep.min_dt = 0.0;
         }
+        if let Some(d) = &self.dfsph {
+            rep.iterations = (d.counts.density - counts0.density, d.counts.divergence - counts0.divergence);
+            rep.capped = d.counts.capped - counts0.capped;
+        }
         Ok(rep)
+    }
+
+    /// What DFSPH's passes read (`dt`: the step, for moving walls).
+    fn view(&self, dt: f64) -> View<'_> {
+        View {
+            kernel: &self.kernel,
+            domain: self.forces.domain,
+            x: &self.p.x,
+            local: &self.local,
+            nbr: &self.nbr,
+            bnbr: &self.bnbr,
+            bx: &self.boundary.x,
+            bv: &self.boundary.v,
+            bvol: &self.boundary.volume,
+            bactive: &self.bactive,
+            bcount: &self.bcount,
+            brev: &self.brev,
+            boundary: &self.boundary,
+            moving: self.boundary.moving(),
+            dt,
+        }
+    }
+
+    /// DFSPH, after `compute_density`: the factors at the current positions
+    /// and the divergence solve of the current velocities (the force pass
+    /// then sees the corrected velocities).
+    fn implicit_divergence(&mut self) {
+        let t0 = Instant::now();
+        let (Some(mut d), mut v) = (self.dfsph.take(), std::mem::take(&mut self.p.v)) else { return };
+        // The tolerance is a rate times the step to come, estimated from
+        // the flow speed (the solve itself does not depend on dt).
+        let vmax = v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
+        let g = self.forces.gravity.norm();
+        let mut dt = self.settings.cfl * self.kernel.h / vmax.max(1e-300);
+        if g > 0.0 {
+            dt = dt.min(0.1 * (self.kernel.h / g).sqrt());
+        }
+        if let Some(f) = self.settings.fixed_dt {
+            dt = dt.min(f);
+        }
+        {
+            let view = self.view(dt);
+            match self.kernel.kind {
+                KernelKind::Cubic => {
+                    d.factors::<CUBIC>(&view);
+                    d.divergence::<CUBIC>(&view, &mut v, dt);
+                }
+                KernelKind::Wendland => {
+                    d.factors::<WENDLAND>(&view);
+                    d.divergence::<WENDLAND>(&view, &mut v, dt);
+                }
+                // `check` rejects DFSPH with the paper's mixed kernels.
+                KernelKind::Paper => {
+                    d.factors::<PAPER>(&view);
+                    d.divergence::<PAPER>(&view, &mut v, dt);
+                }
+            }
+        }
+        self.local.par_iter_mut().zip(v.par_iter()).for_each(|(l, v)| l.v = *v);
+        self.p.v = v;
+        self.dfsph = Some(d);
+        self.timing.pressure_solve += t0.elapsed();
+    }
+
+    /// DFSPH: correct the predicted velocities so the density stays at rest
+    /// over the step `dt`; the pressure buffer gets the solved pressure.
+    fn implicit_density(&mut self, dt: f64) {
+        let t0 = Instant::now();
+        let (Some(mut d), mut v) = (self.dfsph.take(), std::mem::take(&mut self.p.v)) else { return };
+        {
+            let (view, g) = (self.view(dt), self.forces.gravity);
+            match self.kernel.kind {
+                KernelKind::Cubic => d.density::<CUBIC>(&view, &mut v, dt, g),
+                KernelKind::Wendland => d.density::<WENDLAND>(&view, &mut v, dt, g),
+                KernelKind::Paper => d.density::<PAPER>(&view, &mut v, dt, g),
+            }
+        }
+        let local = &self.local;
+        self.pressure.par_iter_mut().enumerate().for_each(|(i, p)| *p = d.pressure(i, &local[i]));
+        self.p.v = v;
+        self.dfsph = Some(d);
+        self.timing.pressure_solve += t0.elapsed();
     }
 
     /// Visit the fluid particles within the kernel support of any point `p`

@@ -314,6 +314,16 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             summary.warnings.push(w);
             summary.substepped += rep.substepped;
         }
+        if rep.capped > 0 {
+            let w = format!(
+                "frame {f}: {} DFSPH solves stopped at solver.dfsph.max_iterations above their tolerance",
+                rep.capped
+            );
+            if !opts.quiet {
+                progress.println(&format!("warning: {w}"));
+            }
+            summary.warnings.push(w);
+        }
         if rep.removed > 0 {
             let w = format!("frame {f}: {} particles left solver.bounds and were removed", rep.removed);
             if !opts.quiet {
@@ -328,12 +338,17 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             progress.frame_done(
                 f,
                 &format!(
-                    "t={:.4}s steps {} dt {:.2e}-{:.2e} particles {}",
+                    "t={:.4}s steps {} dt {:.2e}-{:.2e} particles {}{}",
                     solver.time,
                     rep.steps,
                     rep.min_dt,
                     rep.max_dt,
-                    solver.p.len()
+                    solver.p.len(),
+                    if solver.dfsph.is_some() {
+                        format!(" iterations {}+{}", rep.iterations.0, rep.iterations.1)
+                    } else {
+                        String::new()
+                    }
                 ),
             );
         }

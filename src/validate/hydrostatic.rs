@@ -121,7 +121,10 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
             worst_y = y;
         }
         if y < hs - s.kernel.s {
-            derr = derr.max((r - fluid.eos.density_at(pr)).abs() / rho0);
+            // The EOS's density at the weight above, or with the
+            // incompressible solver the rest density.
+            let reference = if s.dfsph.is_some() { rho0 } else { fluid.eos.density_at(pr) };
+            derr = derr.max((r - reference).abs() / rho0);
         }
     }
     let peak = ke.iter().copied().fold(0.0, f64::max);

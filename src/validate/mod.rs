@@ -15,7 +15,7 @@ pub mod slabs;
 use report::ResultRow;
 use std::path::Path;
 
-pub const CASES: [&str; 6] = ["dambreak", "hydrostatic", "momentum", "diffusion", "slabs", "tension"];
+pub const CASES: [&str; 7] = ["dambreak", "dambreak-dfsph", "hydrostatic", "momentum", "diffusion", "slabs", "tension"];
 
 /// Pass bounds (the accuracy targets).
 pub const DAMBREAK_RMS: f64 = 0.12;
@@ -32,11 +32,14 @@ fn mm(dx: f64) -> String {
     format!("dx={}mm", dx * 1000.0)
 }
 
-pub fn dambreak_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
+/// The dam break with the scene's WCSPH (`case` "dambreak") or with DFSPH
+/// ("dambreak-dfsph"), so the report sets speed against error for both.
+pub fn dambreak_rows(spacings: &[f64], case: &str) -> anyhow::Result<Vec<ResultRow>> {
     let mut rows = Vec::new();
+    let extra: Vec<String> = if case == "dambreak-dfsph" { vec!["solver.method=dfsph".into()] } else { vec![] };
     for &dx in spacings {
-        let r = dambreak::run(dx, &[])?;
-        eprintln!("validate dambreak {}: RMS {:.2}% in {:.1} s", mm(dx), r.rms * 100.0, r.wall_seconds);
+        let r = dambreak::run(dx, &extra)?;
+        eprintln!("validate {case} {}: RMS {:.2}% in {:.1} s", mm(dx), r.rms * 100.0, r.wall_seconds);
         let notes = r
             .points
             .iter()
@@ -44,7 +47,7 @@ pub fn dambreak_rows(spacings: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
             .collect::<Vec<_>>()
             .join(" ");
         rows.push(ResultRow {
-            case: "dambreak".into(),
+            case: case.into(),
             resolution: mm(dx),
             particles: r.particles,
             steps: r.steps,
@@ -235,7 +238,9 @@ pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<Resu
     let mut rows = Vec::new();
     for c in &cases {
         let r = match c.as_str() {
-            "dambreak" => dambreak_rows(if quick { &[0.01, 0.0075] } else { &[0.01, 0.0075, 0.005, 0.0035] })?,
+            "dambreak" | "dambreak-dfsph" => {
+                dambreak_rows(if quick { &[0.01, 0.0075] } else { &[0.01, 0.0075, 0.005, 0.0035] }, c)?
+            }
             "hydrostatic" => hydrostatic_rows(if quick { &[0.01] } else { &[0.01, 0.0075, 0.005] })?,
             "momentum" => momentum_rows(if quick { &[0.01] } else { &[0.01, 0.005] })?,
             "diffusion" => diffusion_rows(if quick { &[0.01] } else { &[0.01, 0.00625, 0.005] })?,

@@ -1,0 +1,406 @@
+//! Divergence-free SPH (Bender & Koschier 2015, 2017), the implicit
+//! pressure solver of `solver.method = "dfsph"`.
+//!
+//! Weakly compressible SPH must step below `0.4 h / c` with a speed of sound
+//! ten times the flow's; DFSPH solves for the pressure that keeps the
+//! density at rest instead, so its step is limited by the flow speed alone
+//! (`0.4 h / v_max`), about ten times longer.
+//!
+//! Number-density form (Solenthaler & Pajarola 2008, as the WCSPH density),
+//! so liquids of different rest density meet without a pressure jump: a
+//! particle of mass `m_i` has
+//! `delta_i = sum_j W_ij + delta0_i sum_b V_b W_ib`, `delta0_i = rho0_i / m_i`,
+//! `rho_i = m_i delta_i` (a boundary particle of volume `V_b` counts as fluid
+//! at the particle's rest density, Akinci et al. 2012). With
+//! `kappa_i = p_i / delta_i^2` the pressure acceleration is
+//! `a_i = -(1 / m_i) [sum_j (kappa_i + kappa_j) grad W_ij + kappa_i delta0_i sum_b V_b grad W_ib]`
+//! (pairwise antisymmetric between fluid particles; the wall mirrors the
+//! particle's own `kappa`).
+//!
+//! A step (`Solver::advance_to`):
+//! 1. divergence solve: impulses that make `D delta_i / Dt <= 0` for the
+//!    current velocities (only particles with a full neighbourhood, so free
+//!    surfaces may expand);
+//! 2. non-pressure forces and the step `dt`;
+//! 3. `v* = v + dt a`;
+//! 4. density solve: `kappa` so that the predicted
+//!    `delta_i + dt D delta_i / Dt (v*)` is at most `delta0_i`;
+//! 5. `x += dt v*`.
+//!
+//! Both solves are Jacobi iterations whose diagonal is exact for one
+//! particle's own unknown: pressure on `i` alone changes its predicted
+//! `delta_i` by `-dt^2 kappa_i / alpha_i`, with
+//! `1 / alpha_i = |g_i|^2 / m_i + sum_j |grad W_ij|^2 / m_j` and
+//! `g_i = sum_j grad W_ij + delta0_i sum_b V_b grad W_ib`. Compression only
+//! is corrected (`kappa >= 0`, no tensile pull at free surfaces). The
+//! divergence solve starts from half the last step's impulses (warm start,
+//! kept within a frame only, so a run resumed from a frame's state continues
+//! bit for bit); the density solve starts from zero.
+//!
+//! Walls: a boundary particle carries the value extrapolated from the fluid
+//! around it (Adami et al. 2012, as the WCSPH walls), with the hydrostatic
+//! part in the density solve. Mirroring each particle's own pressure onto
+//! the wall (Akinci; Bender & Koschier) was measured first: it carries no
+//! pressure gradient along a wall, and liquid at the vertical edges of a
+//! still tank slid down at 0.3 m/s.
+//!
+//! Measured limits (`tests/dfsph.rs`): a step over `0.1 sqrt(h / a)` lets a
+//! column at rest bounce (the solver's force limit), and with a warm start of
+//! the density solve it boils.
+//!
+//! Every sum is a gather over the particle's own list, and the error means
+//! are summed in fixed chunks combined in order, so the result does not
+//! depend on the thread count.
+
+use super::boundary::Boundary;
+use super::domain::Domain;
+use super::forces::Local;
+use super::hash::{NeighborLists, CHUNK};
+use super::kernel::Kernel;
+use crate::scene::Dfsph as Settings;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// A solve also iterates until no particle is off by more than this many
+/// tolerances (a mean alone lets a few particles at a wall sink into it).
+const WORST: f64 = 10.0;
+
+/// Solver iterations, summed over the run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub steps: u64,
+    pub density: u64,
+    pub divergence: u64,
+    /// Solves that stopped at `max_iterations` above their tolerance.
+    pub capped: u64,
+}
+
+/// DFSPH's per-particle buffers and settings.
+#[derive(Debug, Clone)]
+pub struct Dfsph {
+    pub settings: Settings,
+    /// The time over which existing compression is removed (`10 h / c`:
+    /// the flow crosses a smoothing length in it at a tenth of c).
+    pub relax_time: f64,
+    alpha: Vec<f64>,
+    full: Vec<bool>,
+    /// The density solve's total `kappa` of the last step (the pressure is
+    /// `kappa delta^2`).
+    pub kappa: Vec<f64>,
+    /// The divergence solve's total impulse `dt kappa_v` of the last step.
+    kappa_v: Vec<f64>,
+    incr: Vec<f64>,
+    pub counts: Counts,
+}
+
+/// What the passes read: positions, packed particle values, lists, walls.
+pub struct View<'a> {
+    pub kernel: &'a Kernel,
+    pub domain: Domain,
+    pub x: &'a [Vector3<f64>],
+    pub local: &'a [Local],
+    pub nbr: &'a NeighborLists,
+    pub bnbr: &'a NeighborLists,
+    pub bx: &'a [Vector3<f64>],
+    pub bv: &'a [Vector3<f64>],
+    pub bvol: &'a [f64],
+    /// Boundary particles with fluid in reach, and their fluid neighbours
+    /// (CSR by boundary index).
+    pub bactive: &'a [u32],
+    pub bcount: &'a [u32],
+    pub brev: &'a [u32],
+    /// The solids, for the acceleration of moving walls, and the step.
+    pub boundary: &'a Boundary,
+    pub moving: bool,
+    pub dt: f64,
+}
+
+#[inline(always)]
+fn grad<const K: u8>(k: &Kernel, d: Vector3<f64>) -> Vector3<f64> {
+    d * k.fk::<K>(d.norm())
+}
+
+/// Rest number density of particle `i`.
+#[inline(always)]
+fn delta0(l: &Local) -> f64 {
+    l.rho0 / l.mass
+}
+
+/// A sum over particles in fixed chunks combined in order.
+fn ordered_sum(v: &[f64]) -> f64 {
+    let parts: Vec<f64> = v.par_chunks(CHUNK).map(|c| c.iter().sum::<f64>()).collect();
+    parts.iter().sum()
+}
+
+impl View<'_> {
+    /// `D delta_i / Dt` for velocities `v`.
+    #[inline(always)]
+    fn rate<const K: u8>(&self, v: &[Vector3<f64>], i: usize) -> f64 {
+        let (k, dom, xi, vi) = (self.kernel, &self.domain, self.x[i], v[i]);
+        let mut r = 0.0;
+        for &j in self.nbr.of(i) {
+            let j = j as usize;
+            r += (vi - v[j]).dot(&grad::<K>(k, dom.delta(&xi, &self.x[j])));
+        }
+        let mut rb = 0.0;
+        for &b in self.bnbr.of(i) {
+            let b = b as usize;
+            rb += self.bvol[b] * (vi - self.bv[b]).dot(&grad::<K>(k, dom.delta(&xi, &self.bx[b])));
+        }
+        r + delta0(&self.local[i]) * rb
+    }
+
+    /// `v_i -= (1 / m_i) [sum_j (k_i + k_j) grad W_ij + delta0_i sum_b V_b (k_i + k_b) grad W_ib]`
+    /// for impulses `k` of the particles and `kb` of the active walls (`k_b`
+    /// only on the `active` particles).
+    fn kick<const K: u8>(&self, kap: &[f64], kb: &[f64], active: &[bool], v: &mut [Vector3<f64>]) {
+        let (k, dom) = (self.kernel, &self.domain);
+        // Wall impulses by boundary index.
+        let mut by_wall = vec![0.0; self.bx.len()];
+        for (&b, &w) in self.bactive.iter().zip(kb) {
+            by_wall[b as usize] = w;
+        }
+        v.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, vi)| {
+            let xi = self.x[i];
+            let ki = kap[i];
+            let mut a = Vector3::zeros();
+            for &j in self.nbr.of(i) {
+                let j = j as usize;
+                a += grad::<K>(k, dom.delta(&xi, &self.x[j])) * (ki + kap[j]);
+            }
+            let mut ab = Vector3::zeros();
+            let on = if active[i] { 1.0 } else { 0.0 };
+            for &b in self.bnbr.of(i) {
+                let b = b as usize;
+                ab += grad::<K>(k, dom.delta(&xi, &self.bx[b])) * (self.bvol[b] * (ki + on * by_wall[b]));
+            }
+            a += ab * delta0(&self.local[i]);
+            *vi -= a / self.local[i].mass;
+        });
+    }
+
+    /// The walls' impulses extrapolated from the fluid's `total`:
+    /// `k_b = (sum_f k_f W_bf + sum_f (m_f / delta0_f) h . (x_b - x_f) W_bf) / sum_f W_bf`,
+    /// at least 0, with `h` the hydrostatic term (`g dt`) or none.
+    fn walls<const K: u8>(&self, total: &[f64], hydro: Option<Vector3<f64>>, out: &mut [f64]) {
+        let (k, dom) = (self.kernel, &self.domain);
+        out.par_iter_mut().zip(self.bactive.par_iter()).with_min_len(CHUNK).for_each(|(o, &b)| {
+            let b = b as usize;
+            let (mut kw, mut w) = (0.0, 0.0);
+            for &f in &self.brev[self.bcount[b] as usize..self.bcount[b + 1] as usize] {
+                let f = f as usize;
+                let d = dom.delta(&self.bx[b], &self.x[f]);
+                let wf = k.w2k::<K>(d.norm_squared());
+                let l = &self.local[f];
+                // A wall accelerating at a_b pushes like gravity g - a_b.
+                let h = hydro.map(|h| if self.moving { h - self.boundary.accel(b) * self.dt } else { h });
+                kw += (total[f] + h.map_or(0.0, |h| l.mass / delta0(l) * h.dot(&d))) * wf;
+                w += wf;
+            }
+            *o = if w > 0.0 { (kw / w).max(0.0) } else { 0.0 };
+        });
+    }
+}
+
+impl Dfsph {
+    pub fn new(settings: Settings, relax_time: f64) -> Dfsph {
+        Dfsph {
+            settings,
+            relax_time,
+            alpha: Vec::new(),
+            full: Vec::new(),
+            kappa: Vec::new(),
+            kappa_v: Vec::new(),
+            incr: Vec::new(),
+            counts: Counts::default(),
+        }
+    }
+
+    /// Forget the warm start (a new frame, or particles removed).
+    pub fn reset(&mut self) {
+        self.kappa.clear();
+        self.kappa_v.clear();
+    }
+
+    /// Particles appended at the end (an emitter) start with no pressure.
+    fn fit(&mut self, n: usize) {
+        if self.kappa.len() > n {
+            self.reset();
+        }
+        self.kappa.resize(n, 0.0);
+        self.kappa_v.resize(n, 0.0);
+    }
+
+    /// The factors `alpha_i` and which particles have a full neighbourhood,
+    /// at the current positions.
+    pub fn factors<const K: u8>(&mut self, view: &View) {
+        let n = view.x.len();
+        self.alpha.resize(n, 0.0);
+        self.full.resize(n, false);
+        let (k, dom) = (view.kernel, &view.domain);
+        // A full neighbourhood: 60% of the lattice neighbours in reach.
+        let lattice = (4.0 / 3.0) * std::f64::consts::PI * k.s.powi(3);
+        let spacing3 = view.local.first().map_or(1.0, |l| l.mass / l.rho0);
+        let need = (0.6 * (lattice / spacing3 - 1.0)).max(1.0) as u32;
+        let s2 = k.s * k.s;
+        // The floor of the diagonal: half its value for a particle inside a
+        // full lattice, `sum_lattice |grad W|^2 / m`. A particle that was
+        // driven into a wall sits among boundary particles whose gradients
+        // cancel; without the floor its factor is huge and one step's
+        // pressure throws it (and its neighbours) out at tens of m/s.
+        let dx = spacing3.cbrt();
+        let reach = (k.s / dx).ceil() as i64;
+        let mut lattice_g2 = 0.0;
+        for a in -reach..=reach {
+            for b in -reach..=reach {
+                for c in -reach..=reach {
+                    let d = Vector3::new(a as f64, b as f64, c as f64) * dx;
+                    lattice_g2 += grad::<K>(k, d).norm_squared();
+                }
+            }
+        }
+        self.alpha.par_iter_mut().zip(self.full.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(
+            |(i, (alpha, full))| {
+                let xi = view.x[i];
+                let (mut g, mut sq, mut count) = (Vector3::zeros(), 0.0, 0u32);
+                for &j in view.nbr.of(i) {
+                    let j = j as usize;
+                    let d = dom.delta(&xi, &view.x[j]);
+                    let gr = grad::<K>(k, d);
+                    g += gr;
+                    sq += gr.norm_squared() / view.local[j].mass;
+                    count += (j != i && d.norm_squared() < s2) as u32;
+                }
+                let mut gb = Vector3::zeros();
+                for &b in view.bnbr.of(i) {
+                    let b = b as usize;
+                    let d = dom.delta(&xi, &view.bx[b]);
+                    gb += grad::<K>(k, d) * view.bvol[b];
+                    count += (d.norm_squared() < s2) as u32;
+                }
+                let me = &view.local[i];
+                g += gb * delta0(me);
+                let den = (g.norm_squared() / me.mass + sq).max(0.5 * lattice_g2 / me.mass);
+                *alpha = if den > 0.0 { 1.0 / den } else { 0.0 };
+                *full = count >= need;
+            },
+        );
+    }
+
+    /// Make the velocity field divergence-free where it compresses. `dt`
+    /// scales the tolerance (a rate times the coming step).
+    pub fn divergence<const K: u8>(&mut self, view: &View, v: &mut [Vector3<f64>], dt: f64) {
+        let n = v.len();
+        self.fit(n);
+        // Half the last step's impulse: the divergence changes faster than
+        // the density, and a full warm start overshoots.
+        self.kappa_v.iter_mut().for_each(|k| *k *= 0.5);
+        let mut total = std::mem::take(&mut self.kappa_v);
+        let it = self.solve::<K>(view, v, &mut total, None, |view, v, i, alpha, full| {
+            let s = if full { view.rate::<K>(v, i).max(0.0) } else { 0.0 };
+            (s * alpha, dt * s / delta0(&view.local[i]))
+        });
+        self.kappa_v = total;
+        self.counts.divergence += it as u64;
+    }
+
+    /// Correct the predicted velocities `v*` so the density after a step of
+    /// `dt` stays at rest where it would compress.
+    pub fn density<const K: u8>(&mut self, view: &View, v: &mut [Vector3<f64>], dt: f64, gravity: Vector3<f64>) {
+        let n = v.len();
+        self.fit(n);
+        let inv_dt2 = 1.0 / (dt * dt);
+        // No warm start: pressure that built up at a surface now falling
+        // away would push it on (measured: a settling column boils with
+        // one), and the solve only adds pressure where particles compress.
+        let mut total = vec![0.0; n];
+        // The compression already there is taken out over `relax_time`, not
+        // in one step: removing it at once gives the particles `error h / dt`
+        // of speed that nothing takes back (the solve pushes, never pulls),
+        // so a smaller step would inject more energy (measured: a pour with
+        // surface tension blew up, the faster the smaller the step).
+        let beta = (dt / self.relax_time).min(1.0);
+        let it = self.solve::<K>(view, v, &mut total, Some(gravity * dt), |view, v, i, alpha, _| {
+            let me = &view.local[i];
+            let d0 = delta0(me);
+            let e = me.rho / me.mass - d0;
+            let e = if e > 0.0 { beta * e } else { e };
+            let s = (e + dt * view.rate::<K>(v, i)).max(0.0);
+            (s * alpha * inv_dt2 * dt, s / d0)
+        });
+        total.iter_mut().for_each(|k| *k /= dt);
+        self.kappa = total;
+        self.counts.density += it as u64;
+        self.counts.steps += 1;
+    }
+
+    /// The Jacobi iteration shared by both solves. `total` holds each
+    /// particle's impulse so far (the warm start, applied first);
+    /// `residual(view, v, i, alpha_i, full_i)` gives particle `i`'s impulse
+    /// increment and its error. The walls carry the impulse extrapolated
+    /// from the fluid around them (Adami et al. 2012), with the hydrostatic
+    /// part `rho g . (x_b - x_f)` (times dt) in the density solve: a wall
+    /// that only mirrors its neighbour's own value has no pressure gradient
+    /// along it, and liquid slides down vertical edges.
+    fn solve<const K: u8>(
+        &mut self,
+        view: &View,
+        v: &mut [Vector3<f64>],
+        total: &mut [f64],
+        hydro: Option<Vector3<f64>>,
+        residual: impl Fn(&View, &[Vector3<f64>], usize, f64, bool) -> (f64, f64) + Sync,
+    ) -> u32 {
+        let n = v.len();
+        let eta = if hydro.is_some() { self.settings.density_error } else { self.settings.divergence_error };
+        let mut walls = vec![0.0; view.bactive.len()];
+        let mut wall_step = vec![0.0; view.bactive.len()];
+        let mut incr = std::mem::take(&mut self.incr);
+        incr.clear();
+        incr.extend_from_slice(total);
+        let mut err = vec![0.0; n];
+        // The warm start first, walls included, on every particle.
+        let mut active = vec![true; n];
+        let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
+            view.walls::<K>(total, hydro, &mut wall_step);
+            wall_step.iter_mut().zip(walls.iter_mut()).for_each(|(new, old)| {
+                let d = *new - *old;
+                *old = *new;
+                *new = d;
+            });
+            view.kick::<K>(incr, &wall_step, active, v);
+        };
+        if incr.iter().any(|&k| k != 0.0) {
+            round(&incr, &active, total, v);
+        }
+        let mut iterations = 0;
+        loop {
+            let (alpha, full) = (&self.alpha, &self.full);
+            incr.par_iter_mut().zip(err.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (inc, e))| {
+                (*inc, *e) = residual(view, v, i, alpha[i], full[i]);
+            });
+            let mean = ordered_sum(&err) / n as f64;
+            let worst = err.par_iter().copied().reduce(|| 0.0, f64::max);
+            if mean <= eta && worst <= WORST * eta {
+                break;
+            }
+            if iterations == self.settings.max_iterations {
+                self.counts.capped += 1;
+                break;
+            }
+            total.iter_mut().zip(&incr).for_each(|(k, d)| *k += d);
+            // Only a particle whose constraint is active this round feels
+            // the walls: a drop sliding down the glass is not pressed.
+            active.par_iter_mut().zip(incr.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+            round(&incr, &active, total, v);
+            iterations += 1;
+        }
+        self.incr = incr;
+        iterations
+    }
+    /// The pressure `kappa delta^2` of particle `i` from the last density
+    /// solve (0 before the first).
+    pub fn pressure(&self, i: usize, l: &Local) -> f64 {
+        let delta = l.rho / l.mass;
+        self.kappa.get(i).map_or(0.0, |k| k * delta * delta)
+    }
+}
