@@ -121,7 +121,9 @@ fn bench(c: &mut Criterion) {
     // each is in `froth validate dambreak dambreak-dfsph`.
     let mut g = c.benchmark_group("pressure");
     g.sample_size(10);
-    for (name, sets) in [("wcsph_dambreak_50ms", vec![]), ("dfsph_dambreak_50ms", vec!["solver.method=dfsph".to_string()])] {
+    for (name, sets) in
+        [("wcsph_dambreak_50ms", vec![]), ("dfsph_dambreak_50ms", vec!["solver.method=dfsph".to_string()])]
+    {
         let mut sets = sets;
         sets.push("solver.spacing=0.01".into());
         let loaded = froth::validate::dambreak::load(&sets).unwrap();
@@ -132,11 +134,7 @@ fn bench(c: &mut Criterion) {
             s
         };
         g.bench_function(name, |b| {
-            b.iter_batched(
-                start,
-                |mut s| s.advance_to(0.15, 3, |_| {}).unwrap(),
-                criterion::BatchSize::LargeInput,
-            )
+            b.iter_batched(start, |mut s| s.advance_to(0.15, 3, |_| {}).unwrap(), criterion::BatchSize::LargeInput)
         });
     }
     g.finish();

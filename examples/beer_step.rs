@@ -3,7 +3,8 @@
 //! at the full 1.4 mm) and as many bubbles as the paper's end state (200,000
 //! at full resolution) spread through its top 4 cm, a third of them in a
 //! head above the liquid.
-//! `cargo run --release --example beer_step -- [full|preview] [steps]`.
+//! `cargo run --release --example beer_step -- [full|preview] [steps] [key=value overrides]`
+//! (`solver.method=dfsph` for the implicit solver).
 use nalgebra::Vector3;
 use std::time::Instant;
 
@@ -12,8 +13,9 @@ fn main() {
     let steps: u32 = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(5);
     let variant = (res == "preview").then_some("preview");
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline/beer_ale/scene.toml");
-    let sets: Vec<String> =
+    let mut sets: Vec<String> =
         ["fluid.ale.emitter.0.start=100.0", "fluid.ale.emitter.0.stop=101.0"].iter().map(|s| s.to_string()).collect();
+    sets.extend(std::env::args().skip(3));
     let mut scene = froth::scene::load(&path, variant, &sets).expect("beer_ale").scene;
     scene.fluids[0].boxes.push(toml::from_str("min = [-0.046, 0.0, -0.046]\nmax = [0.046, 0.12, 0.046]").expect("box"));
     let mut s = froth::sph::Solver::new(&scene, false).expect("solver");
@@ -32,12 +34,23 @@ fn main() {
         let x = Vector3::new(rho * phi.cos(), y, rho * phi.sin());
         sys.bubbles.push(x, Vector3::zeros(), froth::bubbles::motion::volume(0.45e-3));
     }
+    // WCSPH: `steps` steps of its own dt; DFSPH: its own steps through as
+    // much simulated time as 20 WCSPH steps at the pour's 2.5 m/s would take
+    // (they are the ones that cost, so the time per step is averaged).
     let t = Instant::now();
-    for _ in 0..steps {
-        let next = s.time + s.last_dt.max(1e-6);
-        s.advance_to(next, 2, |_| {}).expect("step");
+    let step0 = s.step;
+    if s.dfsph.is_some() {
+        let end = s.time + 20.0 * 0.4 * s.kernel.h / 27.5;
+        s.advance_to(end, 2, |_| {}).expect("steps");
+    } else {
+        for _ in 0..steps {
+            let next = s.time + s.last_dt.max(1e-6);
+            s.advance_to(next, 2, |_| {}).expect("step");
+        }
     }
+    let steps = (s.step - step0) as u32;
     let liquid = t.elapsed() / steps;
+    let iterations = s.dfsph.as_ref().map(|d| (d.counts.density, d.counts.divergence));
     let t = Instant::now();
     for _ in 0..steps {
         let dt = s.last_dt;
@@ -45,6 +58,7 @@ fn main() {
     }
     let bubbles = t.elapsed() / steps;
     let b = sys.timing;
+    println!("dt {:.2e} s, DFSPH iterations (density, divergence) so far {iterations:?}", s.last_dt);
     println!(
         "{res}: {} particles, {} boundary, {} bubbles ({} dry): liquid {:?}/step, bubbles {:?}/step (lattice {:?}, nucleation {:?}, growth {:?}, motion {:?})",
         s.p.len(),

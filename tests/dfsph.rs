@@ -11,7 +11,13 @@ const DFSPH: &str = "solver.method=dfsph";
 fn dfsph_dam_break_matches_martin_and_moyce_in_a_tenth_of_the_steps() {
     let d = dambreak::run(0.01, &[DFSPH.into()]).unwrap();
     let w = dambreak::run(0.01, &[]).unwrap();
-    eprintln!("dfsph: RMS {:.2}%, {} steps; wcsph: RMS {:.2}%, {} steps", d.rms * 100.0, d.steps, w.rms * 100.0, w.steps);
+    eprintln!(
+        "dfsph: RMS {:.2}%, {} steps; wcsph: RMS {:.2}%, {} steps",
+        d.rms * 100.0,
+        d.steps,
+        w.rms * 100.0,
+        w.steps
+    );
     assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
     for p in d.points.windows(2) {
         assert!(p[1].1 > p[0].1, "the front moves forward: {:?}", d.points);
@@ -57,17 +63,14 @@ fn dfsph_runs_are_the_same_at_one_and_two_threads_and_when_resumed() {
 
 /// The hard case that found the solver's limits: a stream with surface
 /// tension landing in a glass (splashes, lone drops on the wall, bubbles
-/// nucleating); the beer demo must run through without a non-finite value
-/// or a collapsing step, and in far fewer steps than WCSPH.
+/// nucleating); the beer demo (DFSPH, as the scene sets) must run through
+/// without a non-finite value or a collapsing step, in far fewer steps than
+/// WCSPH's 8,697.
 #[test]
 fn dfsph_pours_the_beer_demo_stably() {
     let dir = tempfile::tempdir().unwrap();
-    let l = froth::scene::load(
-        std::path::Path::new("pipeline/beer_ale/scene.toml"),
-        Some("demo"),
-        &[DFSPH.to_string(), "solver.artificial_viscosity=0.05".to_string()],
-    )
-    .unwrap();
+    let l = froth::scene::load(std::path::Path::new("pipeline/beer_ale/scene.toml"), Some("demo"), &[]).unwrap();
+    assert_eq!(l.scene.solver.method, froth::scene::Method::Dfsph);
     let s = common::sim(&l, &common::opts(dir.path(), None));
     eprintln!("{s:?}");
     let last = froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(

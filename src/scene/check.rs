@@ -58,11 +58,14 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         return Err(err(
             l,
             "solver.method",
-            "dfsph needs a kernel whose gradient is its density kernel's: solver.kernel = \"cubic\" or \"wendland\"".into(),
+            "dfsph needs a kernel whose gradient is its density kernel's: solver.kernel = \"cubic\" or \"wendland\""
+                .into(),
         ));
     }
     if let Some(d) = &sv.dfsph {
-        for (key, v) in [("solver.dfsph.density_error", d.density_error), ("solver.dfsph.divergence_error", d.divergence_error)] {
+        for (key, v) in
+            [("solver.dfsph.density_error", d.density_error), ("solver.dfsph.divergence_error", d.divergence_error)]
+        {
             if !(v > 0.0 && v < 0.1) {
                 return Err(err(l, key, format!("must be a fraction in (0, 0.1), got {v}")));
             }
