@@ -283,6 +283,37 @@ fn a_foam_layer_on_the_surface_does_not_kick() {
 }
 
 #[test]
+fn a_fine_foam_stays_calm_at_an_implicit_solvers_step() {
+    // The stout's foam: 0.25 mm bubbles, cohesion 0.03 N/m, bonds breaking
+    // at 3e-6 N, stepped at 1 ms (DFSPH's step in the pour). A dry bubble
+    // of that size with its films weighs 6.5e-9 kg, so its springs ring at
+    // sqrt(0.04 / 6.5e-9) = 2,500 rad/s: an explicit step of 1 ms (2.5
+    // radians) is unstable unless the contacts are sub-stepped.
+    let p = Params { cohesion: 0.03, breakage: 3e-6, ..Params::default() };
+    let mut b = Bubbles::default();
+    for k in 0..3 {
+        for j in 0..12 {
+            for i in 0..12 {
+                let x = Vector3::new(i as f64 * 0.5e-3, (k as f64 - 1.0) * 0.45e-3, j as f64 * 0.5e-3);
+                b.push(x, Vector3::zeros(), sphere_gas(0.25e-3));
+            }
+        }
+    }
+    let water = LiquidAt { velocity: Vector3::zeros(), density: 998.2, viscosity: 1.002e-3 };
+    let rise = motion::quadratic_speed(0.25e-3, 9.81, p.gas_density, &water);
+    let mut search = Search::default();
+    let mut fastest = 0.0f64;
+    for s in 0..300 {
+        b.step(&Pool, &p, 1e-3, s, &mut search);
+        fastest = fastest.max(b.v.iter().map(|v| v.norm()).fold(0.0, f64::max));
+    }
+    let dry = b.dry.iter().filter(|d| **d).count();
+    eprintln!("fine foam at 1 ms: fastest {fastest:.3} m/s (terminal rise {rise:.3}), {dry} dry");
+    assert!(dry > 50, "a layer stays dry: {dry}");
+    assert!(fastest < rise, "a bubble reached {fastest} m/s");
+}
+
+#[test]
 fn a_dry_bubble_that_falls_out_of_the_scene_bursts() {
     // A foam bubble knocked out of a glass falls (its film's liquid weighs
     // it down) and, below the scene's floor, bursts with its gas counted.

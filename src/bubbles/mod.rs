@@ -99,6 +99,17 @@ impl Default for Params {
 /// 10-25% liquid, a drained foam a few percent).
 pub const DEFAULT_FOAM_LIQUID: f64 = 0.1;
 
+/// The longest contact sub-step, in radians of the stiffest bubble's spring
+/// (symplectic Euler is stable below 2). Measured on the stout's fine foam
+/// at a 1 ms step (`tests/bubbles.rs`): the fastest bubble reaches 2.9 m/s
+/// whole, 0.27 m/s at 0.5 rad, 0.107 m/s at 0.2 and 0.1 (its terminal rise
+/// is 0.18 m/s).
+pub const CONTACT_STEP: f64 = 0.2;
+/// At most this many sub-steps per step (the lightest dry bubbles at a long
+/// liquid step would ask for more; the drag, integrated exactly, still holds
+/// them).
+pub const MAX_SUBSTEPS: u32 = 32;
+
 /// [`Params::film`] for foam of liquid fraction `phi` of a liquid of
 /// density `rho`.
 pub fn film_density(phi: f64, rho: f64) -> f64 {
@@ -266,8 +277,60 @@ impl Bubbles {
     }
 
     /// [`Bubbles::step`] with the liquid at each bubble (`Liquid::at`)
-    /// already known.
+    /// already known. The contact springs are explicit, so a step longer
+    /// than [`CONTACT_STEP`] radians of the stiffest bubble's spring is cut
+    /// into equal sub-steps (at most [`MAX_SUBSTEPS`]), each with the liquid
+    /// looked up again; a step within it is taken whole, as before.
     pub fn step_in(
+        &mut self,
+        at: &[(LiquidAt, f64)],
+        liquid: &impl Liquid,
+        p: &Params,
+        dt: f64,
+        step: u64,
+        search: &mut Search,
+    ) {
+        let n = self.substeps(at, p, dt);
+        if n == 1 {
+            self.step_once(at, liquid, p, dt, step, search);
+            return;
+        }
+        for k in 0..n {
+            // Each sub-step draws its own random numbers: the flag bit
+            // keeps them apart from every whole step's.
+            let draw = (1 << 62) | (step << 6) | k as u64;
+            if k == 0 {
+                self.step_once(at, liquid, p, dt / n as f64, draw, search);
+            } else {
+                let at: Vec<(LiquidAt, f64)> = self.x.par_iter().map(|x| liquid.at(x)).collect();
+                self.step_once(&at, liquid, p, dt / n as f64, draw, search);
+            }
+        }
+    }
+
+    /// Sub-steps needed for `dt`: `omega dt <= CONTACT_STEP` for the
+    /// stiffest bubble, `omega^2 = (k + k_c) / m` with its effective mass.
+    fn substeps(&self, at: &[(LiquidAt, f64)], p: &Params, dt: f64) -> u32 {
+        let omega2 = at
+            .par_iter()
+            .zip(self.gas.par_iter())
+            .map(|(&(l, presence), &g)| {
+                let a = presence.clamp(0.0, 1.0);
+                let body = p.gas_density + (1.0 - a) * p.film;
+                let medium = a * l.density + (1.0 - a) * p.air_density;
+                let k = p.stiffness + if a < p.dry_below { p.cohesion } else { 0.0 };
+                k / motion::effective_mass(radius(g), body, medium).max(1e-300)
+            })
+            .reduce(|| 0.0, f64::max);
+        let n = (dt * omega2.sqrt() / CONTACT_STEP).ceil();
+        if n.is_finite() {
+            (n as u32).clamp(1, MAX_SUBSTEPS)
+        } else {
+            MAX_SUBSTEPS
+        }
+    }
+
+    fn step_once(
         &mut self,
         at: &[(LiquidAt, f64)],
         liquid: &impl Liquid,
