@@ -13,9 +13,9 @@
 //! `rho_i = m_i delta_i` (a boundary particle of volume `V_b` counts as fluid
 //! at the particle's rest density, Akinci et al. 2012). With
 //! `kappa_i = p_i / delta_i^2` the pressure acceleration is
-//! `a_i = -(1 / m_i) [sum_j (kappa_i + kappa_j) grad W_ij + kappa_i delta0_i sum_b V_b grad W_ib]`
-//! (pairwise antisymmetric between fluid particles; the wall mirrors the
-//! particle's own `kappa`).
+//! `a_i = -(1 / m_i) [sum_j (kappa_i + kappa_j) grad W_ij + delta0_i sum_b V_b (kappa_i + kappa_b) grad W_ib]`
+//! (pairwise antisymmetric between fluid particles; `kappa_b` of the walls
+//! below).
 //!
 //! A step (`Solver::advance_to`):
 //! 1. divergence solve: impulses that make `D delta_i / Dt <= 0` for the
@@ -31,7 +31,9 @@
 //! particle's own unknown: pressure on `i` alone changes its predicted
 //! `delta_i` by `-dt^2 kappa_i / alpha_i`, with
 //! `1 / alpha_i = |g_i|^2 / m_i + sum_j |grad W_ij|^2 / m_j` and
-//! `g_i = sum_j grad W_ij + delta0_i sum_b V_b grad W_ib`. Compression only
+//! `g_i = sum_j grad W_ij + delta0_i sum_b V_b grad W_ib`, floored at half
+//! a full lattice's value (a particle driven into a wall, whose boundary
+//! gradients cancel, would otherwise get a huge factor). Compression only
 //! is corrected (`kappa >= 0`, no tensile pull at free surfaces). The
 //! divergence solve starts from half the last step's impulses (warm start,
 //! kept within a frame only, so a run resumed from a frame's state continues
@@ -42,11 +44,15 @@
 //! part in the density solve. Mirroring each particle's own pressure onto
 //! the wall (Akinci; Bender & Koschier) was measured first: it carries no
 //! pressure gradient along a wall, and liquid at the vertical edges of a
-//! still tank slid down at 0.3 m/s.
+//! still tank slid down at 0.3 m/s. Only particles whose constraint acted in
+//! the round feel the walls (pushing every one threw lone drops on a glass
+//! out at 15 m/s). Compression already present is taken out over
+//! `relax_time` (`10 h / c`), not in one step.
 //!
-//! Measured limits (`tests/dfsph.rs`): a step over `0.1 sqrt(h / a)` lets a
-//! column at rest bounce (the solver's force limit), and with a warm start of
-//! the density solve it boils.
+//! Measured limits (`tests/dfsph.rs`, README "The implicit solver"): a step
+//! over `0.1 sqrt(h / g)` lets a column at rest bounce (the solver adds that
+//! limit), a warm start of the density solve makes it boil, and a still tank
+//! keeps sloshing at about 0.07 m/s (an ignored test).
 //!
 //! Every sum is a gather over the particle's own list, and the error means
 //! are summed in fixed chunks combined in order, so the result does not
