@@ -247,6 +247,32 @@ impl Liquid for Pool {
     }
 }
 
+/// A raft of three layers of 12 x 12 bubbles of radius `r`, `pitch` apart
+/// across and `layer` apart in height, centred on the Pool's surface,
+/// stepped `steps` times at `dt` with `p`. Returns the bubbles, the fastest
+/// speed any reached, and the terminal rise of a wet one (the bound: no
+/// contact may throw a bubble faster than buoyancy lifts it).
+fn raft(p: &Params, r: f64, pitch: f64, layer: f64, dt: f64, steps: u64) -> (Bubbles, f64, f64) {
+    let mut b = Bubbles::default();
+    for k in 0..3 {
+        for j in 0..12 {
+            for i in 0..12 {
+                let x = Vector3::new(i as f64 * pitch, (k as f64 - 1.0) * layer, j as f64 * pitch);
+                b.push(x, Vector3::zeros(), sphere_gas(r));
+            }
+        }
+    }
+    let water = LiquidAt { velocity: Vector3::zeros(), density: 998.2, viscosity: 1.002e-3 };
+    let rise = motion::quadratic_speed(r, 9.81, p.gas_density, &water);
+    let mut search = Search::default();
+    let mut fastest = 0.0f64;
+    for s in 0..steps {
+        b.step(&Pool, p, dt, s, &mut search);
+        fastest = fastest.max(b.v.iter().map(|v| v.norm()).fold(0.0, f64::max));
+    }
+    (b, fastest, rise)
+}
+
 #[test]
 fn a_foam_layer_on_the_surface_does_not_kick() {
     // Three layers of 0.4 mm bubbles packed at the surface, half in the
@@ -256,24 +282,7 @@ fn a_foam_layer_on_the_surface_does_not_kick() {
     // almost nothing, a 0.01 N/m spring on it alone rings at 5 kHz, and a
     // bond reaching far past the bubble ties it to a hundred others. No
     // bubble may move faster than a wet one rises at its terminal speed.
-    let p = Params::default();
-    let mut b = Bubbles::default();
-    for k in 0..3 {
-        for j in 0..12 {
-            for i in 0..12 {
-                let x = Vector3::new(i as f64 * 0.8e-3, (k as f64 - 1.0) * 0.75e-3, j as f64 * 0.8e-3);
-                b.push(x, Vector3::zeros(), sphere_gas(0.4e-3));
-            }
-        }
-    }
-    let water = LiquidAt { velocity: Vector3::zeros(), density: 998.2, viscosity: 1.002e-3 };
-    let rise = motion::quadratic_speed(0.4e-3, 9.81, p.gas_density, &water);
-    let mut search = Search::default();
-    let mut fastest = 0.0f64;
-    for s in 0..3000 {
-        b.step(&Pool, &p, 1e-4, s, &mut search);
-        fastest = fastest.max(b.v.iter().map(|v| v.norm()).fold(0.0, f64::max));
-    }
+    let (b, fastest, rise) = raft(&Params::default(), 0.4e-3, 0.8e-3, 0.75e-3, 1e-4, 3000);
     let (lo, hi) = b.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| (a.0.min(x.y), a.1.max(x.y)));
     let dry = b.dry.iter().filter(|d| **d).count();
     eprintln!("foam raft: fastest {fastest:.3} m/s (terminal rise {rise:.3}), y in [{lo:.2e}, {hi:.2e}], {dry} dry");
@@ -290,23 +299,7 @@ fn a_fine_foam_stays_calm_at_an_implicit_solvers_step() {
     // sqrt(0.04 / 6.5e-9) = 2,500 rad/s: an explicit step of 1 ms (2.5
     // radians) is unstable unless the contacts are sub-stepped.
     let p = Params { cohesion: 0.03, breakage: 3e-6, ..Params::default() };
-    let mut b = Bubbles::default();
-    for k in 0..3 {
-        for j in 0..12 {
-            for i in 0..12 {
-                let x = Vector3::new(i as f64 * 0.5e-3, (k as f64 - 1.0) * 0.45e-3, j as f64 * 0.5e-3);
-                b.push(x, Vector3::zeros(), sphere_gas(0.25e-3));
-            }
-        }
-    }
-    let water = LiquidAt { velocity: Vector3::zeros(), density: 998.2, viscosity: 1.002e-3 };
-    let rise = motion::quadratic_speed(0.25e-3, 9.81, p.gas_density, &water);
-    let mut search = Search::default();
-    let mut fastest = 0.0f64;
-    for s in 0..300 {
-        b.step(&Pool, &p, 1e-3, s, &mut search);
-        fastest = fastest.max(b.v.iter().map(|v| v.norm()).fold(0.0, f64::max));
-    }
+    let (b, fastest, rise) = raft(&p, 0.25e-3, 0.5e-3, 0.45e-3, 1e-3, 300);
     let dry = b.dry.iter().filter(|d| **d).count();
     eprintln!("fine foam at 1 ms: fastest {fastest:.3} m/s (terminal rise {rise:.3}), {dry} dry");
     assert!(dry > 50, "a layer stays dry: {dry}");

@@ -295,16 +295,15 @@ impl Bubbles {
             self.step_once(at, liquid, p, dt, step, search);
             return;
         }
+        let mut fresh = Vec::new();
         for k in 0..n {
             // Each sub-step draws its own random numbers: the flag bit
             // keeps them apart from every whole step's.
             let draw = (1 << 62) | (step << 6) | k as u64;
-            if k == 0 {
-                self.step_once(at, liquid, p, dt / n as f64, draw, search);
-            } else {
-                let at: Vec<(LiquidAt, f64)> = self.x.par_iter().map(|x| liquid.at(x)).collect();
-                self.step_once(&at, liquid, p, dt / n as f64, draw, search);
+            if k > 0 {
+                fresh = self.x.par_iter().map(|x| liquid.at(x)).collect();
             }
+            self.step_once(if k == 0 { at } else { &fresh }, liquid, p, dt / n as f64, draw, search);
         }
     }
 

@@ -74,7 +74,6 @@ const WORST: f64 = 10.0;
 /// Solver iterations, summed over the run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counts {
-    pub steps: u64,
     pub density: u64,
     pub divergence: u64,
     /// Solves that stopped at `max_iterations` above their tolerance.
@@ -107,17 +106,14 @@ pub struct View<'a> {
     pub local: &'a [Local],
     pub nbr: &'a NeighborLists,
     pub bnbr: &'a NeighborLists,
-    pub bx: &'a [Vector3<f64>],
-    pub bv: &'a [Vector3<f64>],
-    pub bvol: &'a [f64],
     /// Boundary particles with fluid in reach, and their fluid neighbours
     /// (CSR by boundary index).
     pub bactive: &'a [u32],
     pub bcount: &'a [u32],
     pub brev: &'a [u32],
-    /// The solids, for the acceleration of moving walls, and the step.
+    /// The boundary particles (positions, velocities, volumes, and the
+    /// acceleration of moving walls), and the step.
     pub boundary: &'a Boundary,
-    pub moving: bool,
     pub dt: f64,
 }
 
@@ -151,7 +147,8 @@ impl View<'_> {
         let mut rb = 0.0;
         for &b in self.bnbr.of(i) {
             let b = b as usize;
-            rb += self.bvol[b] * (vi - self.bv[b]).dot(&grad::<K>(k, dom.delta(&xi, &self.bx[b])));
+            rb += self.boundary.volume[b]
+                * (vi - self.boundary.v[b]).dot(&grad::<K>(k, dom.delta(&xi, &self.boundary.x[b])));
         }
         r + delta0(&self.local[i]) * rb
     }
@@ -162,7 +159,7 @@ impl View<'_> {
     fn kick<const K: u8>(&self, kap: &[f64], kb: &[f64], active: &[bool], v: &mut [Vector3<f64>]) {
         let (k, dom) = (self.kernel, &self.domain);
         // Wall impulses by boundary index.
-        let mut by_wall = vec![0.0; self.bx.len()];
+        let mut by_wall = vec![0.0; self.boundary.len()];
         for (&b, &w) in self.bactive.iter().zip(kb) {
             by_wall[b as usize] = w;
         }
@@ -178,7 +175,8 @@ impl View<'_> {
             let on = if active[i] { 1.0 } else { 0.0 };
             for &b in self.bnbr.of(i) {
                 let b = b as usize;
-                ab += grad::<K>(k, dom.delta(&xi, &self.bx[b])) * (self.bvol[b] * (ki + on * by_wall[b]));
+                ab += grad::<K>(k, dom.delta(&xi, &self.boundary.x[b]))
+                    * (self.boundary.volume[b] * (ki + on * by_wall[b]));
             }
             a += ab * delta0(&self.local[i]);
             *vi -= a / self.local[i].mass;
@@ -189,17 +187,17 @@ impl View<'_> {
     /// `k_b = (sum_f k_f W_bf + sum_f (m_f / delta0_f) h . (x_b - x_f) W_bf) / sum_f W_bf`,
     /// at least 0, with `h` the hydrostatic term (`g dt`) or none.
     fn walls<const K: u8>(&self, total: &[f64], hydro: Option<Vector3<f64>>, out: &mut [f64]) {
-        let (k, dom) = (self.kernel, &self.domain);
+        let (k, dom, moving) = (self.kernel, &self.domain, self.boundary.moving());
         out.par_iter_mut().zip(self.bactive.par_iter()).with_min_len(CHUNK).for_each(|(o, &b)| {
             let b = b as usize;
             let (mut kw, mut w) = (0.0, 0.0);
             for &f in &self.brev[self.bcount[b] as usize..self.bcount[b + 1] as usize] {
                 let f = f as usize;
-                let d = dom.delta(&self.bx[b], &self.x[f]);
+                let d = dom.delta(&self.boundary.x[b], &self.x[f]);
                 let wf = k.w2k::<K>(d.norm_squared());
                 let l = &self.local[f];
                 // A wall accelerating at a_b pushes like gravity g - a_b.
-                let h = hydro.map(|h| if self.moving { h - self.boundary.accel(b) * self.dt } else { h });
+                let h = hydro.map(|h| if moving { h - self.boundary.accel(b) * self.dt } else { h });
                 kw += (total[f] + h.map_or(0.0, |h| l.mass / delta0(l) * h.dot(&d))) * wf;
                 w += wf;
             }
@@ -280,8 +278,8 @@ impl Dfsph {
                 let mut gb = Vector3::zeros();
                 for &b in view.bnbr.of(i) {
                     let b = b as usize;
-                    let d = dom.delta(&xi, &view.bx[b]);
-                    gb += grad::<K>(k, d) * view.bvol[b];
+                    let d = dom.delta(&xi, &view.boundary.x[b]);
+                    gb += grad::<K>(k, d) * view.boundary.volume[b];
                     count += (d.norm_squared() < s2) as u32;
                 }
                 let me = &view.local[i];
@@ -337,7 +335,6 @@ impl Dfsph {
         total.iter_mut().for_each(|k| *k /= dt);
         self.kappa = total;
         self.counts.density += it as u64;
-        self.counts.steps += 1;
     }
 
     /// The Jacobi iteration shared by both solves. `total` holds each
@@ -405,8 +402,8 @@ impl Dfsph {
     }
     /// The pressure `kappa delta^2` of particle `i` from the last density
     /// solve (0 before the first).
-    pub fn pressure(&self, i: usize, l: &Local) -> f64 {
-        let delta = l.rho / l.mass;
+    pub fn pressure(&self, i: usize, rho: f64, mass: f64) -> f64 {
+        let delta = rho / mass;
         self.kappa.get(i).map_or(0.0, |k| k * delta * delta)
     }
 }

@@ -803,8 +803,7 @@ impl Solver {
                     // and the artificial viscosity keeps the EOS's sound speed.
                     *rho += eos.rho0 * bsum[i];
                     *c = eos.c0;
-                    let l = Local { rho: *rho, mass: f.mass, ..Local::default() };
-                    *p = d.pressure(i, &l);
+                    *p = d.pressure(i, *rho, f.mass);
                     0.0
                 } else {
                     // Boundary particles count as fluid of this particle's own
@@ -1014,12 +1013,8 @@ impl Solver {
         // WCSPH's signal travels at the speed of sound; DFSPH's at the flow's.
         let signal = if self.dfsph.is_some() { vmax } else { cmax + vmax };
         let mut limits = Limits::new(self.settings.cfl, h, signal, amax, nu, diffusion);
-        let g = self.forces.gravity.norm();
-        if self.dfsph.is_some() && g > 0.0 {
-            // DFSPH's step must also keep the fall under gravity in one step
-            // to 1% of h, 0.1 sqrt(h / g) (measured: a column at rest
-            // bounces at 0.19 sqrt(h / g) and settles at 0.13).
-            limits.force = limits.force.min(0.1 * (h / g).sqrt());
+        if self.dfsph.is_some() {
+            limits.force = limits.force.min(self.fall_limit());
         }
         limits.capillary = capillary;
         limits
@@ -1198,6 +1193,18 @@ impl Solver {
         Ok(rep)
     }
 
+    /// DFSPH's step must also keep the fall under gravity in one step to 1%
+    /// of h: `0.1 sqrt(h / g)` (measured: a column at rest bounces at
+    /// `0.19 sqrt(h / g)` and settles at 0.13). Infinite without gravity.
+    fn fall_limit(&self) -> f64 {
+        let g = self.forces.gravity.norm();
+        if g > 0.0 {
+            0.1 * (self.kernel.h / g).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// What DFSPH's passes read (`dt`: the step, for moving walls).
     fn view(&self, dt: f64) -> View<'_> {
         View {
@@ -1207,14 +1214,10 @@ impl Solver {
             local: &self.local,
             nbr: &self.nbr,
             bnbr: &self.bnbr,
-            bx: &self.boundary.x,
-            bv: &self.boundary.v,
-            bvol: &self.boundary.volume,
             bactive: &self.bactive,
             bcount: &self.bcount,
             brev: &self.brev,
             boundary: &self.boundary,
-            moving: self.boundary.moving(),
             dt,
         }
     }
@@ -1228,11 +1231,7 @@ impl Solver {
         // The tolerance is a rate times the step to come, estimated from
         // the flow speed (the solve itself does not depend on dt).
         let vmax = v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
-        let g = self.forces.gravity.norm();
-        let mut dt = self.settings.cfl * self.kernel.h / vmax.max(1e-300);
-        if g > 0.0 {
-            dt = dt.min(0.1 * (self.kernel.h / g).sqrt());
-        }
+        let mut dt = (self.settings.cfl * self.kernel.h / vmax.max(1e-300)).min(self.fall_limit());
         if let Some(f) = self.settings.fixed_dt {
             dt = dt.min(f);
         }
@@ -1274,7 +1273,7 @@ impl Solver {
             }
         }
         let local = &self.local;
-        self.pressure.par_iter_mut().enumerate().for_each(|(i, p)| *p = d.pressure(i, &local[i]));
+        self.pressure.par_iter_mut().enumerate().for_each(|(i, p)| *p = d.pressure(i, local[i].rho, local[i].mass));
         self.p.v = v;
         self.dfsph = Some(d);
         self.timing.pressure_solve += t0.elapsed();
