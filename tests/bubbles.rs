@@ -297,7 +297,7 @@ fn a_fine_foam_stays_calm_at_an_implicit_solvers_step() {
     // at 3e-6 N, stepped at 1 ms (DFSPH's step in the pour). A dry bubble
     // of that size with its films weighs 6.5e-9 kg, so its springs ring at
     // sqrt(0.04 / 6.5e-9) = 2,500 rad/s: an explicit step of 1 ms (2.5
-    // radians) is unstable unless the contacts are sub-stepped.
+    // radians) is unstable unless the contacts are mass-scaled.
     let p = Params { cohesion: 0.03, breakage: 3e-6, ..Params::default() };
     let (b, fastest, rise) = raft(&p, 0.25e-3, 0.5e-3, 0.45e-3, 1e-3, 300);
     let dry = b.dry.iter().filter(|d| **d).count();

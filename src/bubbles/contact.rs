@@ -13,6 +13,16 @@
 //! zeta^2))`, so `zeta = -ln e / sqrt(pi^2 + ln^2 e)` and `c = 2 zeta sqrt(k
 //! m*)` gives exactly `e` (the standard relation, e.g. Tsuji et al. 1992).
 
+/// The longest step a bubble's contacts are integrated over explicitly,
+/// in radians of its springs. Symplectic Euler is stable below 2, but a
+/// bubble packed in foam has a dozen springs, so the network's fastest mode
+/// rings up to twice as fast as the sum of a bubble's springs on it alone
+/// (the Gershgorin bound on the stiffness matrix), and the dashpot takes its
+/// share. Past it the bubble's contacts are implicit (`implicit`); below
+/// it the explicit step is the more accurate (backward Euler damps a
+/// rebound by about `(omega dt)^2 / 2` a step).
+pub const CONTACT_STEP: f64 = 0.5;
+
 /// Damping ratio giving restitution `e` (0 < e <= 1).
 pub fn damping_ratio(e: f64) -> f64 {
     if e >= 1.0 {
@@ -32,6 +42,27 @@ pub fn dashpot(k: f64, m: f64, zeta: f64) -> f64 {
 pub fn contact_time(k: f64, m: f64, e: f64) -> f64 {
     let z = damping_ratio(e);
     std::f64::consts::PI / ((k / m).sqrt() * (1.0 - z * z).sqrt())
+}
+
+/// Stiffness of a contact now (N/m): the spring while the two overlap,
+/// the cohesive spring of a bond that still holds, else none (the
+/// derivative of [`normal_force`] in the overlap).
+pub fn stiffness(overlap: f64, k: f64, cohesion: Option<(f64, f64)>) -> f64 {
+    if overlap > 0.0 {
+        return k;
+    }
+    match cohesion {
+        Some((kc, breakage)) if -kc * overlap <= breakage => kc,
+        _ => 0.0,
+    }
+}
+
+/// Whether an explicit step `dt` resolves the contacts, of total
+/// stiffness `k`, of a bubble of mass `m`: `sqrt(k / m) dt` within
+/// [`CONTACT_STEP`]. A bubble that is not resolved has its contacts
+/// integrated implicitly (`implicit`).
+pub fn resolves(m: f64, k: f64, dt: f64) -> bool {
+    k * dt * dt <= CONTACT_STEP * CONTACT_STEP * m
 }
 
 /// Contact force magnitude along the normal (positive pushes apart).

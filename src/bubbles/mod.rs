@@ -14,15 +14,17 @@
 //! whatever the thread count and whatever else happened.
 
 pub mod contact;
+pub mod implicit;
 pub mod lattice;
 pub mod motion;
 pub mod pairs;
 pub mod system;
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 use crate::sph::hash::SpatialHash;
+use implicit::{Coupling, Row};
 use motion::LiquidAt;
 use pairs::Pairs;
 
@@ -99,17 +101,6 @@ impl Default for Params {
 /// 10-25% liquid, a drained foam a few percent).
 pub const DEFAULT_FOAM_LIQUID: f64 = 0.1;
 
-/// The longest contact sub-step, in radians of the stiffest bubble's spring
-/// (symplectic Euler is stable below 2). Measured on the stout's fine foam
-/// at a 1 ms step (`tests/bubbles.rs`): the fastest bubble reaches 2.9 m/s
-/// whole, 0.27 m/s at 0.5 rad, 0.107 m/s at 0.2 and 0.1 (its terminal rise
-/// is 0.18 m/s).
-pub const CONTACT_STEP: f64 = 0.2;
-/// At most this many sub-steps per step (the lightest dry bubbles at a long
-/// liquid step would ask for more; the drag, integrated exactly, still holds
-/// them).
-pub const MAX_SUBSTEPS: u32 = 32;
-
 /// [`Params::film`] for foam of liquid fraction `phi` of a liquid of
 /// density `rho`.
 pub fn film_density(phi: f64, rho: f64) -> f64 {
@@ -124,6 +115,10 @@ pub struct Search {
     hash: SpatialHash,
     /// The contact lists.
     pub pairs: Pairs,
+    /// Implicit contact rows solved and iterations taken so far (a
+    /// diagnostic).
+    pub implicit_rows: u64,
+    pub implicit_iterations: u64,
 }
 
 impl Search {
@@ -277,59 +272,11 @@ impl Bubbles {
     }
 
     /// [`Bubbles::step`] with the liquid at each bubble (`Liquid::at`)
-    /// already known. The contact springs are explicit, so a step longer
-    /// than [`CONTACT_STEP`] radians of the stiffest bubble's spring is cut
-    /// into equal sub-steps (at most [`MAX_SUBSTEPS`]), each with the liquid
-    /// looked up again; a step within it is taken whole, as before.
+    /// already known. The contact springs are explicit; a bubble whose
+    /// springs would ring faster than [`contact::CONTACT_STEP`] radians per step is
+    /// integrated with a scaled mass, so any liquid step is stable and a
+    /// step that resolves the contacts is the plain explicit one.
     pub fn step_in(
-        &mut self,
-        at: &[(LiquidAt, f64)],
-        liquid: &impl Liquid,
-        p: &Params,
-        dt: f64,
-        step: u64,
-        search: &mut Search,
-    ) {
-        let n = self.substeps(at, p, dt);
-        if n == 1 {
-            self.step_once(at, liquid, p, dt, step, search);
-            return;
-        }
-        let mut fresh = Vec::new();
-        for k in 0..n {
-            // Each sub-step draws its own random numbers: the flag bit
-            // keeps them apart from every whole step's.
-            let draw = (1 << 62) | (step << 6) | k as u64;
-            if k > 0 {
-                fresh = self.x.par_iter().map(|x| liquid.at(x)).collect();
-            }
-            self.step_once(if k == 0 { at } else { &fresh }, liquid, p, dt / n as f64, draw, search);
-        }
-    }
-
-    /// Sub-steps needed for `dt`: `omega dt <= CONTACT_STEP` for the
-    /// stiffest bubble, `omega^2 = (k + k_c) / m` with its effective mass.
-    fn substeps(&self, at: &[(LiquidAt, f64)], p: &Params, dt: f64) -> u32 {
-        let omega2 = at
-            .par_iter()
-            .zip(self.gas.par_iter())
-            .map(|(&(l, presence), &g)| {
-                let a = presence.clamp(0.0, 1.0);
-                let body = p.gas_density + (1.0 - a) * p.film;
-                let medium = a * l.density + (1.0 - a) * p.air_density;
-                let k = p.stiffness + if a < p.dry_below { p.cohesion } else { 0.0 };
-                k / motion::effective_mass(radius(g), body, medium).max(1e-300)
-            })
-            .reduce(|| 0.0, f64::max);
-        let n = (dt * omega2.sqrt() / CONTACT_STEP).ceil();
-        if n.is_finite() {
-            (n as u32).clamp(1, MAX_SUBSTEPS)
-        } else {
-            MAX_SUBSTEPS
-        }
-    }
-
-    fn step_once(
         &mut self,
         at: &[(LiquidAt, f64)],
         liquid: &impl Liquid,
@@ -381,63 +328,184 @@ impl Bubbles {
         let (hash, pairs) = (&search.hash, &search.pairs);
         let reach2 = reach * reach;
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
-        // The damping ratio, worked out once per step.
-        let zeta = contact::damping_ratio(p.restitution);
         // Each bubble takes the pairs within the reach from its list, in
         // ascending index; one above `r_cut` searches its own larger ball
-        // and hands the pair force to a partner below `r_cut` that is out of
-        // that partner's reach.
-        let results: Vec<(Vector3<f64>, Vec<Handed>)> = (0..n)
+        // and hands the pair's share to a partner below `r_cut` that is out
+        // of that partner's reach.
+        let partners = |i: usize, visit: &mut dyn FnMut(usize, f64)| {
+            if big(i) {
+                hash.for_each_in_ball(&x[i], r[i] + rmax + bond, |j, d2| visit(j, d2));
+            } else {
+                for &j in pairs.of(i) {
+                    let d2 = (x[i] - x[j as usize]).norm_squared();
+                    if d2 < reach2 {
+                        visit(j as usize, d2);
+                    }
+                }
+            }
+        };
+        let cohesion = |i: usize, j: Option<usize>| {
+            (dry[i] && j.is_none_or(|j| dry[j]) && p.cohesion > 0.0).then_some((p.cohesion, p.breakage))
+        };
+        let solids: Vec<Option<(f64, Vector3<f64>, Vector3<f64>)>> =
+            (0..n).into_par_iter().map(|i| liquid.solid(&x[i], r[i] + if dry[i] { bond } else { 0.0 })).collect();
+        // The stiffness of bubble `i`'s contacts acting now; a big bubble
+        // notes the share of each it hands to a partner.
+        let stiffness_of = |i: usize, handed: &mut Vec<(u32, f64)>| {
+            let mut k = 0.0;
+            partners(i, &mut |j, d2| {
+                if j == i || d2 == 0.0 {
+                    return;
+                }
+                let d = d2.sqrt();
+                let kij = contact::stiffness(r[i] + r[j] - d, p.stiffness, cohesion(i, Some(j)));
+                k += kij;
+                if big(i) && !big(j) && d >= reach && kij > 0.0 {
+                    handed.push((j as u32, kij));
+                }
+            });
+            if let Some((dist, _, _)) = solids[i] {
+                k += contact::stiffness(r[i] - dist, p.stiffness, cohesion(i, None));
+            }
+            k
+        };
+        // The bubbles whose springs ring faster than the step resolves: the
+        // big bubbles (1%) counted first, then each small one whose list
+        // could hold enough springs (a bound from its length, so most
+        // bubbles at a short step skip the count).
+        let stiff: Vec<bool> = {
+            let bigs: Vec<usize> = (0..n).into_par_iter().filter(|&i| big(i)).collect();
+            let big_k: Vec<(f64, Vec<(u32, f64)>)> = bigs
+                .par_iter()
+                .map(|&i| {
+                    let mut handed = Vec::new();
+                    (stiffness_of(i, &mut handed), handed)
+                })
+                .collect();
+            let mut own = vec![0.0; n];
+            let mut extra = vec![0.0; n];
+            for (&i, (k, handed)) in bigs.iter().zip(&big_k) {
+                own[i] = *k;
+                for &(j, kj) in handed {
+                    extra[j as usize] += kj;
+                }
+            }
+            let spring = p.stiffness.max(p.cohesion);
+            (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    if big(i) {
+                        return !contact::resolves(mass[i], own[i], dt);
+                    }
+                    let bound = (pairs.of(i).len() + 1) as f64 * spring + extra[i];
+                    !contact::resolves(mass[i], bound, dt)
+                        && !contact::resolves(mass[i], stiffness_of(i, &mut Vec::new()) + extra[i], dt)
+                })
+                .collect()
+        };
+        // The damping ratio, worked out once per step.
+        let zeta = contact::damping_ratio(p.restitution);
+        // Each pair with a stiff bubble is implicit: its spring at the
+        // current positions joins the force, its linearised spring and
+        // dashpot the coupling; every other pair is explicit as a whole.
+        let results: Vec<Contacts> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let mut f = Vector3::zeros();
-                let mut handed = Vec::new();
-                let mut pair = |j: usize, d2: f64| {
+                let mut out = Contacts { f: Vector3::zeros(), ..Default::default() };
+                partners(i, &mut |j, d2| {
                     if j == i || d2 == 0.0 {
                         return;
                     }
                     let d = d2.sqrt();
                     let nrm = (x[i] - x[j]) / d;
                     let overlap = r[i] + r[j] - d;
-                    let closing = -(v[i] - v[j]).dot(&nrm);
                     let m_red = mass[i] * mass[j] / (mass[i] + mass[j]);
                     let c = contact::dashpot(p.stiffness, m_red, zeta);
-                    let coh = (dry[i] && dry[j] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
-                    let fij = nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
-                    f += fij;
-                    if big(i) && !big(j) && d >= reach {
-                        handed.push((j as u32, -fij));
-                    }
-                };
-                if big(i) {
-                    hash.for_each_in_ball(&x[i], r[i] + rmax + bond, &mut pair);
-                } else {
-                    for &j in pairs.of(i) {
-                        let d2 = (x[i] - x[j as usize]).norm_squared();
-                        if d2 < reach2 {
-                            pair(j as usize, d2);
+                    let coh = cohesion(i, Some(j));
+                    let handed = big(i) && !big(j) && d >= reach;
+                    if stiff[i] || stiff[j] {
+                        let k = contact::stiffness(overlap, p.stiffness, coh);
+                        if k > 0.0 {
+                            let fij = nrm * (k * overlap);
+                            let w = dt * (if overlap > 0.0 { c } else { 0.0 } + dt * k);
+                            out.f += fij;
+                            out.couplings.push(Coupling { j: j as u32, n: nrm, w });
+                            if handed {
+                                out.handed.push((j as u32, -fij));
+                                out.handed_couplings.push((j as u32, Coupling { j: i as u32, n: -nrm, w }));
+                            }
                         }
+                        return;
+                    }
+                    let closing = -(v[i] - v[j]).dot(&nrm);
+                    let fij = nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
+                    out.f += fij;
+                    if handed {
+                        out.handed.push((j as u32, -fij));
+                    }
+                });
+                if let Some((dist, nrm, vs)) = solids[i] {
+                    let overlap = r[i] - dist;
+                    let c = contact::dashpot(p.stiffness, mass[i], zeta);
+                    let coh = cohesion(i, None);
+                    if stiff[i] {
+                        let k = contact::stiffness(overlap, p.stiffness, coh);
+                        if k > 0.0 {
+                            out.f += nrm * (k * overlap);
+                            out.solid = Some((nrm, dt * (if overlap > 0.0 { c } else { 0.0 } + dt * k), vs));
+                        }
+                    } else {
+                        let closing = -(v[i] - vs).dot(&nrm);
+                        out.f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
                     }
                 }
-                let within = r[i] + if dry[i] { bond } else { 0.0 };
-                if let Some((dist, nrm, vs)) = liquid.solid(&x[i], within) {
-                    let overlap = r[i] - dist;
-                    let closing = -(v[i] - vs).dot(&nrm);
-                    let c = contact::dashpot(p.stiffness, mass[i], zeta);
-                    let coh = (dry[i] && p.cohesion > 0.0).then_some((p.cohesion, p.breakage));
-                    f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
-                }
-                (f + motion::buoyancy(r[i], p.gravity, body[i], media[i].0.density), handed)
+                out.f += motion::buoyancy(r[i], p.gravity, body[i], media[i].0.density);
+                out
             })
             .collect();
-        let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.0).collect();
-        for (_, handed) in &results {
-            for &(j, fj) in handed {
+        let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.f).collect();
+        let mut couplings: Vec<Vec<Coupling>> = results.iter().map(|e| e.couplings.clone()).collect();
+        for e in &results {
+            for &(j, fj) in &e.handed {
                 forces[j as usize] += fj;
             }
+            for &(j, c) in &e.handed_couplings {
+                couplings[j as usize].push(c);
+            }
         }
+        // The implicit rows, numbered in bubble order.
+        let set: Vec<usize> = (0..n).filter(|&i| !couplings[i].is_empty() || results[i].solid.is_some()).collect();
+        let mut row_of = vec![u32::MAX; n];
+        for (k, &i) in set.iter().enumerate() {
+            row_of[i] = k as u32;
+        }
+        let rows: Vec<Row> = set
+            .par_iter()
+            .map(|&i| {
+                let medium = &media[i].0;
+                let (mt, beta) = implicit::drag_mass(&v[i], r[i], mass[i], medium, dt);
+                let mut diagonal = Matrix3::identity() * (mt + beta * dt);
+                let mut rhs = v[i] * mt + (forces[i] + medium.velocity * beta) * dt;
+                let mut row_couplings = Vec::with_capacity(couplings[i].len());
+                for c in &couplings[i] {
+                    diagonal += c.n * c.n.transpose() * c.w;
+                    row_couplings.push(Coupling { j: row_of[c.j as usize], ..*c });
+                }
+                if let Some((nrm, w, vs)) = results[i].solid {
+                    diagonal += nrm * nrm.transpose() * w;
+                    rhs += nrm * (w * nrm.dot(&vs));
+                }
+                Row { diagonal, rhs, couplings: row_couplings }
+            })
+            .collect();
+        let mut implicit_v: Vec<Vector3<f64>> = set.iter().map(|&i| v[i]).collect();
+        search.implicit_iterations += implicit::solve(&rows, &mut implicit_v) as u64;
+        search.implicit_rows += set.len() as u64;
         self.v.par_iter_mut().enumerate().for_each(|(i, vi)| {
-            *vi = motion::relax(*vi, r[i], mass[i], forces[i], &media[i].0, dt);
+            *vi = match row_of[i] {
+                u32::MAX => motion::relax(*vi, r[i], mass[i], forces[i], &media[i].0, dt),
+                k => implicit_v[k as usize],
+            };
         });
         // Contacts with solids are the soft spring above, but a centre that
         // ends inside a solid is put back on its surface with its inward
@@ -577,6 +645,19 @@ impl Bubbles {
 
 /// A pair force a big bubble hands to a small partner out of its reach.
 type Handed = (u32, Vector3<f64>);
+
+/// One bubble's contacts in a step: the force at the current positions,
+/// the implicit couplings (partner by bubble index), what a big bubble
+/// hands to small partners out of their reach, and an implicit contact
+/// with a solid (normal, weight, the solid's velocity).
+#[derive(Default)]
+struct Contacts {
+    f: Vector3<f64>,
+    couplings: Vec<Coupling>,
+    handed: Vec<Handed>,
+    handed_couplings: Vec<(u32, Coupling)>,
+    solid: Option<(Vector3<f64>, f64, Vector3<f64>)>,
+}
 
 /// How far a dry bond stretches before it breaks.
 fn bond_length(p: &Params) -> f64 {

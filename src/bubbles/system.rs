@@ -181,6 +181,12 @@ impl Liquid for View<'_> {
 }
 
 impl System {
+    /// Implicit contact rows solved and conjugate-gradient iterations
+    /// taken, summed over the steps so far (a diagnostic for the log).
+    pub fn implicit_contacts(&self) -> (u64, u64) {
+        (self.search.implicit_rows, self.search.implicit_iterations)
+    }
+
     /// The scene's bubble system, `None` without `[bubbles]`.
     pub fn new(scene: &Scene, s: &Solver) -> Option<System> {
         let b = scene.bubbles.clone()?;

@@ -288,6 +288,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
     let mut progress = Progress::new("simulate", first, last.max(first));
     for f in first..=last {
         solver.reorder();
+        let contacts0 = bubbles.as_ref().map(|b| b.implicit_contacts());
         let t_end = scene.frame_time(f);
         let quiet = opts.quiet;
         let rep = solver
@@ -338,7 +339,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             progress.frame_done(
                 f,
                 &format!(
-                    "t={:.4}s steps {} dt {:.2e}-{:.2e} particles {}{}",
+                    "t={:.4}s steps {} dt {:.2e}-{:.2e} particles {}{}{}",
                     solver.time,
                     rep.steps,
                     rep.min_dt,
@@ -348,6 +349,19 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
                         format!(" iterations {}+{}", rep.iterations.0, rep.iterations.1)
                     } else {
                         String::new()
+                    },
+                    match (bubbles.as_ref(), contacts0) {
+                        (Some(b), Some((rows0, it0))) => {
+                            let (rows, it) = b.implicit_contacts();
+                            let per = |x: u64| x as f64 / rep.steps.max(1) as f64;
+                            format!(
+                                " bubbles {} (implicit contacts {:.0} a step, {:.1} iterations)",
+                                b.bubbles.len(),
+                                per(rows - rows0),
+                                per(it - it0)
+                            )
+                        }
+                        _ => String::new(),
                     }
                 ),
             );

@@ -1,0 +1,205 @@
+//! Implicit contacts: backward Euler for the springs and dashpots of the
+//! bubbles a step cannot resolve explicitly.
+//!
+//! A dry foam bubble weighs almost nothing (a 0.25 mm one with its films
+//! 6.5e-9 kg), so its contact springs ring at thousands of radians per
+//! second and an explicit step of an implicit liquid solver's length (1 ms)
+//! throws it out of the glass. Scaling its mass keeps the step stable but
+//! makes the whole bubble heavier: a clump flung by a splash then flies on
+//! instead of being stopped by the air (measured: hundreds of dry bubbles
+//! thrown above the stout's head). Backward Euler acts on relative motion
+//! only, so a clump moves as freely as its bubbles do alone.
+//!
+//! For the pairs marked implicit, with `w = dt (c + dt k)` (a bond in
+//! tension has no dashpot: `w = dt^2 k_c`), `n` the pair's normal and the
+//! drag's linear coefficient `beta` frozen over the step, the new velocities
+//! solve
+//!
+//! `(m~ + beta dt) v_i' + sum_j w n n^T (v_i' - v_j') = m~ v_i + dt (F_i + beta u_i)`
+//!
+//! with `F_i` every force at the current positions (the implicit springs'
+//! `k overlap` included, the explicit pairs whole). `m~ = beta dt e / (1 - e)`,
+//! `e = exp(-beta dt / m)`, makes a row without couplings the exact drag
+//! relaxation of [`motion::relax`], so a bubble alone, or a clump moving as
+//! one, moves as an explicit step would move it. A contact with a solid
+//! couples to the solid's known velocity and adds to the diagonal only.
+//!
+//! The matrix is symmetric positive definite; it is solved by conjugate
+//! gradients with the 3x3 diagonal blocks as preconditioner, summing in
+//! fixed chunks so the result does not depend on the thread count.
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+use super::motion::{self, LiquidAt};
+use crate::sph::hash::CHUNK;
+
+/// Relative residual (in the preconditioned norm) the solve stops at.
+pub const TOLERANCE: f64 = 1e-8;
+/// At most this many iterations per step.
+pub const MAX_ITERATIONS: usize = 200;
+
+/// One implicit coupling of a row: partner `j` (a row index), normal `n`,
+/// weight `w` (kg: `dt` times the linearised force per unit normal speed).
+#[derive(Debug, Clone, Copy)]
+pub struct Coupling {
+    pub j: u32,
+    pub n: Vector3<f64>,
+    pub w: f64,
+}
+
+/// The effective mass `m~` that makes backward Euler reproduce the exact
+/// drag relaxation over `dt`, and the drag coefficient `beta`.
+pub fn drag_mass(v: &Vector3<f64>, r: f64, m: f64, l: &LiquidAt, dt: f64) -> (f64, f64) {
+    let beta = motion::drag_beta(r, (v - l.velocity).norm(), l);
+    let x = beta * dt / m;
+    if !(x > 1e-12) {
+        return (m, beta);
+    }
+    // beta dt e / (1 - e) = beta dt / expm1(x).
+    (beta * dt / x.exp_m1(), beta)
+}
+
+/// A row of the system: its diagonal block and right-hand side, and its
+/// couplings to other rows.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub diagonal: Matrix3<f64>,
+    pub rhs: Vector3<f64>,
+    pub couplings: Vec<Coupling>,
+}
+
+/// Solve for the rows' new velocities, starting from `v`; returns the
+/// iterations taken.
+pub fn solve(rows: &[Row], v: &mut [Vector3<f64>]) -> usize {
+    let n = rows.len();
+    if n == 0 {
+        return 0;
+    }
+    let inverse: Vec<Matrix3<f64>> = rows
+        .par_iter()
+        .map(|r| r.diagonal.try_inverse().unwrap_or_else(|| Matrix3::identity() / r.diagonal.trace().max(1e-300)))
+        .collect();
+    let apply = |p: &[Vector3<f64>], out: &mut [Vector3<f64>]| {
+        out.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, o)| {
+            let row = &rows[i];
+            let mut a = row.diagonal * p[i];
+            for c in &row.couplings {
+                a -= c.n * (c.w * c.n.dot(&p[c.j as usize]));
+            }
+            *o = a;
+        });
+    };
+    let mut ap = vec![Vector3::zeros(); n];
+    apply(v, &mut ap);
+    let mut r: Vec<Vector3<f64>> = rows.par_iter().zip(&ap).map(|(row, a)| row.rhs - a).collect();
+    let mut z: Vec<Vector3<f64>> = inverse.par_iter().zip(&r).map(|(m, r)| m * r).collect();
+    let b_norm = {
+        let zb: Vec<Vector3<f64>> = inverse.par_iter().zip(rows).map(|(m, row)| m * row.rhs).collect();
+        dot(&zb, &rows.iter().map(|row| row.rhs).collect::<Vec<_>>())
+    };
+    let mut rz = dot(&r, &z);
+    let mut p = z.clone();
+    let goal = TOLERANCE * TOLERANCE * b_norm;
+    let mut k = 0;
+    while k < MAX_ITERATIONS && rz > goal && rz > 0.0 {
+        apply(&p, &mut ap);
+        let pap = dot(&p, &ap);
+        if !(pap > 0.0) {
+            break;
+        }
+        let alpha = rz / pap;
+        v.par_iter_mut().zip(&p).for_each(|(vi, pi)| *vi += pi * alpha);
+        r.par_iter_mut().zip(&ap).for_each(|(ri, ai)| *ri -= ai * alpha);
+        z.par_iter_mut().zip(&inverse).zip(&r).for_each(|((zi, m), ri)| *zi = m * ri);
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + *pi * beta);
+        k += 1;
+    }
+    k
+}
+
+/// `sum a_i . b_i`, in fixed chunks combined in order.
+fn dot(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
+    let parts: Vec<f64> = a
+        .par_chunks(CHUNK)
+        .zip(b.par_chunks(CHUNK))
+        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p.dot(q)).sum())
+        .collect();
+    parts.iter().sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of rows coupled in turn: the solve matches a dense solve.
+    #[test]
+    fn conjugate_gradients_solve_a_coupled_chain() {
+        let n = 40;
+        let mut rows: Vec<Row> = (0..n)
+            .map(|i| Row {
+                diagonal: Matrix3::identity() * (1e-8 * (1.0 + i as f64 * 0.1)),
+                rhs: Vector3::new(1e-9 * i as f64, -2e-9, 1e-9 * (i % 3) as f64),
+                couplings: Vec::new(),
+            })
+            .collect();
+        for i in 0..n - 1 {
+            let d = Vector3::new(1.0, 0.2 * i as f64, -0.3).normalize();
+            let w = 3e-7;
+            for (a, b, s) in [(i, i + 1, 1.0), (i + 1, i, -1.0)] {
+                rows[a].diagonal += d * d.transpose() * w;
+                rows[a].couplings.push(Coupling { j: b as u32, n: d * s, w });
+            }
+        }
+        let mut v = vec![Vector3::zeros(); n];
+        let k = solve(&rows, &mut v);
+        // Dense check.
+        let mut a = nalgebra::DMatrix::<f64>::zeros(3 * n, 3 * n);
+        let mut b = nalgebra::DVector::<f64>::zeros(3 * n);
+        for (i, row) in rows.iter().enumerate() {
+            a.fixed_view_mut::<3, 3>(3 * i, 3 * i).copy_from(&row.diagonal);
+            b.fixed_rows_mut::<3>(3 * i).copy_from(&row.rhs);
+            for c in &row.couplings {
+                let j = c.j as usize;
+                let block = c.n * c.n.transpose() * c.w;
+                let old = a.fixed_view::<3, 3>(3 * i, 3 * j).into_owned();
+                a.fixed_view_mut::<3, 3>(3 * i, 3 * j).copy_from(&(old - block));
+            }
+        }
+        let exact = a.lu().solve(&b).expect("regular");
+        let scale = exact.amax();
+        for i in 0..n {
+            for d in 0..3 {
+                assert!(
+                    (v[i][d] - exact[3 * i + d]).abs() < 1e-6 * scale,
+                    "row {i}: {} against {}",
+                    v[i][d],
+                    exact[3 * i + d]
+                );
+            }
+        }
+        assert!(k > 1 && k < MAX_ITERATIONS, "{k} iterations");
+    }
+
+    /// A lone row is the exact drag relaxation.
+    #[test]
+    fn a_row_without_couplings_is_the_exact_drag_relaxation() {
+        let l = LiquidAt { velocity: Vector3::new(0.0, 0.01, 0.0), density: 998.2, viscosity: 1e-3 };
+        let (r, m, dt) = (0.3e-3, motion::effective_mass(0.3e-3, 1.8, 998.2), 1e-3);
+        let v = Vector3::new(0.02, -0.01, 0.0);
+        let f = Vector3::new(0.0, 1e-6, 0.0);
+        let (mt, beta) = drag_mass(&v, r, m, &l, dt);
+        let row = Row {
+            diagonal: Matrix3::identity() * (mt + beta * dt),
+            rhs: v * mt + (f + l.velocity * beta) * dt,
+            couplings: Vec::new(),
+        };
+        let mut got = vec![v];
+        solve(&[row], &mut got);
+        let exact = motion::relax(v, r, m, f, &l, dt);
+        assert!((got[0] - exact).norm() < 1e-9 * exact.norm(), "{} against {}", got[0], exact);
+    }
+}
