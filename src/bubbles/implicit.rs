@@ -53,7 +53,7 @@ pub struct Coupling {
 pub fn drag_mass(v: &Vector3<f64>, r: f64, m: f64, l: &LiquidAt, dt: f64) -> (f64, f64) {
     let beta = motion::drag_beta(r, (v - l.velocity).norm(), l);
     let x = beta * dt / m;
-    if !(x > 1e-12) {
+    if x.is_nan() || x <= 1e-12 {
         return (m, beta);
     }
     // beta dt e / (1 - e) = beta dt / expm1(x).
@@ -105,7 +105,7 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>]) -> usize {
     while k < MAX_ITERATIONS && rz > goal && rz > 0.0 {
         apply(&p, &mut ap);
         let pap = dot(&p, &ap);
-        if !(pap > 0.0) {
+        if pap.is_nan() || pap <= 0.0 {
             break;
         }
         let alpha = rz / pap;

@@ -334,7 +334,7 @@ impl Bubbles {
         // of that partner's reach.
         let partners = |i: usize, visit: &mut dyn FnMut(usize, f64)| {
             if big(i) {
-                hash.for_each_in_ball(&x[i], r[i] + rmax + bond, |j, d2| visit(j, d2));
+                hash.for_each_in_ball(&x[i], r[i] + rmax + bond, &mut *visit);
             } else {
                 for &j in pairs.of(i) {
                     let d2 = (x[i] - x[j as usize]).norm_squared();
@@ -347,7 +347,7 @@ impl Bubbles {
         let cohesion = |i: usize, j: Option<usize>| {
             (dry[i] && j.is_none_or(|j| dry[j]) && p.cohesion > 0.0).then_some((p.cohesion, p.breakage))
         };
-        let solids: Vec<Option<(f64, Vector3<f64>, Vector3<f64>)>> =
+        let solids: Vec<Option<SolidAt>> =
             (0..n).into_par_iter().map(|i| liquid.solid(&x[i], r[i] + if dry[i] { bond } else { 0.0 })).collect();
         // The stiffness of bubble `i`'s contacts acting now; a big bubble
         // notes the share of each it hands to a partner.
@@ -645,6 +645,9 @@ impl Bubbles {
 
 /// A pair force a big bubble hands to a small partner out of its reach.
 type Handed = (u32, Vector3<f64>);
+
+/// What [`Liquid::solid`] returns: distance, normal, the solid's velocity.
+type SolidAt = (f64, Vector3<f64>, Vector3<f64>);
 
 /// One bubble's contacts in a step: the force at the current positions,
 /// the implicit couplings (partner by bubble index), what a big bubble
