@@ -37,6 +37,7 @@ fn main() {
     // WCSPH: `steps` steps of its own dt; DFSPH: its own steps through as
     // much simulated time as 20 WCSPH steps at the pour's 2.5 m/s would take
     // (they are the ones that cost, so the time per step is averaged).
+    s.timing = Default::default();
     let t = Instant::now();
     let step0 = s.step;
     if s.dfsph.is_some() {
@@ -50,7 +51,26 @@ fn main() {
     }
     let steps = (s.step - step0) as u32;
     let liquid = t.elapsed() / steps;
+    let lt = s.timing.clone();
+    println!(
+        "liquid per step: lists {:?}, density {:?}, walls {:?}, forces {:?}, diffusion {:?}, tension {:?}, pressure solve {:?}",
+        lt.lists / steps,
+        lt.density / steps,
+        lt.boundary_pressure / steps,
+        lt.forces / steps,
+        lt.diffusion / steps,
+        lt.tension / steps,
+        lt.pressure_solve / steps
+    );
     let iterations = s.dfsph.as_ref().map(|d| (d.counts.density, d.counts.divergence));
+    // Two bubble steps untimed: the first sorts the bubbles placed at
+    // random and builds their contact lists, which a running pour does
+    // only now and then.
+    for _ in 0..2 {
+        let dt = s.last_dt;
+        sys.step(&mut s, dt);
+    }
+    sys.timing = Default::default();
     let t = Instant::now();
     for _ in 0..steps {
         let dt = s.last_dt;
@@ -59,6 +79,8 @@ fn main() {
     let bubbles = t.elapsed() / steps;
     let b = sys.timing;
     println!("dt {:.2e} s, DFSPH iterations (density, divergence) so far {iterations:?}", s.last_dt);
+    let (rows, cg) = sys.implicit_contacts();
+    println!("implicit bubble contacts so far: {rows} rows, {cg} iterations");
     println!(
         "{res}: {} particles, {} boundary, {} bubbles ({} dry): liquid {:?}/step, bubbles {:?}/step (lattice {:?}, nucleation {:?}, growth {:?}, motion {:?})",
         s.p.len(),

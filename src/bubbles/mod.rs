@@ -127,11 +127,22 @@ impl Search {
         self.pairs.reach()
     }
 
-    /// Make the hash of the current positions `x` for this reach.
-    fn hash_now(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) -> &SpatialHash {
-        self.hash.reshape(reach, sparse);
-        self.hash.build(x);
-        &self.hash
+    /// Bring the contact lists up to the positions `x` for this `reach`
+    /// (rebuilt, or the drifted and added bubbles listed again), and make
+    /// the hash of the current positions when they need it or `hash` asks
+    /// for it. `sparse(support)` picks a hash's kind for that support.
+    fn update(&mut self, x: &[Vector3<f64>], reach: f64, sparse: impl Fn(f64) -> bool, hash: bool) {
+        if self.pairs.stale(x, reach) {
+            self.pairs.build(x, reach, sparse(reach * (1.0 + pairs::SKIN)));
+        }
+        let pending = self.pairs.pending(x);
+        if pending || hash {
+            self.hash.reshape(reach, sparse(reach));
+            self.hash.build(x);
+        }
+        if pending {
+            self.pairs.refresh(x, &self.hash);
+        }
     }
 }
 
@@ -313,18 +324,8 @@ impl Bubbles {
         let bond = bond_length(p);
         let (reach, r_cut) = self.contact_reach(p);
         let rmax = r.iter().cloned().fold(0.0, f64::max);
-        let sparse = self.sparse(reach);
         let big = |i: usize| r[i] > r_cut;
-        if search.pairs.stale(&self.x, reach) {
-            search.pairs.build(&self.x, reach, self.sparse(reach * (1.0 + pairs::SKIN)));
-        }
-        let pending = search.pairs.pending(&self.x);
-        if pending || (0..n).into_par_iter().any(big) {
-            search.hash_now(&self.x, reach, sparse);
-        }
-        if pending {
-            search.pairs.refresh(&self.x, &search.hash);
-        }
+        search.update(&self.x, reach, |r| self.sparse(r), (0..n).into_par_iter().any(big));
         let (hash, pairs) = (&search.hash, &search.pairs);
         let reach2 = reach * reach;
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
@@ -532,9 +533,8 @@ impl Bubbles {
     fn touching(&self, search: &mut Search, radii: (&[f64], f64, f64, f64)) -> Vec<Vec<u32>> {
         let (r, rmax, r_cut, reach) = radii;
         let x = &self.x;
-        if search.pairs.stale(x, reach) {
-            search.pairs.build(x, reach, self.sparse(reach * (1.0 + pairs::SKIN)));
-        }
+        let big: Vec<usize> = (0..x.len()).filter(|&i| r[i] > r_cut).collect();
+        search.update(x, reach, |r| self.sparse(r), !big.is_empty());
         let pairs = &search.pairs;
         let mut touching: Vec<Vec<u32>> = (0..x.len())
             .into_par_iter()
@@ -543,10 +543,8 @@ impl Bubbles {
                 pairs.of(i).iter().filter(i_touches).copied().collect()
             })
             .collect();
-        let big: Vec<usize> = (0..x.len()).filter(|&i| r[i] > r_cut).collect();
         if !big.is_empty() {
-            let sparse = search.hash.is_sparse();
-            let hash = search.hash_now(x, reach, sparse);
+            let hash = &search.hash;
             for &b in &big {
                 hash.for_each_in_ball(&x[b], r[b] + rmax, |j, d2| {
                     if j != b && d2.sqrt() < r[b] + r[j] {

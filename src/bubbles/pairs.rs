@@ -7,8 +7,10 @@
 //! is in the lists, so a step reads a short list instead of searching the
 //! hash's buckets: in sparse bubbles most lists are empty, in dense foam a
 //! list holds about a third of the candidates of the 27 cells around a
-//! bubble. Bubbles rise some microns per step, so the lists last tens to
-//! hundreds of steps.
+//! bubble. A bubble that drifts further is listed again on its own (as a
+//! bubble a rule moved, below), so a few fast bubbles at a long step cost
+//! their own searches instead of a rebuild of every list (in the stout's
+//! head at DFSPH's 1 ms step, rebuilds were a third of the run).
 //!
 //! The results never depend on when the lists were built: a step keeps the
 //! pairs closer than `reach` (the same set whatever the list) and sums them
@@ -94,27 +96,31 @@ impl Pairs {
         &self.near[i]
     }
 
-    /// Whether the lists must be rebuilt for bubbles at `x` and this
-    /// `reach`: the reach changed, a listed bubble moved more than half the
-    /// skin (bubbles a rule moved aside), bubbles went missing, or too many
-    /// were added or moved to insert.
-    pub fn stale(&self, x: &[Vector3<f64>], reach: f64) -> bool {
+    /// Bring the lists up to `x` and this `reach`: returns whether they
+    /// must be rebuilt (the reach changed, bubbles went missing, or too many
+    /// were added or moved to insert). Otherwise each listed bubble that
+    /// has drifted more than half the skin from where it entered is marked
+    /// to be listed again ([`Pairs::refresh`]), so one fast bubble costs its
+    /// own search, not a rebuild of every list.
+    pub fn stale(&mut self, x: &[Vector3<f64>], reach: f64) -> bool {
         let listed = self.near.len();
         if reach != self.reach || listed == 0 || listed > x.len() {
             return true;
         }
-        let added = x.len() - listed + self.moved.len();
-        if added > MAX_INSERT.max(x.len() / 10) {
-            return true;
-        }
         let half = 0.5 * SKIN * reach;
         let half2 = half * half;
-        let moved = &self.moved;
-        x[..listed]
+        let drifted: Vec<u32> = x[..listed]
             .par_iter()
             .zip(self.x_ref.par_iter())
             .enumerate()
-            .any(|(i, (a, b))| (a - b).norm_squared() > half2 && moved.binary_search(&(i as u32)).is_err())
+            .filter(|(_, (a, b))| (*a - *b).norm_squared() > half2)
+            .map(|(i, _)| i as u32)
+            .collect();
+        for i in drifted {
+            self.mark_moved(i as usize);
+        }
+        let added = x.len() - listed + self.moved.len();
+        added > MAX_INSERT.max(x.len() / 10)
     }
 
     /// Build the lists for bubbles at `x`; `sparse` picks the hash's kind
@@ -307,9 +313,24 @@ mod tests {
                 alive[i - 1]
             });
             assert_eq!(within(&p, &x, reach), brute(&x, reach));
-            // A move past half the skin makes the lists stale.
+            // A move past half the skin lists that bubble again.
             x[4].x += SKIN * reach;
-            assert!(p.stale(&x, reach));
+            assert!(!p.stale(&x, reach) && p.pending(&x));
+            let mut now = SpatialHash::new(reach);
+            now.build(&x);
+            p.refresh(&x, &now);
+            assert_eq!(within(&p, &x, reach), brute(&x, reach));
+            // Half of them past it: each is listed again, the lists stay
+            // complete.
+            for xi in x.iter_mut().step_by(2) {
+                xi.y += SKIN * reach;
+            }
+            assert!(!p.stale(&x, reach) && p.pending(&x));
+            now.build(&x);
+            p.refresh(&x, &now);
+            assert_eq!(within(&p, &x, reach), brute(&x, reach));
+            // Another reach rebuilds.
+            assert!(p.stale(&x, 2.0 * reach));
         }
     }
 }
