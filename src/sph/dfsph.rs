@@ -95,6 +95,7 @@ pub struct Dfsph {
     /// The divergence solve's total impulse `dt kappa_v` of the last step.
     kappa_v: Vec<f64>,
     incr: Vec<f64>,
+    grads: Gradients,
     pub counts: Counts,
 }
 
@@ -134,21 +135,60 @@ fn ordered_sum(v: &[f64]) -> f64 {
     parts.iter().sum()
 }
 
+/// Particles per block of the [`Gradients`] cache.
+const BLOCK: usize = 1024;
+
+/// One block of particles' kernel gradients.
+#[derive(Debug, Clone, Default)]
+struct Block {
+    /// Per particle of the block, where its fluid and wall pairs start
+    /// (one more entry than particles).
+    start: Vec<u32>,
+    bstart: Vec<u32>,
+    /// Fluid partner and `grad W_ij`.
+    j: Vec<u32>,
+    g: Vec<Vector3<f64>>,
+    /// Wall partner and `V_b grad W_ib`.
+    b: Vec<u32>,
+    bg: Vec<Vector3<f64>>,
+}
+
+/// The kernel gradients of every pair within the support, worked out once a
+/// step with the factors. Positions do not change during the two solves, so
+/// every iteration reads a gradient instead of a distance, a square root
+/// and the kernel, and skips the Verlet skin's pairs (a third of the
+/// lists): the solve takes half the time (README, "The implicit solver").
+/// Single precision was measured too: no faster, and the still column's
+/// pressure error rose from 1.5% to 3.2%.
+#[derive(Debug, Clone, Default)]
+pub struct Gradients {
+    blocks: Vec<Block>,
+}
+
+impl Gradients {
+    /// Particle `i`'s fluid pairs and wall pairs.
+    #[inline(always)]
+    fn of(&self, i: usize) -> (&[u32], &[Vector3<f64>], &[u32], &[Vector3<f64>]) {
+        let (blk, k) = (&self.blocks[i / BLOCK], i % BLOCK);
+        let (a, b) = (blk.start[k] as usize, blk.start[k + 1] as usize);
+        let (c, d) = (blk.bstart[k] as usize, blk.bstart[k + 1] as usize);
+        (&blk.j[a..b], &blk.g[a..b], &blk.b[c..d], &blk.bg[c..d])
+    }
+}
+
 impl View<'_> {
     /// `D delta_i / Dt` for velocities `v`.
     #[inline(always)]
-    fn rate<const K: u8>(&self, v: &[Vector3<f64>], i: usize) -> f64 {
-        let (k, dom, xi, vi) = (self.kernel, &self.domain, self.x[i], v[i]);
+    fn rate(&self, grads: &Gradients, v: &[Vector3<f64>], i: usize) -> f64 {
+        let vi = v[i];
+        let (js, gs, bs, bgs) = grads.of(i);
         let mut r = 0.0;
-        for &j in self.nbr.of(i) {
-            let j = j as usize;
-            r += (vi - v[j]).dot(&grad::<K>(k, dom.delta(&xi, &self.x[j])));
+        for (&j, g) in js.iter().zip(gs) {
+            r += (vi - v[j as usize]).dot(&g);
         }
         let mut rb = 0.0;
-        for &b in self.bnbr.of(i) {
-            let b = b as usize;
-            rb += self.boundary.volume[b]
-                * (vi - self.boundary.v[b]).dot(&grad::<K>(k, dom.delta(&xi, &self.boundary.x[b])));
+        for (&b, g) in bs.iter().zip(bgs) {
+            rb += (vi - self.boundary.v[b as usize]).dot(&g);
         }
         r + delta0(&self.local[i]) * rb
     }
@@ -156,27 +196,23 @@ impl View<'_> {
     /// `v_i -= (1 / m_i) [sum_j (k_i + k_j) grad W_ij + delta0_i sum_b V_b (k_i + k_b) grad W_ib]`
     /// for impulses `k` of the particles and `kb` of the active walls (`k_b`
     /// only on the `active` particles).
-    fn kick<const K: u8>(&self, kap: &[f64], kb: &[f64], active: &[bool], v: &mut [Vector3<f64>]) {
-        let (k, dom) = (self.kernel, &self.domain);
+    fn kick(&self, grads: &Gradients, kap: &[f64], kb: &[f64], active: &[bool], v: &mut [Vector3<f64>]) {
         // Wall impulses by boundary index.
         let mut by_wall = vec![0.0; self.boundary.len()];
         for (&b, &w) in self.bactive.iter().zip(kb) {
             by_wall[b as usize] = w;
         }
         v.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, vi)| {
-            let xi = self.x[i];
             let ki = kap[i];
+            let (js, gs, bs, bgs) = grads.of(i);
             let mut a = Vector3::zeros();
-            for &j in self.nbr.of(i) {
-                let j = j as usize;
-                a += grad::<K>(k, dom.delta(&xi, &self.x[j])) * (ki + kap[j]);
+            for (&j, g) in js.iter().zip(gs) {
+                a += g * (ki + kap[j as usize]);
             }
             let mut ab = Vector3::zeros();
             let on = if active[i] { 1.0 } else { 0.0 };
-            for &b in self.bnbr.of(i) {
-                let b = b as usize;
-                ab += grad::<K>(k, dom.delta(&xi, &self.boundary.x[b]))
-                    * (self.boundary.volume[b] * (ki + on * by_wall[b]));
+            for (&b, g) in bs.iter().zip(bgs) {
+                ab += g * (ki + on * by_wall[b as usize]);
             }
             a += ab * delta0(&self.local[i]);
             *vi -= a / self.local[i].mass;
@@ -216,6 +252,7 @@ impl Dfsph {
             kappa: Vec::new(),
             kappa_v: Vec::new(),
             incr: Vec::new(),
+            grads: Gradients::default(),
             counts: Counts::default(),
         }
     }
@@ -263,32 +300,60 @@ impl Dfsph {
                 }
             }
         }
-        self.alpha.par_iter_mut().zip(self.full.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(
-            |(i, (alpha, full))| {
-                let xi = view.x[i];
-                let (mut g, mut sq, mut count) = (Vector3::zeros(), 0.0, 0u32);
-                for &j in view.nbr.of(i) {
-                    let j = j as usize;
-                    let d = dom.delta(&xi, &view.x[j]);
-                    let gr = grad::<K>(k, d);
-                    g += gr;
-                    sq += gr.norm_squared() / view.local[j].mass;
-                    count += (j != i && d.norm_squared() < s2) as u32;
+        self.grads.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
+        self.alpha
+            .par_chunks_mut(BLOCK)
+            .zip(self.full.par_chunks_mut(BLOCK))
+            .zip(self.grads.blocks.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, ((alpha, full), blk))| {
+                blk.start.clear();
+                blk.bstart.clear();
+                blk.j.clear();
+                blk.g.clear();
+                blk.b.clear();
+                blk.bg.clear();
+                for (q, (alpha, full)) in alpha.iter_mut().zip(full.iter_mut()).enumerate() {
+                    let i = c * BLOCK + q;
+                    blk.start.push(blk.j.len() as u32);
+                    blk.bstart.push(blk.b.len() as u32);
+                    let xi = view.x[i];
+                    let (mut g, mut sq, mut count) = (Vector3::zeros(), 0.0, 0u32);
+                    for &j in view.nbr.of(i) {
+                        let j = j as usize;
+                        let d = dom.delta(&xi, &view.x[j]);
+                        if j == i || d.norm_squared() >= s2 {
+                            continue;
+                        }
+                        let gr = grad::<K>(k, d);
+                        g += gr;
+                        sq += gr.norm_squared() / view.local[j].mass;
+                        count += 1;
+                        blk.j.push(j as u32);
+                        blk.g.push(gr);
+                    }
+                    let mut gb = Vector3::zeros();
+                    for &b in view.bnbr.of(i) {
+                        let b = b as usize;
+                        let d = dom.delta(&xi, &view.boundary.x[b]);
+                        if d.norm_squared() >= s2 {
+                            continue;
+                        }
+                        let gr = grad::<K>(k, d) * view.boundary.volume[b];
+                        gb += gr;
+                        count += 1;
+                        blk.b.push(b as u32);
+                        blk.bg.push(gr);
+                    }
+                    let me = &view.local[i];
+                    g += gb * delta0(me);
+                    let den = (g.norm_squared() / me.mass + sq).max(0.5 * lattice_g2 / me.mass);
+                    *alpha = if den > 0.0 { 1.0 / den } else { 0.0 };
+                    *full = count >= need;
                 }
-                let mut gb = Vector3::zeros();
-                for &b in view.bnbr.of(i) {
-                    let b = b as usize;
-                    let d = dom.delta(&xi, &view.boundary.x[b]);
-                    gb += grad::<K>(k, d) * view.boundary.volume[b];
-                    count += (d.norm_squared() < s2) as u32;
-                }
-                let me = &view.local[i];
-                g += gb * delta0(me);
-                let den = (g.norm_squared() / me.mass + sq).max(0.5 * lattice_g2 / me.mass);
-                *alpha = if den > 0.0 { 1.0 / den } else { 0.0 };
-                *full = count >= need;
-            },
-        );
+                blk.start.push(blk.j.len() as u32);
+                blk.bstart.push(blk.b.len() as u32);
+            });
     }
 
     /// Make the velocity field divergence-free where it compresses. `dt`
@@ -300,8 +365,8 @@ impl Dfsph {
         // the density, and a full warm start overshoots.
         self.kappa_v.iter_mut().for_each(|k| *k *= 0.5);
         let mut total = std::mem::take(&mut self.kappa_v);
-        let it = self.solve::<K>(view, v, &mut total, None, |view, v, i, alpha, full| {
-            let s = if full { view.rate::<K>(v, i).max(0.0) } else { 0.0 };
+        let it = self.solve::<K>(view, v, &mut total, None, |view, grads, v, i, alpha, full| {
+            let s = if full { view.rate(grads, v, i).max(0.0) } else { 0.0 };
             (s * alpha, dt * s / delta0(&view.local[i]))
         });
         self.kappa_v = total;
@@ -324,12 +389,12 @@ impl Dfsph {
         // so a smaller step would inject more energy (measured: a pour with
         // surface tension blew up, the faster the smaller the step).
         let beta = (dt / self.relax_time).min(1.0);
-        let it = self.solve::<K>(view, v, &mut total, Some(gravity * dt), |view, v, i, alpha, _| {
+        let it = self.solve::<K>(view, v, &mut total, Some(gravity * dt), |view, grads, v, i, alpha, _| {
             let me = &view.local[i];
             let d0 = delta0(me);
             let e = me.rho / me.mass - d0;
             let e = if e > 0.0 { beta * e } else { e };
-            let s = (e + dt * view.rate::<K>(v, i)).max(0.0);
+            let s = (e + dt * view.rate(grads, v, i)).max(0.0);
             (s * alpha * inv_dt2 * dt, s / d0)
         });
         total.iter_mut().for_each(|k| *k /= dt);
@@ -339,7 +404,7 @@ impl Dfsph {
 
     /// The Jacobi iteration shared by both solves. `total` holds each
     /// particle's impulse so far (the warm start, applied first);
-    /// `residual(view, v, i, alpha_i, full_i)` gives particle `i`'s impulse
+    /// `residual(view, grads, v, i, alpha_i, full_i)` gives particle `i`'s impulse
     /// increment and its error. The walls carry the impulse extrapolated
     /// from the fluid around them (Adami et al. 2012), with the hydrostatic
     /// part `rho g . (x_b - x_f)` (times dt) in the density solve: a wall
@@ -351,7 +416,7 @@ impl Dfsph {
         v: &mut [Vector3<f64>],
         total: &mut [f64],
         hydro: Option<Vector3<f64>>,
-        residual: impl Fn(&View, &[Vector3<f64>], usize, f64, bool) -> (f64, f64) + Sync,
+        residual: impl Fn(&View, &Gradients, &[Vector3<f64>], usize, f64, bool) -> (f64, f64) + Sync,
     ) -> u32 {
         let n = v.len();
         let eta = if hydro.is_some() { self.settings.density_error } else { self.settings.divergence_error };
@@ -363,6 +428,7 @@ impl Dfsph {
         let mut err = vec![0.0; n];
         // The warm start first, walls included, on every particle.
         let mut active = vec![true; n];
+        let grads = &self.grads;
         let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
             view.walls::<K>(total, hydro, &mut wall_step);
             wall_step.iter_mut().zip(walls.iter_mut()).for_each(|(new, old)| {
@@ -370,7 +436,7 @@ impl Dfsph {
                 *old = *new;
                 *new = d;
             });
-            view.kick::<K>(incr, &wall_step, active, v);
+            view.kick(grads, incr, &wall_step, active, v);
         };
         if incr.iter().any(|&k| k != 0.0) {
             round(&incr, &active, total, v);
@@ -379,7 +445,7 @@ impl Dfsph {
         loop {
             let (alpha, full) = (&self.alpha, &self.full);
             incr.par_iter_mut().zip(err.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (inc, e))| {
-                (*inc, *e) = residual(view, v, i, alpha[i], full[i]);
+                (*inc, *e) = residual(view, grads, v, i, alpha[i], full[i]);
             });
             let mean = ordered_sum(&err) / n as f64;
             let worst = err.par_iter().copied().reduce(|| 0.0, f64::max);
