@@ -165,10 +165,13 @@ pub struct Gradients {
     blocks: Vec<Block>,
 }
 
+/// A particle's fluid partners and gradients, then its walls'.
+type PairsOf<'a> = (&'a [u32], &'a [Vector3<f64>], &'a [u32], &'a [Vector3<f64>]);
+
 impl Gradients {
     /// Particle `i`'s fluid pairs and wall pairs.
     #[inline(always)]
-    fn of(&self, i: usize) -> (&[u32], &[Vector3<f64>], &[u32], &[Vector3<f64>]) {
+    fn of(&self, i: usize) -> PairsOf<'_> {
         let (blk, k) = (&self.blocks[i / BLOCK], i % BLOCK);
         let (a, b) = (blk.start[k] as usize, blk.start[k + 1] as usize);
         let (c, d) = (blk.bstart[k] as usize, blk.bstart[k + 1] as usize);
@@ -184,11 +187,11 @@ impl View<'_> {
         let (js, gs, bs, bgs) = grads.of(i);
         let mut r = 0.0;
         for (&j, g) in js.iter().zip(gs) {
-            r += (vi - v[j as usize]).dot(&g);
+            r += (vi - v[j as usize]).dot(g);
         }
         let mut rb = 0.0;
         for (&b, g) in bs.iter().zip(bgs) {
-            rb += (vi - self.boundary.v[b as usize]).dot(&g);
+            rb += (vi - self.boundary.v[b as usize]).dot(g);
         }
         r + delta0(&self.local[i]) * rb
     }
