@@ -3,18 +3,24 @@
 //! at the full 1.4 mm) and as many bubbles as the paper's end state (200,000
 //! at full resolution) spread through its top 4 cm, a third of them in a
 //! head above the liquid.
-//! `cargo run --release --example beer_step -- [full|preview] [steps] [key=value overrides]`
-//! (`solver.method=dfsph` for the implicit solver).
+//! `cargo run --release --example beer_step -- [full|preview][-pour] [steps] [key=value overrides]`
+//! (`-pour`: the stream runs, and the timed steps start once it has
+//! reached the liquid, as in the late pour).
 use nalgebra::Vector3;
 use std::time::Instant;
 
 fn main() {
-    let res = std::env::args().nth(1).unwrap_or_else(|| "preview".into());
+    let arg = std::env::args().nth(1).unwrap_or_else(|| "preview".into());
+    let pour = arg.ends_with("-pour");
+    let res = arg.trim_end_matches("-pour").to_string();
     let steps: u32 = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(5);
     let variant = (res == "preview").then_some("preview");
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline/beer_ale/scene.toml");
-    let mut sets: Vec<String> =
-        ["fluid.ale.emitter.0.start=100.0", "fluid.ale.emitter.0.stop=101.0"].iter().map(|s| s.to_string()).collect();
+    let mut sets: Vec<String> = if pour {
+        Vec::new()
+    } else {
+        ["fluid.ale.emitter.0.start=100.0", "fluid.ale.emitter.0.stop=101.0"].iter().map(|s| s.to_string()).collect()
+    };
     sets.extend(std::env::args().skip(3));
     let mut scene = froth::scene::load(&path, variant, &sets).expect("beer_ale").scene;
     scene.fluids[0].boxes.push(toml::from_str("min = [-0.046, 0.0, -0.046]\nmax = [0.046, 0.12, 0.046]").expect("box"));
@@ -25,6 +31,10 @@ fn main() {
     s.p.retain(&keep);
     s.reorder();
     s.advance_to(1e-5, 2, |_| {}).expect("first step");
+    if pour {
+        // The stream from 17 cm reaches the liquid at 12 cm in about 45 ms.
+        s.advance_to(0.06, 2, |_| {}).expect("the stream falls");
+    }
     let mut sys = froth::bubbles::system::System::new(&scene, &s).expect("bubbles");
     let count = if res == "preview" { 6_000 } else { 200_000 };
     for k in 0..count {

@@ -272,6 +272,11 @@ impl SpatialHash {
 #[derive(Debug, Default, Clone)]
 pub struct NeighborLists {
     chunks: Vec<ChunkList>,
+    /// Each list in ascending index (else in the hash's visiting order): a
+    /// list then holds the same pairs in the same order whenever it was
+    /// made (pairs in the skin add exact zeros), so results do not depend
+    /// on which lists a partial refresh remade.
+    pub sorted: bool,
 }
 
 #[derive(Debug, Default, Clone)]
@@ -292,15 +297,29 @@ impl NeighborLists {
     /// Fill the lists: for each query point `q[i]`, the points of `hash`
     /// within its search radius, in a fixed order.
     pub fn build(&mut self, hash: &SpatialHash, q: &[Vector3<f64>]) {
+        self.rebuild(hash, q, None);
+    }
+
+    /// Fill the lists of the chunks of [`CHUNK`] query points that `redo`
+    /// marks (all with `None`); the others keep theirs.
+    pub fn rebuild(&mut self, hash: &SpatialHash, q: &[Vector3<f64>], redo: Option<&[bool]>) {
         let nchunks = q.len().div_ceil(CHUNK);
+        let sorted = self.sorted;
         self.chunks.resize_with(nchunks, ChunkList::default);
         self.chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
+            if redo.is_some_and(|r| !r[ci]) {
+                return;
+            }
             chunk.offsets.clear();
             chunk.items.clear();
             chunk.offsets.push(0);
             let end = ((ci + 1) * CHUNK).min(q.len());
             for p in &q[ci * CHUNK..end] {
+                let from = chunk.items.len();
                 hash.for_each_near(p, |j, _| chunk.items.push(j as u32));
+                if sorted {
+                    chunk.items[from..].sort_unstable();
+                }
                 chunk.offsets.push(chunk.items.len() as u32);
             }
         });

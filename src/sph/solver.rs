@@ -233,8 +233,10 @@ pub struct Solver {
     skin: f64,
     built_at: Vec<Vector3<f64>>,
     lists_valid: bool,
-    /// Neighbour-list rebuilds so far (for reports and benchmarks).
+    /// Neighbour-list rebuilds so far, and partial ones (for reports and
+    /// benchmarks).
     pub rebuilds: u64,
+    pub partial_rebuilds: u64,
     /// Wall time spent in each phase of the step.
     pub timing: PhaseTimes,
     /// LLSPH mixing, when the scene mixes.
@@ -614,6 +616,7 @@ impl Solver {
             built_at: Vec::new(),
             lists_valid: false,
             rebuilds: 0,
+            partial_rebuilds: 0,
             timing: PhaseTimes::default(),
             mix,
             tension,
@@ -713,19 +716,15 @@ impl Solver {
     /// Rebuild the neighbour lists if they are invalid or a particle moved
     /// more than half the skin since they were built.
     pub fn update_lists(&mut self) {
-        if self.lists_valid && self.built_at.len() == self.p.len() {
-            let half = 0.5 * self.skin;
-            let dom = self.forces.domain;
-            let moved = self
-                .p
-                .x
-                .par_iter()
-                .zip(self.built_at.par_iter())
-                .map(|(x, b)| dom.delta(x, b).norm_squared())
-                .reduce(|| 0.0, f64::max);
-            if moved <= half * half {
-                return;
-            }
+        // DFSPH's step moves the stream past half the skin every step, so
+        // its lists are refreshed in part, in ascending index; WCSPH's ten
+        // times shorter step keeps its lists for several steps, and they
+        // keep the order (and the outputs) they always had.
+        let partial = self.dfsph.is_some();
+        self.nbr.sorted = partial;
+        self.bnbr.sorted = partial;
+        if self.lists_valid && self.built_at.len() <= self.p.len() && self.refresh_lists(partial) {
+            return;
         }
         self.grid.build(&self.p.x);
         self.nbr.build(&self.grid, &self.p.x);
@@ -734,6 +733,98 @@ impl Solver {
         self.built_at.clone_from(&self.p.x);
         self.lists_valid = true;
         self.rebuilds += 1;
+    }
+
+    /// A fluid or wall pair within the support that the lists miss, found
+    /// through fresh hashes of the current positions (for tests). `None`
+    /// when the lists are complete or not built.
+    #[doc(hidden)]
+    pub fn missing_pair(&self) -> Option<(usize, usize, bool)> {
+        if !self.lists_valid {
+            return None;
+        }
+        let (dom, x) = (self.forces.domain, &self.p.x);
+        let mut fluid = SpatialHash::with_domain(self.kernel.s, dom);
+        fluid.build(x);
+        let mut walls = SpatialHash::with_domain(self.kernel.s, dom);
+        walls.build(&self.boundary.x);
+        (0..x.len()).into_par_iter().find_map_first(|i| {
+            let mut miss = None;
+            fluid.for_each_near(&x[i], |j, _| {
+                if miss.is_none() && !self.nbr.of(i).contains(&(j as u32)) {
+                    miss = Some((i, j, false));
+                }
+            });
+            walls.for_each_near(&x[i], |b, _| {
+                if miss.is_none() && !self.bnbr.of(i).contains(&(b as u32)) {
+                    miss = Some((i, b, true));
+                }
+            });
+            miss
+        })
+    }
+
+    /// Valid lists brought up to date in part, if that is worth it: the
+    /// lists of particles that moved more than half the skin since theirs
+    /// were made (or were just emitted) are made again, with those of every
+    /// particle within `s + 1.5 skin` of one (a particle left alone has
+    /// moved less than a skin since that neighbour's last list, so every
+    /// pair within `s` stays listed), by whole chunks. In a pour the
+    /// stream and the splash move a skin a step while the glass's liquid
+    /// barely moves, and a full rebuild every step cost more than the
+    /// pressure solve. Returns false when a full rebuild is due (any list
+    /// stale without `partial`; most chunks touched, or a periodic domain).
+    fn refresh_lists(&mut self, partial: bool) -> bool {
+        let n = self.p.len();
+        let listed = self.built_at.len();
+        let half = 0.5 * self.skin;
+        let dom = self.forces.domain;
+        let (x, built_at) = (&self.p.x, &self.built_at);
+        let mut fast: Vec<usize> = (0..listed)
+            .into_par_iter()
+            .filter(|&i| dom.delta(&x[i], &built_at[i]).norm_squared() > half * half)
+            .collect();
+        fast.extend(listed..n);
+        if fast.is_empty() {
+            return true;
+        }
+        if !partial || dom.periodic || fast.len() * 8 > n {
+            return false;
+        }
+        self.grid.build(&self.p.x);
+        let nchunks = n.div_ceil(CHUNK);
+        let reach = self.kernel.s + 1.5 * self.skin;
+        let (grid, x) = (&self.grid, &self.p.x);
+        let touched: Vec<Vec<usize>> = fast
+            .par_iter()
+            .map(|&i| {
+                let mut near = vec![i / CHUNK];
+                grid.for_each_in_ball(&x[i], reach, |j, _| near.push(j / CHUNK));
+                near.sort_unstable();
+                near.dedup();
+                near
+            })
+            .collect();
+        let mut redo = vec![false; nchunks];
+        for c in touched.iter().flatten() {
+            redo[*c] = true;
+        }
+        let count = redo.iter().filter(|r| **r).count();
+        if count * 2 > nchunks {
+            return false;
+        }
+        self.nbr.rebuild(&self.grid, &self.p.x, Some(&redo));
+        self.bnbr.rebuild(&self.bgrid, &self.p.x, Some(&redo));
+        self.build_reverse_boundary_lists();
+        self.built_at.resize(n, Vector3::zeros());
+        let x = &self.p.x;
+        self.built_at.par_chunks_mut(CHUNK).zip(redo.par_iter()).enumerate().for_each(|(c, (b, &r))| {
+            if r {
+                b.copy_from_slice(&x[c * CHUNK..c * CHUNK + b.len()]);
+            }
+        });
+        self.partial_rebuilds += 1;
+        true
     }
 
     /// Fluid density sums and boundary volume sums, per particle.
@@ -1329,9 +1420,8 @@ impl Solver {
                 }
                 self.next_id += 1;
             }
-            if !pts.is_empty() {
-                self.lists_valid = false;
-            }
+            // New particles are listed by the next `update_lists`, with
+            // their neighbours (they have no `built_at` yet).
         }
     }
 
