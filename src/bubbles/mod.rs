@@ -465,17 +465,24 @@ impl Bubbles {
             })
             .collect();
         let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.f).collect();
-        let mut couplings: Vec<Vec<Coupling>> = results.iter().map(|e| e.couplings.clone()).collect();
-        for e in &results {
-            for &(j, fj) in &e.handed {
+        let mut couplings: Vec<Vec<Coupling>> = Vec::with_capacity(n);
+        let mut solid = Vec::with_capacity(n);
+        let mut handed = Vec::new();
+        for e in results {
+            couplings.push(e.couplings);
+            solid.push(e.solid);
+            handed.push((e.handed, e.handed_couplings));
+        }
+        for (forces_handed, couplings_handed) in &handed {
+            for &(j, fj) in forces_handed {
                 forces[j as usize] += fj;
             }
-            for &(j, c) in &e.handed_couplings {
+            for &(j, c) in couplings_handed {
                 couplings[j as usize].push(c);
             }
         }
         // The implicit rows, numbered in bubble order.
-        let set: Vec<usize> = (0..n).filter(|&i| !couplings[i].is_empty() || results[i].solid.is_some()).collect();
+        let set: Vec<usize> = (0..n).filter(|&i| !couplings[i].is_empty() || solid[i].is_some()).collect();
         let mut row_of = vec![u32::MAX; n];
         for (k, &i) in set.iter().enumerate() {
             row_of[i] = k as u32;
@@ -492,7 +499,7 @@ impl Bubbles {
                     diagonal += c.n * c.n.transpose() * c.w;
                     row_couplings.push(Coupling { j: row_of[c.j as usize], ..*c });
                 }
-                if let Some((nrm, w, vs)) = results[i].solid {
+                if let Some((nrm, w, vs)) = solid[i] {
                     diagonal += nrm * nrm.transpose() * w;
                     rhs += nrm * (w * nrm.dot(&vs));
                 }
