@@ -65,6 +65,14 @@ pub fn resolves(m: f64, k: f64, dt: f64) -> bool {
     k * dt * dt <= CONTACT_STEP * CONTACT_STEP * m
 }
 
+/// The weight `w` (kg) of a contact of stiffness `k` (from [`stiffness`])
+/// and dashpot `c` in the implicit step `dt`: `dt` times the change of its
+/// force per unit normal speed, `dt (c + dt k)` while the two overlap, and
+/// `dt^2 k` for a bond in tension, which has no dashpot.
+pub fn implicit_weight(overlap: f64, k: f64, c: f64, dt: f64) -> f64 {
+    dt * (if overlap > 0.0 { c } else { 0.0 } + dt * k)
+}
+
 /// Contact force magnitude along the normal (positive pushes apart).
 /// `overlap` as above, `closing` the normal approach speed; `cohesion`:
 /// `Some((k_c, breakage))` for a dry pair.

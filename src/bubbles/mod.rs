@@ -283,10 +283,10 @@ impl Bubbles {
     }
 
     /// [`Bubbles::step`] with the liquid at each bubble (`Liquid::at`)
-    /// already known. The contact springs are explicit; a bubble whose
-    /// springs would ring faster than [`contact::CONTACT_STEP`] radians per step is
-    /// integrated with a scaled mass, so any liquid step is stable and a
-    /// step that resolves the contacts is the plain explicit one.
+    /// already known. The contact springs are explicit where the step
+    /// resolves them; every pair with a bubble whose springs ring faster
+    /// than [`contact::CONTACT_STEP`] radians a step is integrated by
+    /// backward Euler ([`implicit`]), so any liquid step is stable.
     pub fn step_in(
         &mut self,
         at: &[(LiquidAt, f64)],
@@ -412,7 +412,7 @@ impl Bubbles {
         let results: Vec<Contacts> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let mut out = Contacts { f: Vector3::zeros(), ..Default::default() };
+                let mut out = Contacts::default();
                 partners(i, &mut |j, d2| {
                     if j == i || d2 == 0.0 {
                         return;
@@ -428,7 +428,7 @@ impl Bubbles {
                         let k = contact::stiffness(overlap, p.stiffness, coh);
                         if k > 0.0 {
                             let fij = nrm * (k * overlap);
-                            let w = dt * (if overlap > 0.0 { c } else { 0.0 } + dt * k);
+                            let w = contact::implicit_weight(overlap, k, c, dt);
                             out.f += fij;
                             out.couplings.push(Coupling { j: j as u32, n: nrm, w });
                             if handed {
@@ -453,7 +453,7 @@ impl Bubbles {
                         let k = contact::stiffness(overlap, p.stiffness, coh);
                         if k > 0.0 {
                             out.f += nrm * (k * overlap);
-                            out.solid = Some((nrm, dt * (if overlap > 0.0 { c } else { 0.0 } + dt * k), vs));
+                            out.solid = Some((nrm, contact::implicit_weight(overlap, k, c, dt), vs));
                         }
                     } else {
                         let closing = -(v[i] - vs).dot(&nrm);

@@ -276,7 +276,7 @@ pub struct NeighborLists {
     /// list then holds the same pairs in the same order whenever it was
     /// made (pairs in the skin add exact zeros), so results do not depend
     /// on which lists a partial refresh remade.
-    pub sorted: bool,
+    sorted: bool,
 }
 
 #[derive(Debug, Default, Clone)]
@@ -286,6 +286,11 @@ struct ChunkList {
 }
 
 impl NeighborLists {
+    /// Empty lists, kept in ascending index if `sorted`.
+    pub fn new(sorted: bool) -> NeighborLists {
+        NeighborLists { sorted, ..Default::default() }
+    }
+
     /// Neighbours (indices into the searched set) of particle `i`.
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {

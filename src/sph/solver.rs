@@ -587,6 +587,7 @@ impl Solver {
         let domain = Domain::new(sv.periodic.as_ref());
         let mut bgrid = SpatialHash::with_domain(kernel.s + skin, domain);
         bgrid.build(&boundary.x);
+        let sorted = dfsph.is_some();
         Ok(Solver {
             kernel,
             fluids,
@@ -627,8 +628,10 @@ impl Solver {
             initial_count,
             next_id: initial_count,
             bgrid,
-            nbr: NeighborLists::default(),
-            bnbr: NeighborLists::default(),
+            // DFSPH's lists are refreshed in part, so they are kept in
+            // ascending index (`update_lists`).
+            nbr: NeighborLists::new(sorted),
+            bnbr: NeighborLists::new(sorted),
             dfsph,
         })
     }
@@ -721,8 +724,6 @@ impl Solver {
         // times shorter step keeps its lists for several steps, and they
         // keep the order (and the outputs) they always had.
         let partial = self.dfsph.is_some();
-        self.nbr.sorted = partial;
-        self.bnbr.sorted = partial;
         if self.lists_valid && self.built_at.len() <= self.p.len() && self.refresh_lists(partial) {
             return;
         }
@@ -780,15 +781,16 @@ impl Solver {
         let half = 0.5 * self.skin;
         let dom = self.forces.domain;
         let (x, built_at) = (&self.p.x, &self.built_at);
-        let mut fast: Vec<usize> = (0..listed)
-            .into_par_iter()
-            .filter(|&i| dom.delta(&x[i], &built_at[i]).norm_squared() > half * half)
-            .collect();
+        let moved = |i: usize| dom.delta(&x[i], &built_at[i]).norm_squared() > half * half;
+        if !partial {
+            return listed == n && !(0..listed).into_par_iter().any(moved);
+        }
+        let mut fast: Vec<usize> = (0..listed).into_par_iter().filter(|&i| moved(i)).collect();
         fast.extend(listed..n);
         if fast.is_empty() {
             return true;
         }
-        if !partial || dom.periodic || fast.len() * 8 > n {
+        if dom.periodic || fast.len() * 8 > n {
             return false;
         }
         self.grid.build(&self.p.x);
