@@ -63,12 +63,11 @@ fn main() {
     let liquid = t.elapsed() / steps;
     let lt = s.timing.clone();
     println!(
-        "liquid per step: lists {:?}, density {:?}, walls {:?}, forces {:?}, diffusion {:?}, tension {:?}, pressure solve {:?}",
+        "liquid per step: lists {:?}, density {:?}, walls {:?}, forces {:?}, tension {:?}, pressure solve {:?}",
         lt.lists / steps,
         lt.density / steps,
         lt.boundary_pressure / steps,
         lt.forces / steps,
-        lt.diffusion / steps,
         lt.tension / steps,
         lt.pressure_solve / steps
     );

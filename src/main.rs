@@ -150,6 +150,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     s.removed,
                     s.seconds
                 );
+                eprintln!("simulate: time in {}", s.phases);
             }
         }
         Cmd::Surface { scene, frames: fa } => {

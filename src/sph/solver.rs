@@ -23,7 +23,7 @@ use super::eos::Eos;
 use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use super::hash::{NeighborLists, SpatialHash, CHUNK};
 use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
-use super::tension::{Inputs, Tension};
+use super::tension::{Inputs, PairSum, Tension};
 use crate::mixing::Mixing;
 use crate::scene::{EosKind, KernelKind, Method, Scene};
 use nalgebra::Vector3;
@@ -48,8 +48,8 @@ pub struct PhaseTimes {
     pub lists: Duration,
     pub density: Duration,
     pub boundary_pressure: Duration,
+    /// Forces, with the mixing and gas diffusion summed in the same pass.
     pub forces: Duration,
-    pub diffusion: Duration,
     pub tension: Duration,
     /// DFSPH's factors and solves.
     pub pressure_solve: Duration,
@@ -151,6 +151,25 @@ pub struct FrameReport {
     /// that stopped at `max_iterations` above their tolerance.
     pub iterations: (u64, u64),
     pub capped: u64,
+    /// How many steps each limit set (in `Limits::NAMES` order, then the
+    /// emitter's one layer a step), so a slow frame says why it is slow.
+    pub limited_by: [u64; 6],
+}
+
+impl FrameReport {
+    /// The limits that set this frame's steps, most frequent first
+    /// (`CFL 120, force 8`).
+    pub fn limits_summary(&self) -> String {
+        let mut v: Vec<(u64, &str)> = self
+            .limited_by
+            .iter()
+            .zip(Limits::NAMES.iter().chain(["emitter"].iter()))
+            .filter(|(n, _)| **n > 0)
+            .map(|(n, s)| (*n, *s))
+            .collect();
+        v.sort_by_key(|e| std::cmp::Reverse(e.0));
+        v.iter().map(|(n, s)| format!("{s} {n}")).collect::<Vec<_>>().join(", ")
+    }
 }
 
 /// The solver's time-step limits for the current state.
@@ -179,19 +198,17 @@ impl Limits {
         }
     }
 
-    pub fn min(&self) -> (f64, &'static str) {
-        let mut best = (self.cfl, "CFL");
-        if self.force < best.0 {
-            best = (self.force, "force");
-        }
-        if self.viscous < best.0 {
-            best = (self.viscous, "viscous");
-        }
-        if self.diffusion < best.0 {
-            best = (self.diffusion, "diffusion");
-        }
-        if self.capillary < best.0 {
-            best = (self.capillary, "capillary");
+    /// The limits' names, in the order `index` numbers them.
+    pub const NAMES: [&'static str; 5] = ["CFL", "force", "viscous", "diffusion", "capillary"];
+
+    /// The smallest limit and its index in `NAMES`.
+    pub fn index(&self) -> (f64, usize) {
+        let all = [self.cfl, self.force, self.viscous, self.diffusion, self.capillary];
+        let mut best = (all[0], 0);
+        for (k, &l) in all.iter().enumerate().skip(1) {
+            if l < best.0 {
+                best = (l, k);
+            }
         }
         best
     }
@@ -943,11 +960,14 @@ impl Solver {
         dc: &mut [f64],
         ws: &mut f64,
         g: &mut [f64; 2],
+        ten: Option<&PairSum>,
     ) -> Vector3<f64> {
         let fp = &self.forces;
         let me = self.local[i];
         let mut sum = fp.gravity;
         let nf = self.p.nf;
+        let si = ten.map_or(0.0, |t| t.sigma(i));
+        let (mut tf, mut tw) = (Vector3::zeros(), Vector3::zeros());
         for &j in self.nbr.of(i) {
             let j = j as usize;
             if j == i {
@@ -956,6 +976,9 @@ impl Solver {
             let o = &self.local[j];
             let (a, ftil) = fluid_pair::<K>(fp, &me, o);
             sum += a;
+            if let Some(t) = ten {
+                tf += t.fluid(&me, si, o, j, &fp.domain.delta(&me.x, &o.x));
+            }
 
             if GAS {
                 let d = self.gas_diffusion;
@@ -976,16 +999,16 @@ impl Solver {
         }
         for &b in self.bnbr.of(i) {
             let b = b as usize;
-            sum += boundary_pair::<K>(
-                fp,
-                &me,
-                &self.boundary.x[b],
-                &self.boundary.v[b],
-                self.boundary.volume[b],
-                self.bpress[b],
-            );
+            let (xb, vol) = (&self.boundary.x[b], self.boundary.volume[b]);
+            sum += boundary_pair::<K>(fp, &me, xb, &self.boundary.v[b], vol, self.bpress[b]);
+            if let Some(t) = ten.filter(|_| si > 0.0) {
+                tw += t.wall(&fp.domain.delta(&me.x, xb), vol);
+            }
         }
-        sum
+        match ten {
+            Some(t) => sum + t.finish(tf, tw, si, me.mass),
+            None => sum,
+        }
     }
 
     fn accelerations<const K: u8>(
@@ -993,6 +1016,7 @@ impl Solver {
         acc: &mut [Vector3<f64>],
         mix: (&mut [f64], &mut [f64]),
         gas: (&mut [f64], &mut [f64]),
+        ten: Option<&PairSum>,
     ) {
         let (dcdt, wsum) = mix;
         let (dgdt, gsum) = gas;
@@ -1000,7 +1024,7 @@ impl Solver {
         let gas_on = self.gas_diffusion > 0.0;
         match (self.mix.is_some(), gas_on) {
             (false, false) => acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
-                *a = self.particle_accel::<K, false, false>(i, &mut [], &mut 0.0, &mut [0.0; 2]);
+                *a = self.particle_accel::<K, false, false>(i, &mut [], &mut 0.0, &mut [0.0; 2], ten);
             }),
             (false, true) => acc
                 .par_iter_mut()
@@ -1009,7 +1033,7 @@ impl Solver {
                 .with_min_len(CHUNK)
                 .for_each(|(i, (a, (dg, gs)))| {
                     let mut g = [0.0; 2];
-                    *a = self.particle_accel::<K, false, true>(i, &mut [], &mut 0.0, &mut g);
+                    *a = self.particle_accel::<K, false, true>(i, &mut [], &mut 0.0, &mut g, ten);
                     (*dg, *gs) = (g[0], g[1]);
                 }),
             (true, false) => acc
@@ -1021,7 +1045,7 @@ impl Solver {
                 .for_each(|(i, ((a, dc), ws))| {
                     dc.iter_mut().for_each(|v| *v = 0.0);
                     *ws = 0.0;
-                    *a = self.particle_accel::<K, true, false>(i, dc, ws, &mut [0.0; 2]);
+                    *a = self.particle_accel::<K, true, false>(i, dc, ws, &mut [0.0; 2], ten);
                 }),
             (true, true) => acc
                 .par_iter_mut()
@@ -1034,7 +1058,7 @@ impl Solver {
                     dc.iter_mut().for_each(|v| *v = 0.0);
                     *ws = 0.0;
                     let mut g = [0.0; 2];
-                    *a = self.particle_accel::<K, true, true>(i, dc, ws, &mut g);
+                    *a = self.particle_accel::<K, true, true>(i, dc, ws, &mut g, ten);
                     (*dg, *gs) = (g[0], g[1]);
                 }),
         }
@@ -1057,27 +1081,34 @@ impl Solver {
         let mut dgdt = std::mem::take(&mut self.dgdt);
         let mut gsum = vec![0.0; gas_n];
         dgdt.resize(gas_n, 0.0);
+        // Tension first: the `paper` model's own passes, or the pairwise
+        // model's constants for the force loop below.
+        let t1 = Instant::now();
+        let mut tension = self.tension.take();
+        let pairs = tension.as_mut().and_then(|t| t.compute(&self.tension_inputs()));
+        self.timing.tension += t1.elapsed();
         let this = &*self;
         let t0 = Instant::now();
         let (mix, gas) = ((&mut dcdt[..], &mut wsum[..]), (&mut dgdt[..], &mut gsum[..]));
+        let ten = pairs.as_ref();
         match self.kernel.kind {
-            KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc, mix, gas),
-            KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc, mix, gas),
-            KernelKind::Paper => this.accelerations::<PAPER>(&mut acc, mix, gas),
+            KernelKind::Cubic => this.accelerations::<CUBIC>(&mut acc, mix, gas, ten),
+            KernelKind::Wendland => this.accelerations::<WENDLAND>(&mut acc, mix, gas, ten),
+            KernelKind::Paper => this.accelerations::<PAPER>(&mut acc, mix, gas, ten),
         }
+        let paper = pairs.is_none();
         self.dgdt = dgdt;
         // The gas's positivity bound, like the mixing's below.
         let gmax = gsum.par_iter().copied().reduce(|| 0.0, f64::max);
         self.timing.forces += t0.elapsed();
         let mut capillary = f64::INFINITY;
-        if let Some(mut t) = self.tension.take() {
-            let t1 = Instant::now();
-            t.compute(&self.tension_inputs());
-            acc.par_iter_mut().zip(t.acc.par_iter()).for_each(|(a, t)| *a += t);
+        if let Some(t) = tension {
+            if paper {
+                acc.par_iter_mut().zip(t.acc.par_iter()).for_each(|(a, t)| *a += t);
+            }
             let rho_min = self.fluids.iter().map(|f| f.eos.rho0).fold(f64::INFINITY, f64::min);
             capillary = t.limit(self.kernel.h, rho_min);
             self.tension = Some(t);
-            self.timing.tension += t1.elapsed();
         }
         self.acc = acc;
         // The LLSPH positivity bound from the weight sums (see `mixing`).
@@ -1196,14 +1227,15 @@ impl Solver {
             {
                 return Err(SimError::NonFinite { frame, step: self.step, id: self.p.id[i], what });
             }
-            let (mut limit, mut name) = limits.min();
+            let (mut limit, mut which) = limits.index();
             // At most one emitted layer per step.
             for e in &self.emitters {
                 if e.stop > self.time && e.spacing / e.speed < limit {
                     limit = e.spacing / e.speed;
-                    name = "emitter";
+                    which = Limits::NAMES.len();
                 }
             }
+            let name = Limits::NAMES.get(which).copied().unwrap_or("emitter");
             let mut dt = match self.settings.fixed_dt {
                 Some(fixed) => {
                     if fixed > limit {
@@ -1219,6 +1251,9 @@ impl Solver {
                 }
                 None => limit,
             };
+            if dt == limit {
+                rep.limited_by[which] += 1;
+            }
             let remaining = t_end - self.time;
             let last = dt >= remaining * (1.0 - 1e-12);
             if last {

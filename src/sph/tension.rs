@@ -64,16 +64,36 @@ use std::f64::consts::PI;
 /// `r > s / 2` (and most of the inner half), repulsive near 0.
 #[inline(always)]
 pub fn cohesion(r: f64, s: f64) -> f64 {
-    if r >= s {
-        return 0.0;
+    Spline::new(s).at(r)
+}
+
+/// The cohesion spline's constants for one support, worked out once (per
+/// pair they were a division and two powers).
+#[derive(Debug, Clone, Copy)]
+pub struct Spline {
+    s: f64,
+    c: f64,
+    inner: f64,
+}
+
+impl Spline {
+    pub fn new(s: f64) -> Spline {
+        Spline { s, c: 32.0 / (PI * s.powi(9)), inner: s.powi(6) / 64.0 }
     }
-    let c = 32.0 / (PI * s.powi(9));
-    let t = (s - r) * r;
-    let t3 = t * t * t;
-    if 2.0 * r > s {
-        c * t3
-    } else {
-        c * (2.0 * t3 - s.powi(6) / 64.0)
+
+    #[inline(always)]
+    pub fn at(&self, r: f64) -> f64 {
+        let s = self.s;
+        if r >= s {
+            return 0.0;
+        }
+        let t = (s - r) * r;
+        let t3 = t * t * t;
+        if 2.0 * r > s {
+            self.c * t3
+        } else {
+            self.c * (2.0 * t3 - self.inner)
+        }
     }
 }
 
@@ -98,7 +118,8 @@ pub struct Tension {
     ni: Vec<Vector3<f64>>,
     lapc: Vec<f64>,
     lapci: Vec<f64>,
-    /// Tension acceleration per particle, from the last `compute`.
+    /// The `paper` model's tension acceleration per particle, from the last
+    /// `compute`.
     pub acc: Vec<Vector3<f64>>,
 }
 
@@ -115,6 +136,60 @@ pub struct Inputs<'a> {
     pub bnbr: &'a NeighborLists,
     pub bx: &'a [Vector3<f64>],
     pub bvol: &'a [f64],
+}
+
+/// The pairwise model's terms for one step, summed by the force loop:
+/// particle `i` gets `(scale / m_i) (F + sigma_i / 2 W)` with
+/// `F = -sum_j sigma_ij C(r) r / |r|` over its fluid neighbours and
+/// `W = -sum_b (V_b / V) C(r) r / |r|` over its walls (when `sigma_i > 0`).
+#[derive(Debug, Clone, Copy)]
+pub struct PairSum<'a> {
+    sig: &'a [f64],
+    interface: f64,
+    spline: Spline,
+    s: f64,
+    volume: f64,
+    scale: f64,
+}
+
+impl PairSum<'_> {
+    /// Particle `i`'s mixture tension.
+    #[inline(always)]
+    pub fn sigma(&self, i: usize) -> f64 {
+        self.sig[i]
+    }
+
+    /// The term of fluid neighbour `j` (`r = x_i - x_j`), 0 outside the
+    /// support and at coincident points.
+    #[inline(always)]
+    pub fn fluid(&self, me: &Local, si: f64, o: &Local, j: usize, r: &Vector3<f64>) -> Vector3<f64> {
+        let (s, rr) = (self.s, r.norm());
+        if rr >= s || rr < 1e-9 * s {
+            return Vector3::zeros();
+        }
+        let sij = if o.pol == me.pol { 0.5 * (si + self.sig[j]) } else { 0.5 * (si + self.sig[j] - self.interface) };
+        -r * (sij * self.spline.at(rr) / rr)
+    }
+
+    /// The term of a wall particle of volume `vol` at `r = x_i - x_b`.
+    #[inline(always)]
+    pub fn wall(&self, r: &Vector3<f64>, vol: f64) -> Vector3<f64> {
+        let (s, rr) = (self.s, r.norm());
+        if rr >= s || rr < 1e-9 * s {
+            return Vector3::zeros();
+        }
+        -r * (vol / self.volume * self.spline.at(rr) / rr)
+    }
+
+    /// The acceleration from the fluid and wall sums of particle `i`.
+    #[inline(always)]
+    pub fn finish(&self, fluid: Vector3<f64>, wall: Vector3<f64>, si: f64, mass: f64) -> Vector3<f64> {
+        let mut sum = fluid;
+        if si > 0.0 {
+            sum += wall * (0.5 * si);
+        }
+        sum * (self.scale / mass)
+    }
 }
 
 /// The colour-gradient threshold of the paper model, `|n| s`.
@@ -167,8 +242,12 @@ impl Tension {
         sigma * self.pull
     }
 
-    /// Tension accelerations into `self.acc`.
-    pub fn compute(&mut self, inp: &Inputs) {
+    /// Each particle's mixture tension, then the `paper` model's
+    /// accelerations into `self.acc`. The `pairwise` model's pair sums run
+    /// inside the force loop (`Solver::particle_accel`), which already visits
+    /// every pair with its distance: it gets them from the returned
+    /// [`PairSum`] (a separate pass cost as much as the forces themselves).
+    pub fn compute(&mut self, inp: &Inputs) -> Option<PairSum<'_>> {
         let n = inp.local.len();
         let nf = inp.nf;
         self.sig.resize(n, 0.0);
@@ -180,50 +259,28 @@ impl Tension {
                 sigma[inp.fluid[i] as usize]
             };
         });
-        self.acc.resize(n, Vector3::zeros());
         match self.model {
-            TensionModel::Pairwise => self.pairwise(inp),
-            TensionModel::Paper => match inp.kernel.kind {
-                KernelKind::Cubic => self.colour_field::<CUBIC>(inp),
-                KernelKind::Wendland => self.colour_field::<WENDLAND>(inp),
-                KernelKind::Paper => self.colour_field::<PAPER>(inp),
-            },
+            TensionModel::Pairwise => {
+                let v = self.volume;
+                Some(PairSum {
+                    sig: &self.sig,
+                    interface: self.interface,
+                    spline: Spline::new(inp.kernel.s),
+                    s: inp.kernel.s,
+                    volume: v,
+                    scale: self.per_sigma * v * v,
+                })
+            }
+            TensionModel::Paper => {
+                self.acc.resize(n, Vector3::zeros());
+                match inp.kernel.kind {
+                    KernelKind::Cubic => self.colour_field::<CUBIC>(inp),
+                    KernelKind::Wendland => self.colour_field::<WENDLAND>(inp),
+                    KernelKind::Paper => self.colour_field::<PAPER>(inp),
+                }
+                None
+            }
         }
-    }
-
-    fn pairwise(&mut self, inp: &Inputs) {
-        let (s, dom, loc, v) = (inp.kernel.s, inp.domain, inp.local, self.volume);
-        let (sig, sig_i) = (&self.sig, self.interface);
-        let scale = self.per_sigma * v * v;
-        self.acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
-            let me = &loc[i];
-            let si = sig[i];
-            let mut sum = Vector3::zeros();
-            for &j in inp.nbr.of(i) {
-                let j = j as usize;
-                let r = dom.delta(&me.x, &loc[j].x);
-                let rr = r.norm();
-                if j == i || rr >= s || rr < 1e-9 * s {
-                    continue;
-                }
-                let sij = if loc[j].pol == me.pol { 0.5 * (si + sig[j]) } else { 0.5 * (si + sig[j] - sig_i) };
-                sum -= r * (sij * cohesion(rr, s) / rr);
-            }
-            if si > 0.0 {
-                let mut wall = Vector3::zeros();
-                for &b in inp.bnbr.of(i) {
-                    let b = b as usize;
-                    let r = dom.delta(&me.x, &inp.bx[b]);
-                    let rr = r.norm();
-                    if rr >= s || rr < 1e-9 * s {
-                        continue;
-                    }
-                    wall -= r * (inp.bvol[b] / v * cohesion(rr, s) / rr);
-                }
-                sum += wall * (0.5 * si);
-            }
-            *a = sum * (scale / me.mass);
-        });
     }
 
     fn colour_field<const K: u8>(&mut self, inp: &Inputs) {

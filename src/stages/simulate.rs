@@ -44,6 +44,8 @@ pub struct SimulateSummary {
     pub substepped: u64,
     pub seconds: f64,
     pub warnings: Vec<String>,
+    /// Where the wall time went: the liquid's phases, then the bubbles'.
+    pub phases: String,
 }
 
 pub fn particles_path(out: &Path, f: u32) -> PathBuf {
@@ -286,6 +288,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
     let first = done.max(1) + 1;
     summary.first_simulated = Some(first);
     let mut progress = Progress::new("simulate", first, last.max(first));
+    let mut bubble_time = std::time::Duration::ZERO;
     for f in first..=last {
         solver.reorder();
         let contacts0 = bubbles.as_ref().map(|b| b.implicit_contacts());
@@ -295,7 +298,9 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             .advance_to(t_end, f, |s| {
                 if let Some(b) = bubbles.as_mut() {
                     let dt = s.last_dt;
+                    let tb = Instant::now();
                     b.step(s, dt);
+                    bubble_time += tb.elapsed();
                 }
                 if !quiet {
                     progress.tick(|| {
@@ -339,11 +344,12 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             progress.frame_done(
                 f,
                 &format!(
-                    "t={:.4}s steps {} dt {:.2e}-{:.2e} particles {}{}{}",
+                    "t={:.4}s steps {} dt {:.2e}-{:.2e} ({}) particles {}{}{}",
                     solver.time,
                     rep.steps,
                     rep.min_dt,
                     rep.max_dt,
+                    rep.limits_summary(),
                     solver.p.len(),
                     if solver.dfsph.is_some() {
                         format!(" iterations {}+{}", rep.iterations.0, rep.iterations.1)
@@ -371,5 +377,16 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
     summary.particles = solver.p.len();
     summary.removed = solver.removed;
     summary.seconds = t0.elapsed().as_secs_f64();
+    let ph = &solver.timing;
+    let sec = |d: std::time::Duration| d.as_secs_f64();
+    summary.phases = format!(
+        "lists {:.1} s, density {:.1} s, forces {:.1} s, tension {:.1} s, pressure solve {:.1} s, bubbles {:.1} s",
+        sec(ph.lists),
+        sec(ph.density + ph.boundary_pressure),
+        sec(ph.forces),
+        sec(ph.tension),
+        sec(ph.pressure_solve),
+        sec(bubble_time)
+    );
     Ok(summary)
 }
