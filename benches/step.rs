@@ -115,6 +115,26 @@ fn bench(c: &mut Criterion) {
     g.bench_function("bubble_step_200k", |b| b.iter(|| sys.step(&mut s, 1e-5)));
     g.finish();
 
+    // Neighbour lists: every list of the 100k block built afresh (the hash
+    // and the lists, sorted as DFSPH keeps them), the work a step of a pour
+    // repeats for every particle that moved.
+    let mut g = c.benchmark_group("lists");
+    g.sample_size(20);
+    let mut s = Solver::new(&tank([50, 40, 50]), false).unwrap();
+    s.reorder();
+    let reach = s.kernel.s * (1.0 + froth::sph::solver::SKIN);
+    let scattered = froth::sph::hash::SpatialHash::new(reach);
+    for (name, mut grid) in [("build_100k", scattered.clone()), ("build_100k_rows", scattered.rows())] {
+        let mut lists = froth::sph::hash::NeighborLists::new(true);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                grid.build(&s.p.x);
+                lists.build(&grid, &s.p.x);
+            })
+        });
+    }
+    g.finish();
+
     // Pressure solvers: the 10 mm dam break (1000 particles) advanced by
     // 0.05 s from T = 2 (the surge running along the floor), WCSPH's many
     // explicit steps against DFSPH's few implicit ones. The front error of

@@ -346,12 +346,13 @@ impl System {
             .par_iter()
             .zip(&self.sites.wall)
             .map(|(at, &wall)| {
-                let mut presence = solid_presence(wall, s.kernel.s);
                 let mut list = Vec::new();
-                s.for_each_near_point(at, |j, r2| {
-                    presence += self.volume * s.kernel.w2(r2);
-                    list.push((j as u32, r2));
-                });
+                s.for_each_near_point(at, |j, r2| list.push((j as u32, r2)));
+                // In index order, whatever order the solver's hash visits
+                // (DFSPH's and WCSPH's differ), so the sums are the same.
+                list.sort_unstable_by_key(|e| e.0);
+                let presence =
+                    list.iter().fold(solid_presence(wall, s.kernel.s), |p, &(_, r2)| p + self.volume * s.kernel.w2(r2));
                 (presence >= self.params.dry_below).then_some(list)
             })
             .collect();

@@ -110,6 +110,8 @@ pub struct SpatialHash {
     cursor: Vec<u32>,
     /// Cells of twice the radius, 8-cell queries (see the module text).
     sparse: bool,
+    /// Buckets by `row_hash` (see [`SpatialHash::rows`]).
+    rows: bool,
 }
 
 impl SpatialHash {
@@ -120,6 +122,18 @@ impl SpatialHash {
     /// A hash over a domain that may be periodic.
     pub fn with_domain(support: f64, dom: Domain) -> SpatialHash {
         SpatialHash { s: support, cells: Cells::new(support, &dom), dom, ..Default::default() }
+    }
+
+    /// The same hash with the cells of a row along x in consecutive
+    /// buckets (`row_hash`). A query then reads nine runs of three
+    /// neighbouring buckets, and the next particle in Morton order mostly
+    /// the same ones, instead of 27 buckets scattered through memory: each
+    /// of those was a cache miss, and they were most of the lists' cost
+    /// (`benches/README.md`). It changes the order in which points are
+    /// visited, so only solvers that sort their lists use it.
+    pub fn rows(mut self) -> SpatialHash {
+        self.rows = true;
+        self
     }
 
     /// A hash for sparse points on an open domain (see the module text).
@@ -153,7 +167,7 @@ impl SpatialHash {
         let n = (2 * x.len()).max(64).next_power_of_two();
         self.n = n;
         let cells = self.cells;
-        let f = if self.sparse { row_hash } else { hash };
+        let f = if self.sparse || self.rows { row_hash } else { hash };
         self.keys.resize(x.len(), 0);
         self.keys.par_iter_mut().zip(x.par_iter()).for_each(|(k, p)| *k = f(cells.of(p), n) as u32);
         self.start.clear();
@@ -199,7 +213,7 @@ impl SpatialHash {
         }
         let lo = self.cells.of(&(p - Vector3::repeat(radius)));
         let hi = self.cells.of(&(p + Vector3::repeat(radius)));
-        let f = if self.sparse { row_hash } else { hash };
+        let f = if self.sparse || self.rows { row_hash } else { hash };
         let r2max = radius * radius;
         let mut seen: Vec<usize> = Vec::new();
         for cx in lo[0]..=hi[0] {
@@ -220,12 +234,75 @@ impl SpatialHash {
     /// in a fixed order.
     #[inline]
     pub fn for_each_near(&self, p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
+        let s2 = self.s * self.s;
+        self.buckets_near(p, |b| self.scan(b, p, s2, &mut visit));
+    }
+
+    /// Append to `out` every point within the support of `p`, in the order
+    /// of [`SpatialHash::for_each_near`]; `near` remembers the buckets of
+    /// the last query's cell, which the next query (particles in Morton
+    /// order share cells) usually reuses. Written without a branch per
+    /// candidate: each is stored and the length advanced by whether it is
+    /// in reach, since a test that goes either way at random (most
+    /// candidates of the 27 cells are out of reach) costs more in
+    /// mispredictions than the distance itself.
+    #[inline]
+    pub fn append_near(&self, p: &Vector3<f64>, near: &mut NearBuckets, out: &mut Vec<u32>) {
+        let s2 = self.s * self.s;
+        let mut scan = |b: usize| {
+            let range = self.start[b] as usize..self.start[b + 1] as usize;
+            let mut k = out.len();
+            out.resize(k + range.len(), 0);
+            for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
+                out[k] = j;
+                k += (self.dom.delta(p, q).norm_squared() < s2) as usize;
+            }
+            out.truncate(k);
+        };
+        if self.sparse || self.n == 0 {
+            return self.buckets_near(p, scan);
+        }
+        let c = self.cells.of(p);
+        if near.cell != Some(c) {
+            near.len = self.cell_buckets(c, &mut near.buckets);
+            near.cell = Some(c);
+        }
+        near.buckets[..near.len].iter().for_each(|&b| scan(b));
+    }
+
+    /// The distinct buckets of the 27 cells around cell `c` (not sparse),
+    /// in the fixed order of every query; returns how many.
+    #[inline(always)]
+    fn cell_buckets(&self, c: [i64; 3], out: &mut [usize; 27]) -> usize {
+        let cl = &self.cells;
+        let f = if self.rows { row_hash } else { hash };
+        let mut nseen = 0;
+        for o1 in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for o3 in -1..=1i64 {
+                    // By rows, x innermost: three consecutive buckets.
+                    let (dx, dz) = if self.rows { (o3, o1) } else { (o1, o3) };
+                    let b = f([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)], self.n);
+                    if out[..nseen].contains(&b) {
+                        continue;
+                    }
+                    out[nseen] = b;
+                    nseen += 1;
+                }
+            }
+        }
+        nseen
+    }
+
+    /// Call `visit(b)` for each distinct bucket a query at `p` reads, in a
+    /// fixed order.
+    #[inline(always)]
+    fn buckets_near(&self, p: &Vector3<f64>, mut visit: impl FnMut(usize)) {
         if self.n == 0 {
             return;
         }
         let cl = &self.cells;
         let c = cl.of(p);
-        let s2 = self.s * self.s;
         if self.sparse {
             // The two cells along each axis nearest to `p`.
             let lo = [0, 1, 2].map(|a| {
@@ -244,28 +321,25 @@ impl SpatialHash {
                         }
                         seen[nseen] = b;
                         nseen += 1;
-                        self.scan(b, p, s2, &mut visit);
+                        visit(b);
                     }
                 }
             }
             return;
         }
-        let mut seen = [usize::MAX; 27];
-        let mut nseen = 0;
-        for dx in -1..=1i64 {
-            for dy in -1..=1i64 {
-                for dz in -1..=1i64 {
-                    let b = hash([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)], self.n);
-                    if seen[..nseen].contains(&b) {
-                        continue;
-                    }
-                    seen[nseen] = b;
-                    nseen += 1;
-                    self.scan(b, p, s2, &mut visit);
-                }
-            }
-        }
+        let mut buckets = [usize::MAX; 27];
+        let len = self.cell_buckets(c, &mut buckets);
+        buckets[..len].iter().for_each(|&b| visit(b));
     }
+}
+
+/// The buckets of the last cell [`SpatialHash::append_near`] was asked
+/// about, for the next query.
+#[derive(Debug, Clone, Default)]
+pub struct NearBuckets {
+    cell: Option<[i64; 3]>,
+    buckets: [usize; 27],
+    len: usize,
 }
 
 /// Per-particle neighbour lists, stored by chunk.
@@ -319,9 +393,10 @@ impl NeighborLists {
             chunk.items.clear();
             chunk.offsets.push(0);
             let end = ((ci + 1) * CHUNK).min(q.len());
+            let mut near = NearBuckets::default();
             for p in &q[ci * CHUNK..end] {
                 let from = chunk.items.len();
-                hash.for_each_near(p, |j, _| chunk.items.push(j as u32));
+                hash.append_near(p, &mut near, &mut chunk.items);
                 if sorted {
                     chunk.items[from..].sort_unstable();
                 }
@@ -379,6 +454,34 @@ mod tests {
                 got.sort();
                 let want: Vec<usize> = (0..x.len()).filter(|&j| (p - x[j]).norm_squared() < radius * radius).collect();
                 assert_eq!(got, want, "point {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn append_near_visits_as_for_each_near() {
+        // Same points in the same order, for the dense, sparse and periodic
+        // hashes, with the bucket cache carried from point to point.
+        let mut seed = 13;
+        let x: Vec<Vector3<f64>> = (0..4000)
+            .map(|_| Vector3::new(lcg(&mut seed) * 0.3, lcg(&mut seed) * 0.2, lcg(&mut seed) * 0.17))
+            .collect();
+        let dom = Domain::new(Some(&crate::scene::Periodic {
+            min: [0.0, 0.0, 0.0],
+            max: [0.3, 0.2, 0.17],
+            axes: [true, false, true],
+        }));
+        let s = 0.03;
+        for mut h in [SpatialHash::new(s), SpatialHash::sparse(s), SpatialHash::with_domain(s, dom)] {
+            h.build(&x);
+            let mut near = NearBuckets::default();
+            for p in &x {
+                let mut want = Vec::new();
+                h.for_each_near(p, |j, _| want.push(j as u32));
+                let mut got = vec![7];
+                h.append_near(p, &mut near, &mut got);
+                assert_eq!(got[0], 7);
+                assert_eq!(got[1..], want[..]);
             }
         }
     }

@@ -602,9 +602,19 @@ impl Solver {
         };
         let skin = SKIN * kernel.s;
         let domain = Domain::new(sv.periodic.as_ref());
-        let mut bgrid = SpatialHash::with_domain(kernel.s + skin, domain);
-        bgrid.build(&boundary.x);
         let sorted = dfsph.is_some();
+        // Sorted lists do not depend on the order the hash visits points,
+        // so they may use the faster row buckets.
+        let hash = || {
+            let h = SpatialHash::with_domain(kernel.s + skin, domain);
+            if sorted {
+                h.rows()
+            } else {
+                h
+            }
+        };
+        let mut bgrid = hash();
+        bgrid.build(&boundary.x);
         Ok(Solver {
             kernel,
             fluids,
@@ -629,7 +639,7 @@ impl Solver {
             bvals: Vec::new(),
             bpress: Vec::new(),
             acc: Vec::new(),
-            grid: SpatialHash::with_domain(kernel.s + skin, domain),
+            grid: hash(),
             skin,
             built_at: Vec::new(),
             lists_valid: false,
@@ -741,16 +751,17 @@ impl Solver {
         // times shorter step keeps its lists for several steps, and they
         // keep the order (and the outputs) they always had.
         let partial = self.dfsph.is_some();
-        if self.lists_valid && self.built_at.len() <= self.p.len() && self.refresh_lists(partial) {
-            return;
+        let t0 = Instant::now();
+        if !(self.lists_valid && self.built_at.len() <= self.p.len() && self.refresh_lists(partial)) {
+            self.grid.build(&self.p.x);
+            self.nbr.build(&self.grid, &self.p.x);
+            self.bnbr.build(&self.bgrid, &self.p.x);
+            self.build_reverse_boundary_lists();
+            self.built_at.clone_from(&self.p.x);
+            self.lists_valid = true;
+            self.rebuilds += 1;
         }
-        self.grid.build(&self.p.x);
-        self.nbr.build(&self.grid, &self.p.x);
-        self.bnbr.build(&self.bgrid, &self.p.x);
-        self.build_reverse_boundary_lists();
-        self.built_at.clone_from(&self.p.x);
-        self.lists_valid = true;
-        self.rebuilds += 1;
+        self.timing.lists += t0.elapsed();
     }
 
     /// A fluid or wall pair within the support that the lists miss, found
@@ -876,10 +887,8 @@ impl Solver {
     /// positions; also packs the per-particle values the force loop reads.
     pub fn compute_density(&mut self) {
         let n = self.p.len();
-        let t0 = Instant::now();
         self.update_lists();
         let t1 = Instant::now();
-        self.timing.lists += t1 - t0;
         self.rho.resize(n, 0.0);
         self.bsum.resize(n, 0.0);
         match self.kernel.kind {

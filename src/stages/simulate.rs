@@ -298,9 +298,11 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             .advance_to(t_end, f, |s| {
                 if let Some(b) = bubbles.as_mut() {
                     let dt = s.last_dt;
-                    let tb = Instant::now();
+                    // The bubbles refresh the liquid's lists (which the
+                    // next liquid step then reuses): counted as lists.
+                    let (tb, lists) = (Instant::now(), s.timing.lists);
                     b.step(s, dt);
-                    bubble_time += tb.elapsed();
+                    bubble_time += tb.elapsed().saturating_sub(s.timing.lists - lists);
                 }
                 if !quiet {
                     progress.tick(|| {
@@ -388,5 +390,15 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         sec(ph.pressure_solve),
         sec(bubble_time)
     );
+    if let Some(b) = &bubbles {
+        let bt = &b.timing;
+        summary.phases += &format!(
+            " (nucleation {:.1} s, liquid lattice {:.1} s, growth {:.1} s, motion {:.1} s)",
+            sec(bt.nucleation),
+            sec(bt.grid),
+            sec(bt.growth),
+            sec(bt.motion)
+        );
+    }
     Ok(summary)
 }
