@@ -14,10 +14,10 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     eprintln!("start: {}", hwm());
     let l = froth::scene::load(std::path::Path::new(&a[1]), None, &[]).unwrap();
-    let p = froth::stages::simulate::particles_path(std::path::Path::new(&a[2]), 1);
+    let p = froth::stages::cache::particles_path(std::path::Path::new(&a[2]), 1);
     let pf = read_particle_ply(&p).unwrap();
     eprintln!("read particles: {}", hwm());
-    let input = froth::stages::surface::input(&l.scene, &pf, &p).unwrap();
+    let input = froth::stages::cache::surface_input(&l.scene, &pf, &p).unwrap();
     drop(pf);
     eprintln!("input: {}", hwm());
     let prm = froth::stages::surface::params(&l.scene);

@@ -128,7 +128,7 @@ fn dfsph_pours_the_beer_demo_stably() {
     assert_eq!(l.scene.solver.method, froth::scene::Method::Dfsph);
     let s = common::sim(&l, &common::opts(dir.path(), None));
     eprintln!("{s:?}");
-    let last = froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(
+    let last = froth::formats::particles::read_particle_ply(&froth::stages::cache::particles_path(
         dir.path(),
         l.scene.scene.frames,
     ))

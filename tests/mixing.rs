@@ -207,12 +207,12 @@ fn a_resumed_pour_gives_the_same_bytes() {
     froth::stages::simulate::simulate(&l, &o(b.path(), 3)).unwrap();
     froth::stages::simulate::simulate(&l, &o(b.path(), 5)).unwrap();
     for f in 1..=5 {
-        let pa = froth::stages::simulate::particles_path(a.path(), f);
-        let pb = froth::stages::simulate::particles_path(b.path(), f);
+        let pa = froth::stages::cache::particles_path(a.path(), f);
+        let pb = froth::stages::cache::particles_path(b.path(), f);
         assert_eq!(std::fs::read(&pa).unwrap(), std::fs::read(&pb).unwrap(), "frame {f}");
     }
     let last =
-        froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(a.path(), 5)).unwrap();
+        froth::formats::particles::read_particle_ply(&froth::stages::cache::particles_path(a.path(), 5)).unwrap();
     assert!(last.extra.iter().any(|(n, c)| n == "c_ink" && c.iter().any(|&v| v > 0.5)));
     assert!(last.extra_i8.iter().any(|(n, _)| n == "polarity"));
 }

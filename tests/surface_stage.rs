@@ -159,7 +159,7 @@ fn a_missing_truncated_or_foreign_cache_is_an_error_naming_the_file() {
     assert!(e.contains("fluid.0003.ply"), "{e}");
     // Frames 1-2 were written before the error and stay.
     assert!(mesh_file(out, "polar", 2, "ply").exists());
-    let p = froth::stages::simulate::particles_path(out, 2);
+    let p = froth::stages::cache::particles_path(out, 2);
     let bytes = std::fs::read(&p).unwrap();
     std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
     let e = surface(&l, &SurfaceOptions { frames: Some((2, 2)), ..opts(out, true) }).unwrap_err().to_string();

@@ -165,7 +165,7 @@ pub fn instance(loaded: &Loaded, opts: &InstanceOptions) -> Result<InstanceSumma
     let mut summary = InstanceSummary::default();
     let mut progress = Progress::new("instance", first, last);
     for f in first..=last {
-        let src = super::simulate::bubbles_path(&opts.out, f);
+        let src = super::cache::bubbles_path(&opts.out, f);
         let inc = frame_path(&opts.out, "instance", "bubbles", f, "inc");
         let obj = frame_path(&opts.out, "instance", "bubbles", f, "obj");
         if !src.exists() {

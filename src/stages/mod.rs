@@ -1,6 +1,7 @@
 //! The stages: each turns a scene plus options into files, sharing one frame
 //! loop (`frames.rs`). A stage reads the cache, never another stage's types.
 
+pub mod cache;
 pub mod check;
 pub mod composite;
 pub mod frames;

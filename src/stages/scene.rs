@@ -156,7 +156,7 @@ pub fn scene(loaded: &Loaded, opts: &SceneOptions) -> Result<SceneSummary, Stage
         solid_objects.push((s, id, format!("solids/{}.inc", s.name)));
     }
     // The camera frames frame 1's liquid and the solids.
-    let first_cache = super::simulate::particles_path(out, 1);
+    let first_cache = super::cache::particles_path(out, 1);
     let liquid: Vec<[f64; 3]> = match read_particle_ply(&first_cache) {
         Ok(pf) => pf.x.iter().map(|p| p.map(|c| c as f64)).collect(),
         Err(_) if scene.render.camera.is_some() && scene.render.look_at.is_some() => Vec::new(),
@@ -164,7 +164,7 @@ pub fn scene(loaded: &Loaded, opts: &SceneOptions) -> Result<SceneSummary, Stage
     };
     let (lo, hi) = bounds(liquid.iter().copied().chain(solid_points.iter().copied())).unwrap_or(([-0.5; 3], [0.5; 3]));
     let (cam, look, key, fill) = rig(scene, lo, hi);
-    let (meshes, _) = super::surface::mesh_names(scene);
+    let (meshes, _) = super::cache::mesh_names(scene);
     let bubbles = scene.bubbles.is_some() && layers.iter().any(|l| l == "bubbles");
     let mut env = minijinja::Environment::new();
     env.add_template("scene.pov.j2", SCENE_TEMPLATE).map_err(|e| template_error(&e))?;
@@ -280,7 +280,7 @@ pub fn make_rules(scene: &Scene, layers: &[String], first: u32, last: u32) -> St
     let mut all = vec!["beauty".to_string()];
     all.extend(layers.iter().cloned());
     all.push("id".into());
-    let (meshes, _) = super::surface::mesh_names(scene);
+    let (meshes, _) = super::cache::mesh_names(scene);
     let mut s = format!(
         "# froth {}: renders of `{name}`, frames {first}-{last}; written by `froth scene`.\n# make -C <out> -f povray/{name}.mk [-j N]\nPOVRAY ?= povray\n.PHONY: all\n",
         env!("CARGO_PKG_VERSION")

@@ -7,7 +7,8 @@
 //! Files made from a different scene stop the run with an error unless
 //! `--force`.
 
-use super::frames::{frame_path, Progress};
+use super::cache::{bubbles_path, particles_path, state_path};
+use super::frames::Progress;
 use super::StageError;
 use crate::bubbles::system::System;
 use crate::formats::bubbles::{self as bubble_file, BubbleFrame};
@@ -46,40 +47,6 @@ pub struct SimulateSummary {
     pub warnings: Vec<String>,
     /// Where the wall time went: the liquid's phases, then the bubbles'.
     pub phases: String,
-}
-
-pub fn particles_path(out: &Path, f: u32) -> PathBuf {
-    frame_path(out, "particles", "fluid", f, "ply")
-}
-
-/// The cached particle frame `f` for a later stage, with its path: an error
-/// naming the file if it is missing or was made from other simulation
-/// settings (`sim_hash`).
-pub fn read_cached_frame(
-    out: &Path,
-    f: u32,
-    sim_hash: &str,
-) -> Result<(PathBuf, crate::formats::particles::ParticleFrame), StageError> {
-    let pp = particles_path(out, f);
-    if !pp.exists() {
-        return Err(StageError::Missing { file: pp, what: "run `froth simulate` for this frame first".into() });
-    }
-    let pf = crate::formats::particles::read_particle_ply(&pp)?;
-    if pf.scene_hash != sim_hash {
-        return Err(StageError::Stale {
-            file: pp,
-            what: "a different scene (its settings hash differs); run `froth simulate` again".into(),
-        });
-    }
-    Ok((pp, pf))
-}
-
-pub fn state_path(out: &Path, f: u32) -> PathBuf {
-    frame_path(out, "state", "state", f, "bin")
-}
-
-pub fn bubbles_path(out: &Path, f: u32) -> PathBuf {
-    frame_path(out, "bubbles", "bubbles", f, "ply")
 }
 
 /// Find the last complete frame `<= last` whose files all carry `hash`.
@@ -298,11 +265,13 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             .advance_to(t_end, f, |s| {
                 if let Some(b) = bubbles.as_mut() {
                     let dt = s.last_dt;
-                    // The bubbles refresh the liquid's lists (which the
-                    // next liquid step then reuses): counted as lists.
-                    let (tb, lists) = (Instant::now(), s.timing.lists);
+                    // The bubbles refresh the liquid's lists and density
+                    // (which the next liquid step then reuses): counted
+                    // as the liquid's.
+                    let liquid = |s: &Solver| s.timing.lists + s.timing.density + s.timing.boundary_pressure;
+                    let (tb, before) = (Instant::now(), liquid(s));
                     b.step(s, dt);
-                    bubble_time += tb.elapsed().saturating_sub(s.timing.lists - lists);
+                    bubble_time += tb.elapsed().saturating_sub(liquid(s) - before);
                 }
                 if !quiet {
                     progress.tick(|| {

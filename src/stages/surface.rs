@@ -8,13 +8,13 @@
 //! these settings' `surface_hash` and its OBJ and include exist; `--force`
 //! redoes it. The stage reads only the particle cache.
 
+use super::cache::{mesh_names, read_cached_frame, surface_input};
 use super::frames::{frame_path, Progress};
 use super::StageError;
 use crate::formats::mesh::{read_mesh_header, write_mesh, MeshHeader};
-use crate::formats::particles::ParticleFrame;
 use crate::render::mesh2::write_mesh2;
-use crate::scene::{Loaded, Scene, SurfaceGroups};
-use crate::surface::{self, Input, MeshReport, Params};
+use crate::scene::{Loaded, Scene};
+use crate::surface::{self, MeshReport, Params};
 use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -45,21 +45,6 @@ pub fn params(scene: &Scene) -> Params {
     Params { cube, radius, threshold: s.threshold, smoothing: s.smoothing, smoothing_radius }
 }
 
-/// Mesh names of a scene, in order: its materials, then `interface` if
-/// there are two or more materials and the scene wants it.
-pub fn mesh_names(scene: &Scene) -> (Vec<String>, bool) {
-    let materials: Vec<String> = match scene.surface.groups {
-        SurfaceGroups::Polarity => [(1i8, "polar"), (-1, "nonpolar")]
-            .iter()
-            .filter(|(p, _)| scene.fluids.iter().any(|f| f.polarity == *p))
-            .map(|(_, n)| n.to_string())
-            .collect(),
-        SurfaceGroups::Fluid => scene.fluids.iter().map(|f| f.name.clone()).collect(),
-    };
-    let iface = scene.surface.interface && materials.len() > 1;
-    (materials, iface)
-}
-
 fn surface_hash(scene: &Scene) -> String {
     let p = params(scene);
     let mut h = Sha256::new();
@@ -70,64 +55,6 @@ fn surface_hash(scene: &Scene) -> String {
     }
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// What the stage hands to the reconstruction, from one cached frame.
-pub fn input(scene: &Scene, pf: &ParticleFrame, path: &Path) -> Result<Input, StageError> {
-    let (materials, _) = mesh_names(scene);
-    let n = pf.len();
-    let fluids: Vec<String> = scene.fluids.iter().map(|f| f.name.clone()).collect();
-    let mut fractions = vec![0.0f32; n * fluids.len()];
-    for (k, name) in fluids.iter().enumerate() {
-        let col = pf.extra.iter().find(|(c, _)| c.strip_prefix("c_") == Some(name.as_str())).ok_or_else(|| {
-            StageError::Stale { file: path.to_path_buf(), what: format!("a cache without `c_{name}`") }
-        })?;
-        for (i, &c) in col.1.iter().enumerate() {
-            fractions[i * fluids.len() + k] = c;
-        }
-    }
-    if let Some(i) = pf.fluid.iter().position(|&f| f as usize >= fluids.len()) {
-        return Err(StageError::Stale { file: path.to_path_buf(), what: format!("particle {i} of an unknown fluid") });
-    }
-    let nm = materials.len();
-    let mut share = vec![0.0f32; n * nm];
-    for i in 0..n {
-        match scene.surface.groups {
-            SurfaceGroups::Polarity => {
-                let pol = scene.fluids[pf.fluid[i] as usize].polarity;
-                let m = materials.iter().position(|g| g == if pol > 0 { "polar" } else { "nonpolar" });
-                share[i * nm + m.expect("group of a scene fluid")] = 1.0;
-            }
-            SurfaceGroups::Fluid => share[i * nm..(i + 1) * nm].copy_from_slice(&fractions[i * nm..(i + 1) * nm]),
-        }
-    }
-    Ok(Input {
-        x: pf.x.iter().map(|p| p.map(|c| c as f64)).collect(),
-        v: pf.v.clone(),
-        spacing: pf.spacing,
-        materials,
-        share,
-        fluids,
-        fractions,
-        walls: walls(scene, pf.time),
-    })
-}
-
-/// The solids the surface reaches (`[surface] walls`), each at its offset
-/// at time `t`.
-pub fn walls(scene: &Scene, t: f64) -> Vec<crate::surface::field::Wall> {
-    if !scene.surface.walls {
-        return Vec::new();
-    }
-    let (dx, support) = (scene.solver.spacing, scene.solver.support * scene.solver.spacing);
-    scene
-        .solids
-        .iter()
-        .map(|s| {
-            let offset = s.motion.as_ref().map_or([0.0; 3], |m| m.at(t).0);
-            (crate::sph::boundary::Shape::from_scene(s, support, dx), nalgebra::Vector3::from(offset))
-        })
-        .collect()
 }
 
 fn paths(out: &Path, name: &str, f: u32) -> (PathBuf, PathBuf) {
@@ -181,9 +108,9 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
             summary.frames_skipped += 1;
             continue;
         }
-        let (pp, pf) = super::simulate::read_cached_frame(out, f, &sim_hash)?;
+        let (pp, pf) = read_cached_frame(out, f, &sim_hash)?;
         let (time, particles) = (pf.time, pf.len());
-        let inp = input(scene, &pf, &pp)?;
+        let inp = surface_input(scene, &pf, &pp)?;
         drop(pf);
         let surf = surface::reconstruct(&inp, &p);
         drop(inp);

@@ -104,8 +104,8 @@ pub fn volume(loaded: &Loaded, opts: &VolumeOptions) -> Result<VolumeSummary, St
             summary.frames_skipped += 1;
             continue;
         }
-        let (pp, pf) = super::simulate::read_cached_frame(out, f, &sim_hash)?;
-        let input = super::surface::input(scene, &pf, &pp)?;
+        let (pp, pf) = super::cache::read_cached_frame(out, f, &sim_hash)?;
+        let input = super::cache::surface_input(scene, &pf, &pp)?;
         let groups = groups(scene, &pf.fluid);
         let time = pf.time;
         drop(pf);

@@ -26,7 +26,7 @@ pub fn sim(l: &Loaded, o: &SimulateOptions) -> SimulateSummary {
 }
 
 pub fn frame_files(out: &Path, f: u32) -> [PathBuf; 2] {
-    [froth::stages::simulate::particles_path(out, f), froth::stages::simulate::state_path(out, f)]
+    [froth::stages::cache::particles_path(out, f), froth::stages::cache::state_path(out, f)]
 }
 
 /// Both caches hold byte-identical particle and state files for `frames`.
