@@ -3,7 +3,7 @@
 
 mod common;
 
-use froth::stages::simulate::bubbles_path;
+use froth::stages::cache::bubbles_path;
 use std::path::Path;
 
 const SODA: &str = r#"
@@ -65,7 +65,7 @@ fn gas_moves_from_the_liquid_into_bubbles_and_none_is_lost() {
     assert_eq!(n1, 0, "no bubbles in the initial state");
     let total = g1.iter().sum::<f64>();
     let particles =
-        froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(out, 1)).unwrap();
+        froth::formats::particles::read_particle_ply(&froth::stages::cache::particles_path(out, 1)).unwrap();
     assert!((total / (0.15 * particles.len() as f64 * 1e-6) - 1.0).abs() < 1e-12, "initial gas is 0.15 of the liquid");
     for f in 2..=3 {
         let (g, n) = ledger(&bubbles_path(out, f));
@@ -103,8 +103,7 @@ fn a_scene_without_bubbles_writes_none_and_carries_no_gas() {
     let l = common::dambreak(&["scene.frames=2"]);
     common::sim(&l, &common::opts(dir.path(), None));
     assert!(!bubbles_path(dir.path(), 1).exists());
-    let p =
-        froth::formats::particles::read_particle_ply(&froth::stages::simulate::particles_path(dir.path(), 2)).unwrap();
+    let p = froth::formats::particles::read_particle_ply(&froth::stages::cache::particles_path(dir.path(), 2)).unwrap();
     assert!(p.extra.iter().all(|(n, _)| n != "gas"));
 }
 
@@ -354,4 +353,48 @@ fn a_bubble_layer_drains_to_the_surface_and_bursts_with_its_half_life() {
     let sigma = (n1 as f64 * p * (1.0 - p)).sqrt();
     let want = n1 as f64 * p;
     assert!((n2 as f64 - want).abs() < 3.0 * sigma, "{n2} left of {n1}, want {want:.1} +- {sigma:.1}");
+}
+
+#[test]
+fn sites_on_a_moving_solid_ride_with_it_and_release_bubbles_there() {
+    // A paddle in the soda moves 2 cm along x in 0.1 s; only it nucleates,
+    // with small bubbles so that sites release within the run.
+    let text = format!(
+        "{SODA}\n[[solid]]\nname = \"paddle\"\nmin = [0.03, 0.015, 0.03]\nmax = [0.05, 0.035, 0.07]\nmotion = {{ path = [[0.0, 0.0, 0.0, 0.0], [0.1, 0.02, 0.0, 0.0]] }}\n"
+    );
+    let sets: Vec<String> =
+        ["solid.tank.nucleation=false", "bubbles.nucleation_density=2e6", "bubbles.nucleation_radius=[3e-4, 3.5e-4]"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    let scene = froth::scene::load_str("paddle.toml", &text, None, &sets).unwrap().scene;
+    let mut s = froth::sph::Solver::new(&scene, false).unwrap();
+    let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+    let sites0 = sys.sites.x.clone();
+    assert!(sites0.len() > 50, "{} sites", sites0.len());
+    assert!(sys.sites.owner.iter().all(|&o| o == 1), "only the paddle nucleates");
+    s.advance_to(0.05, 1, |s| {
+        let dt = s.last_dt;
+        sys.step(s, dt);
+    })
+    .unwrap();
+    // The solids move at the start of a step, so the sites (like the
+    // boundary particles) stand where the paddle was then.
+    let shift = s.boundary.offset[1];
+    assert!((shift.x - 0.01).abs() <= 0.2 * s.last_dt * 1.001, "paddle offset {shift:?}");
+    for (k, x) in sys.sites.x.iter().enumerate() {
+        assert!((x - sites0[k] - shift).norm() < 1e-12, "site {k} at {x:?}, sampled at {:?}", sites0[k]);
+        let (d, owner) = s.boundary.nearest(x).unwrap();
+        assert_eq!(owner, 1);
+        assert!((d - sys.sites.wall[k]).abs() < 1e-9, "site {k}: {d} from the paddle, sampled {}", sys.sites.wall[k]);
+    }
+    // Bubbles are born touching the paddle where it is at the time: the
+    // young ones (under 2 ms, when the paddle moves 0.4 mm) are still at
+    // it, not where it started.
+    let young: Vec<_> = sys.bubbles.x.iter().zip(&sys.bubbles.age).filter(|(_, &a)| a < 2e-3).collect();
+    assert!(young.len() > 5, "{} young bubbles of {}", young.len(), sys.bubbles.len());
+    for (x, a) in young {
+        let (d, owner) = s.boundary.nearest(x).unwrap();
+        assert!(owner == 1 && (0.0..1e-3).contains(&d), "bubble at {x:?} (age {a} s) is {d} m from solid {owner}");
+    }
 }

@@ -56,6 +56,8 @@ const SITE_RADIUS: u64 = 12;
 
 /// Nucleation sites: position in the liquid next to a solid, the solid's
 /// outward normal and distance there, the gas collected, bubbles released.
+/// A site rides with its solid: `x` is `base` plus the solid's offset now
+/// (solids translate, so the normal and distance stay).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Sites {
     pub x: Vec<Vector3<f64>>,
@@ -63,6 +65,9 @@ pub struct Sites {
     pub wall: Vec<f64>,
     pub held: Vec<f64>,
     pub released: Vec<u32>,
+    /// The solid each site is on, and where the site is at offset zero.
+    pub owner: Vec<u32>,
+    pub base: Vec<Vector3<f64>>,
 }
 
 /// Wall time spent in each part of the bubble step, summed over steps.
@@ -219,8 +224,7 @@ impl System {
             ..Params::default()
         };
         let dx = s.spacing;
-        // Sites stay where they were sampled, so moving solids get none.
-        let nucleates: Vec<bool> = scene.solids.iter().map(|sd| sd.nucleation && sd.motion.is_none()).collect();
+        let nucleates: Vec<bool> = scene.solids.iter().map(|sd| sd.nucleation).collect();
         let sites = sample_sites(s, b.nucleation_density, dx, b.seed, &nucleates);
         let eta2 = 0.01 * s.kernel.h * s.kernel.h;
         // A particle of volume dx^3 gives `w = 2 D dx^3 |F| / rho` of its gas
@@ -334,6 +338,12 @@ impl System {
     fn nucleate(&mut self, s: &mut Solver, dt: f64) {
         if self.sites.x.is_empty() {
             return;
+        }
+        if s.boundary.moving() {
+            let (sites, offset) = (&mut self.sites, &s.boundary.offset);
+            for (x, (b, &o)) in sites.x.iter_mut().zip(sites.base.iter().zip(&sites.owner)) {
+                *x = b + offset[o as usize];
+            }
         }
         let (rmin, rmax) = (self.settings.nucleation_radius[0], self.settings.nucleation_radius[1]);
         // The SPH presence at each site (the wall counted as filled) and
@@ -571,13 +581,16 @@ fn sample_sites(s: &Solver, density: f64, dx: f64, seed: u64, nucleates: &[bool]
         let u = |a: u64| uniform(seed, (k & 0xffff_ffff) as u32, k >> 32, SITE_X + 16 * a);
         let p = lo + Vector3::new(u(0) * ext.x, u(1) * ext.y, u(2) * ext.z);
         let found = solid_normal(s, &p).filter(|&(_, _, k)| nucleates.get(k).copied().unwrap_or(true));
-        if let Some((d, n, _)) = found {
+        if let Some((d, n, owner)) = found {
             if d > 0.0 && d <= dx {
                 sites.x.push(p);
                 sites.normal.push(n);
                 sites.wall.push(d);
                 sites.held.push(0.0);
                 sites.released.push(0);
+                sites.owner.push(owner as u32);
+                let offset = if s.boundary.moving() { s.boundary.offset[owner] } else { Vector3::zeros() };
+                sites.base.push(p - offset);
             }
         }
     }
