@@ -94,10 +94,7 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>]) -> usize {
     apply(v, &mut ap);
     let mut r: Vec<Vector3<f64>> = rows.par_iter().zip(&ap).map(|(row, a)| row.rhs - a).collect();
     let mut z: Vec<Vector3<f64>> = inverse.par_iter().zip(&r).map(|(m, r)| m * r).collect();
-    let b_norm = {
-        let zb: Vec<Vector3<f64>> = inverse.par_iter().zip(rows).map(|(m, row)| m * row.rhs).collect();
-        dot(&zb, &rows.iter().map(|row| row.rhs).collect::<Vec<_>>())
-    };
+    let b_norm = chunked_sum(n, |i| (inverse[i] * rows[i].rhs).dot(&rows[i].rhs));
     let mut rz = dot(&r, &z);
     let mut p = z.clone();
     let goal = TOLERANCE * TOLERANCE * b_norm;
@@ -123,11 +120,14 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>]) -> usize {
 
 /// `sum a_i . b_i`, in fixed chunks combined in order.
 fn dot(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
-    let parts: Vec<f64> = a
-        .par_chunks(CHUNK)
-        .zip(b.par_chunks(CHUNK))
-        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p.dot(q)).sum())
-        .collect();
+    chunked_sum(a.len(), |i| a[i].dot(&b[i]))
+}
+
+/// `sum_i f(i)` over `0..n`, in fixed chunks combined in order (the same
+/// sum whatever the thread count).
+fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    let parts: Vec<f64> =
+        (0..n.div_ceil(CHUNK)).into_par_iter().map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum()).collect();
     parts.iter().sum()
 }
 

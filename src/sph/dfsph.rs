@@ -198,13 +198,22 @@ impl View<'_> {
 
     /// `v_i -= (1 / m_i) [sum_j (k_i + k_j) grad W_ij + delta0_i sum_b V_b (k_i + k_b) grad W_ib]`
     /// for impulses `k` of the particles and `kb` of the active walls (`k_b`
-    /// only on the `active` particles).
-    fn kick(&self, grads: &Gradients, kap: &[f64], kb: &[f64], active: &[bool], v: &mut [Vector3<f64>]) {
-        // Wall impulses by boundary index.
-        let mut by_wall = vec![0.0; self.boundary.len()];
+    /// only on the `active` particles). `by_wall` (one entry per boundary
+    /// particle, 0 off the active walls) receives the wall impulses by
+    /// boundary index.
+    fn kick(
+        &self,
+        grads: &Gradients,
+        kap: &[f64],
+        kb: &[f64],
+        active: &[bool],
+        by_wall: &mut [f64],
+        v: &mut [Vector3<f64>],
+    ) {
         for (&b, &w) in self.bactive.iter().zip(kb) {
             by_wall[b as usize] = w;
         }
+        let by_wall = &*by_wall;
         v.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, vi)| {
             let ki = kap[i];
             let (js, gs, bs, bgs) = grads.of(i);
@@ -432,6 +441,7 @@ impl Dfsph {
         // The warm start first, walls included, on every particle.
         let mut active = vec![true; n];
         let grads = &self.grads;
+        let mut by_wall = vec![0.0; view.boundary.len()];
         let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
             view.walls::<K>(total, hydro, &mut wall_step);
             wall_step.iter_mut().zip(walls.iter_mut()).for_each(|(new, old)| {
@@ -439,7 +449,7 @@ impl Dfsph {
                 *old = *new;
                 *new = d;
             });
-            view.kick(grads, incr, &wall_step, active, v);
+            view.kick(grads, incr, &wall_step, active, &mut by_wall, v);
         };
         if incr.iter().any(|&k| k != 0.0) {
             round(&incr, &active, total, v);

@@ -130,7 +130,10 @@ impl SpatialHash {
     /// the same ones, instead of 27 buckets scattered through memory: each
     /// of those was a cache miss, and they were most of the lists' cost
     /// (`benches/README.md`). It changes the order in which points are
-    /// visited, so only solvers that sort their lists use it.
+    /// visited, so only solvers that sort their lists use it (DFSPH), and
+    /// a caller that sums over [`SpatialHash::for_each_near`] of the
+    /// solver's hash sorts the points first (the order differs between
+    /// WCSPH and DFSPH).
     pub fn rows(mut self) -> SpatialHash {
         self.rows = true;
         self
@@ -263,9 +266,9 @@ impl SpatialHash {
             return self.buckets_near(p, scan);
         }
         let c = self.cells.of(p);
-        if near.cell != Some(c) {
+        if near.cell != Some(c) || near.n != self.n || near.rows != self.rows {
             near.len = self.cell_buckets(c, &mut near.buckets);
-            near.cell = Some(c);
+            (near.cell, near.n, near.rows) = (Some(c), self.n, self.rows);
         }
         near.buckets[..near.len].iter().for_each(|&b| scan(b));
     }
@@ -334,10 +337,13 @@ impl SpatialHash {
 }
 
 /// The buckets of the last cell [`SpatialHash::append_near`] was asked
-/// about, for the next query.
+/// about, for the next query (with the bucket count and kind they were
+/// worked out for, so a rebuilt or another hash works them out again).
 #[derive(Debug, Clone, Default)]
 pub struct NearBuckets {
     cell: Option<[i64; 3]>,
+    n: usize,
+    rows: bool,
     buckets: [usize; 27],
     len: usize,
 }
@@ -427,16 +433,18 @@ mod tests {
             .map(|_| Vector3::new(lcg(&mut seed) * 0.2, lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.17))
             .collect();
         let s = 0.05;
-        let mut h = SpatialHash::with_domain(s, dom);
-        h.build(&x);
-        let mut nl = NeighborLists::default();
-        nl.build(&h, &x);
-        for i in 0..x.len() {
-            let mut got: Vec<u32> = nl.of(i).to_vec();
-            got.sort();
-            let want: Vec<u32> =
-                (0..x.len()).filter(|&j| dom.delta(&x[i], &x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
-            assert_eq!(got, want, "particle {i}");
+        for mut h in [SpatialHash::with_domain(s, dom), SpatialHash::with_domain(s, dom).rows()] {
+            h.build(&x);
+            let mut nl = NeighborLists::new(true);
+            nl.build(&h, &x);
+            for i in 0..x.len() {
+                let got: Vec<u32> = nl.of(i).to_vec();
+                let want: Vec<u32> = (0..x.len())
+                    .filter(|&j| dom.delta(&x[i], &x[j]).norm_squared() < s * s)
+                    .map(|j| j as u32)
+                    .collect();
+                assert_eq!(got, want, "particle {i}");
+            }
         }
     }
 
@@ -472,9 +480,17 @@ mod tests {
             axes: [true, false, true],
         }));
         let s = 0.03;
-        for mut h in [SpatialHash::new(s), SpatialHash::sparse(s), SpatialHash::with_domain(s, dom)] {
+        let hashes = [
+            SpatialHash::new(s),
+            SpatialHash::sparse(s),
+            SpatialHash::with_domain(s, dom),
+            SpatialHash::new(s).rows(),
+            SpatialHash::with_domain(s, dom).rows(),
+        ];
+        // One cache carried across all of them too: each hash's own buckets.
+        let mut near = NearBuckets::default();
+        for mut h in hashes {
             h.build(&x);
-            let mut near = NearBuckets::default();
             for p in &x {
                 let mut want = Vec::new();
                 h.for_each_near(p, |j, _| want.push(j as u32));
@@ -513,16 +529,16 @@ mod tests {
         x.push(Vector3::new(1e6, -3e7, 42.0)); // coincident
         x.push(Vector3::new(1e300, 0.0, 0.0)); // saturating cell
         let s = 0.05;
-        let mut h = SpatialHash::new(s);
-        h.build(&x);
-        let mut nl = NeighborLists::default();
-        nl.build(&h, &x);
-        for i in 0..x.len() {
-            let mut got: Vec<u32> = nl.of(i).to_vec();
-            got.sort();
-            let want: Vec<u32> =
-                (0..x.len()).filter(|&j| (x[i] - x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
-            assert_eq!(got, want, "particle {i}");
+        for mut h in [SpatialHash::new(s), SpatialHash::new(s).rows()] {
+            h.build(&x);
+            let mut nl = NeighborLists::new(true);
+            nl.build(&h, &x);
+            for i in 0..x.len() {
+                let got: Vec<u32> = nl.of(i).to_vec();
+                let want: Vec<u32> =
+                    (0..x.len()).filter(|&j| (x[i] - x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
+                assert_eq!(got, want, "particle {i}");
+            }
         }
     }
 }

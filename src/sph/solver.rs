@@ -48,8 +48,11 @@ pub struct PhaseTimes {
     pub lists: Duration,
     pub density: Duration,
     pub boundary_pressure: Duration,
-    /// Forces, with the mixing and gas diffusion summed in the same pass.
+    /// Forces, with the mixing, the gas diffusion and the pairwise tension
+    /// summed in the same pass.
     pub forces: Duration,
+    /// The rest of the tension: each particle's mixture tension, and the
+    /// `paper` model's own passes.
     pub tension: Duration,
     /// DFSPH's factors and solves.
     pub pressure_solve: Duration,
@@ -151,9 +154,11 @@ pub struct FrameReport {
     /// that stopped at `max_iterations` above their tolerance.
     pub iterations: (u64, u64),
     pub capped: u64,
-    /// How many steps each limit set (in `Limits::NAMES` order, then the
-    /// emitter's one layer a step), so a slow frame says why it is slow.
-    pub limited_by: [u64; 6],
+    /// How many adaptive steps each limit set (in `Limits::NAMES` order,
+    /// then the emitter's one layer a step), so a slow frame says why it is
+    /// slow. A step cut to land on the frame's end counts for the limit it
+    /// was cut from; fixed steps (`solver.dt`) count for none.
+    pub limited_by: [u64; Limits::NAMES.len() + 1],
 }
 
 impl FrameReport {
