@@ -79,6 +79,14 @@ pub struct BubbleTimes {
     pub motion: Duration,
 }
 
+impl BubbleTimes {
+    /// The whole bubble step (the liquid's list and density refreshes it
+    /// may start with are the liquid's).
+    pub fn total(&self) -> Duration {
+        self.grid + self.nucleation + self.growth + self.motion
+    }
+}
+
 /// Bubbles, sites and their settings for one scene.
 pub struct System {
     pub timing: BubbleTimes,

@@ -154,24 +154,19 @@ pub struct FrameReport {
     /// that stopped at `max_iterations` above their tolerance.
     pub iterations: (u64, u64),
     pub capped: u64,
-    /// How many adaptive steps each limit set (in `Limits::NAMES` order,
-    /// then the emitter's one layer a step), so a slow frame says why it is
-    /// slow. A step cut to land on the frame's end counts for the limit it
-    /// was cut from; fixed steps (`solver.dt`) count for none.
-    pub limited_by: [u64; Limits::NAMES.len() + 1],
+    /// How many adaptive steps each limit set (in `Limits::NAMES` order),
+    /// so a slow frame says why it is slow. A step cut to land on the
+    /// frame's end counts for the limit it was cut from; fixed steps
+    /// (`solver.dt`) count for none.
+    pub limited_by: [u64; Limits::NAMES.len()],
 }
 
 impl FrameReport {
     /// The limits that set this frame's steps, most frequent first
     /// (`CFL 120, force 8`).
     pub fn limits_summary(&self) -> String {
-        let mut v: Vec<(u64, &str)> = self
-            .limited_by
-            .iter()
-            .zip(Limits::NAMES.iter().chain(["emitter"].iter()))
-            .filter(|(n, _)| **n > 0)
-            .map(|(n, s)| (*n, *s))
-            .collect();
+        let mut v: Vec<(u64, &str)> =
+            self.limited_by.iter().zip(Limits::NAMES.iter()).filter(|(n, _)| **n > 0).map(|(n, s)| (*n, *s)).collect();
         v.sort_by_key(|e| std::cmp::Reverse(e.0));
         v.iter().map(|(n, s)| format!("{s} {n}")).collect::<Vec<_>>().join(", ")
     }
@@ -203,8 +198,10 @@ impl Limits {
         }
     }
 
-    /// The limits' names, in the order `index` numbers them.
-    pub const NAMES: [&'static str; 5] = ["CFL", "force", "viscous", "diffusion", "capillary"];
+    /// The limits' names, in the order `index` numbers them, then the
+    /// emitter's one layer a step (`EMITTER`), which the step adds.
+    pub const NAMES: [&'static str; 6] = ["CFL", "force", "viscous", "diffusion", "capillary", "emitter"];
+    pub const EMITTER: usize = 5;
 
     /// The smallest limit and its index in `NAMES`.
     pub fn index(&self) -> (f64, usize) {
@@ -1246,10 +1243,10 @@ impl Solver {
             for e in &self.emitters {
                 if e.stop > self.time && e.spacing / e.speed < limit {
                     limit = e.spacing / e.speed;
-                    which = Limits::NAMES.len();
+                    which = Limits::EMITTER;
                 }
             }
-            let name = Limits::NAMES.get(which).copied().unwrap_or("emitter");
+            let name = Limits::NAMES[which];
             let mut dt = match self.settings.fixed_dt {
                 Some(fixed) => {
                     if fixed > limit {

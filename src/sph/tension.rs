@@ -147,7 +147,6 @@ pub struct PairSum<'a> {
     sig: &'a [f64],
     interface: f64,
     spline: Spline,
-    s: f64,
     volume: f64,
     scale: f64,
 }
@@ -163,7 +162,7 @@ impl PairSum<'_> {
     /// support and at coincident points.
     #[inline(always)]
     pub fn fluid(&self, me: &Local, si: f64, o: &Local, j: usize, r: &Vector3<f64>) -> Vector3<f64> {
-        let (s, rr) = (self.s, r.norm());
+        let (s, rr) = (self.spline.s, r.norm());
         if rr >= s || rr < 1e-9 * s {
             return Vector3::zeros();
         }
@@ -174,7 +173,7 @@ impl PairSum<'_> {
     /// The term of a wall particle of volume `vol` at `r = x_i - x_b`.
     #[inline(always)]
     pub fn wall(&self, r: &Vector3<f64>, vol: f64) -> Vector3<f64> {
-        let (s, rr) = (self.s, r.norm());
+        let (s, rr) = (self.spline.s, r.norm());
         if rr >= s || rr < 1e-9 * s {
             return Vector3::zeros();
         }
@@ -266,7 +265,6 @@ impl Tension {
                     sig: &self.sig,
                     interface: self.interface,
                     spline: Spline::new(inp.kernel.s),
-                    s: inp.kernel.s,
                     volume: v,
                     scale: self.per_sigma * v * v,
                 })

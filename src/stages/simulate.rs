@@ -255,7 +255,6 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
     let first = done.max(1) + 1;
     summary.first_simulated = Some(first);
     let mut progress = Progress::new("simulate", first, last.max(first));
-    let mut bubble_time = std::time::Duration::ZERO;
     for f in first..=last {
         solver.reorder();
         let contacts0 = bubbles.as_ref().map(|b| b.implicit_contacts());
@@ -265,13 +264,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             .advance_to(t_end, f, |s| {
                 if let Some(b) = bubbles.as_mut() {
                     let dt = s.last_dt;
-                    // The bubbles refresh the liquid's lists and density
-                    // (which the next liquid step then reuses): counted
-                    // as the liquid's.
-                    let liquid = |s: &Solver| s.timing.lists + s.timing.density + s.timing.boundary_pressure;
-                    let (tb, before) = (Instant::now(), liquid(s));
                     b.step(s, dt);
-                    bubble_time += tb.elapsed().saturating_sub(liquid(s) - before);
                 }
                 if !quiet {
                     progress.tick(|| {
@@ -357,7 +350,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
         sec(ph.forces),
         sec(ph.tension),
         sec(ph.pressure_solve),
-        sec(bubble_time)
+        sec(bubbles.as_ref().map_or(Default::default(), |b| b.timing.total()))
     );
     if let Some(b) = &bubbles {
         let bt = &b.timing;
