@@ -157,6 +157,23 @@ fn bench(c: &mut Criterion) {
             b.iter_batched(start, |mut s| s.advance_to(0.15, 3, |_| {}).unwrap(), criterion::BatchSize::LargeInput)
         });
     }
+    // The density solve's warm start on a still column 20 particles deep
+    // (2,000 particles), advanced by 0.1 s after settling for 0.5 s; its
+    // accuracy is in `tests/dfsph.rs`.
+    for (name, warm) in [("dfsph_column_100ms_cold", "false"), ("dfsph_column_100ms_warm", "true")] {
+        let sets = vec!["solver.method=dfsph".to_string(), format!("solver.dfsph.warm_start={warm}")];
+        let text = froth::validate::hydrostatic::scene_text(0.01, 0.2, 0.1);
+        let loaded = froth::scene::load_str("column.toml", &text, None, &sets).unwrap();
+        let start = || {
+            let mut s = Solver::new(&loaded.scene, false).unwrap();
+            s.advance_to(0.5, 2, |_| {}).unwrap();
+            s.reorder();
+            s
+        };
+        g.bench_function(name, |b| {
+            b.iter_batched(start, |mut s| s.advance_to(0.6, 3, |_| {}).unwrap(), criterion::BatchSize::LargeInput)
+        });
+    }
     g.finish();
 }
 

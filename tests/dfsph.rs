@@ -34,6 +34,30 @@ fn dfsph_column_stays_at_rest_density() {
     assert!(r.density_error < 0.01, "density error {:.3}% of rho0", r.density_error * 100.0);
 }
 
+#[test]
+fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
+    // `dfsph.warm_start`: half the last pressure on the compressing
+    // particles. The column stays at rest density and rings less than from
+    // a cold start (whose kinetic energy never decays, below), in at most
+    // 60% of the iterations; with all of the last pressure it boils
+    // (density 2.3% off, six times the kinetic energy). The dam break's
+    // front stays within the tolerance.
+    let warm = || vec![DFSPH.to_string(), "solver.dfsph.warm_start=true".to_string()];
+    let c = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
+    let w = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &warm()).unwrap();
+    eprintln!("cold: {c:?}\nwarm: {w:?}");
+    assert!(w.density_error < 0.01, "density error {:.3}% of rho0", w.density_error * 100.0);
+    assert!(
+        w.density_iterations < 0.6 * c.density_iterations,
+        "{:.1} iterations a step warm, {:.1} cold",
+        w.density_iterations,
+        c.density_iterations
+    );
+    assert!(w.ke_late < c.ke_late, "late kinetic energy {:.3e} warm, {:.3e} cold", w.ke_late, c.ke_late);
+    let d = dambreak::run(0.01, &warm()).unwrap();
+    assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
+}
+
 /// Known failure, kept visible: the still column's time-averaged pressure
 /// profile is not within 2% of the weight above. The interior reads about
 /// 1.2% above it and the layer on the floor 3.2% (pressure error 3.17%,
@@ -104,16 +128,19 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
 
 #[test]
 fn dfsph_runs_are_the_same_at_one_and_two_threads_and_when_resumed() {
-    let (a, b, c) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let l = common::dambreak(&["scene.frames=4", DFSPH]);
-    common::with_threads(2, || common::sim(&l, &common::opts(a.path(), None)));
-    common::with_threads(1, || common::sim(&l, &common::opts(b.path(), None)));
-    common::with_threads(2, || {
-        common::sim(&l, &common::opts(c.path(), Some((1, 2))));
-        common::sim(&l, &common::opts(c.path(), None));
-    });
-    common::assert_same_frames(a.path(), b.path(), 1..=4);
-    common::assert_same_frames(a.path(), c.path(), 1..=4);
+    // With and without the density solve's warm start (kept within a frame).
+    for warm in ["solver.dfsph.warm_start=false", "solver.dfsph.warm_start=true"] {
+        let (a, b, c) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let l = common::dambreak(&["scene.frames=4", DFSPH, warm]);
+        common::with_threads(2, || common::sim(&l, &common::opts(a.path(), None)));
+        common::with_threads(1, || common::sim(&l, &common::opts(b.path(), None)));
+        common::with_threads(2, || {
+            common::sim(&l, &common::opts(c.path(), Some((1, 2))));
+            common::sim(&l, &common::opts(c.path(), None));
+        });
+        common::assert_same_frames(a.path(), b.path(), 1..=4);
+        common::assert_same_frames(a.path(), c.path(), 1..=4);
+    }
 }
 
 /// The hard case that found the solver's limits: a stream with surface

@@ -160,6 +160,10 @@ pub struct Dfsph {
     /// Iteration cap of each solve (a solve that reaches it is reported).
     #[serde(default = "default_max_iterations")]
     pub max_iterations: u32,
+    /// Start each density solve from half the last step's pressure on the
+    /// particles that are compressing, instead of from zero.
+    #[serde(default = "default_warm_start", skip_serializing_if = "is_false")]
+    pub warm_start: bool,
 }
 
 impl Default for Dfsph {
@@ -168,6 +172,7 @@ impl Default for Dfsph {
             density_error: default_density_error(),
             divergence_error: default_divergence_error(),
             max_iterations: default_max_iterations(),
+            warm_start: default_warm_start(),
         }
     }
 }
@@ -177,6 +182,13 @@ fn default_density_error() -> f64 {
 }
 fn default_divergence_error() -> f64 {
     1e-3
+}
+fn default_warm_start() -> bool {
+    false
+}
+// Caches made before the key existed keep their settings hash.
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 fn default_max_iterations() -> u32 {
     100

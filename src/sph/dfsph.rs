@@ -37,7 +37,9 @@
 //! is corrected (`kappa >= 0`, no tensile pull at free surfaces). The
 //! divergence solve starts from half the last step's impulses (warm start,
 //! kept within a frame only, so a run resumed from a frame's state continues
-//! bit for bit); the density solve starts from zero.
+//! bit for bit); the density solve starts from zero, or with
+//! `dfsph.warm_start` from half the last step's pressure on the particles
+//! that are compressing.
 //!
 //! Walls: a boundary particle carries the value extrapolated from the fluid
 //! around it (Adami et al. 2012, as the WCSPH walls), with the hydrostatic
@@ -51,7 +53,7 @@
 //!
 //! Measured limits (`tests/dfsph.rs`, README "The implicit solver"): a step
 //! over `0.1 sqrt(h / g)` lets a column at rest bounce (the solver adds that
-//! limit), a warm start of the density solve makes it boil, and a still tank
+//! limit), a full warm start of the density solve makes it boil, and a still tank
 //! keeps sloshing at about 0.07 m/s (an ignored test).
 //!
 //! Every sum is a gather over the particle's own list, and the error means
@@ -391,23 +393,40 @@ impl Dfsph {
         let n = v.len();
         self.fit(n);
         let inv_dt2 = 1.0 / (dt * dt);
-        // No warm start: pressure that built up at a surface now falling
-        // away would push it on (measured: a settling column boils with
-        // one), and the solve only adds pressure where particles compress.
-        let mut total = vec![0.0; n];
         // The compression already there is taken out over `relax_time`, not
         // in one step: removing it at once gives the particles `error h / dt`
         // of speed that nothing takes back (the solve pushes, never pulls),
         // so a smaller step would inject more energy (measured: a pour with
         // surface tension blew up, the faster the smaller the step).
         let beta = (dt / self.relax_time).min(1.0);
-        let it = self.solve::<K>(view, v, &mut total, Some(gravity * dt), |view, grads, v, i, alpha, _| {
+        let predicted = move |view: &View, grads: &Gradients, v: &[Vector3<f64>], i: usize| {
             let me = &view.local[i];
-            let d0 = delta0(me);
-            let e = me.rho / me.mass - d0;
+            let e = me.rho / me.mass - delta0(me);
             let e = if e > 0.0 { beta * e } else { e };
-            let s = (e + dt * view.rate(grads, v, i)).max(0.0);
-            (s * alpha * inv_dt2 * dt, s / d0)
+            e + dt * view.rate(grads, v, i)
+        };
+        // With `warm_start`, half the last step's pressure on the particles
+        // that compress under `v*` (Bender & Koschier's warm start as
+        // SPlisHSPlasH applies it). A particle that is not compressing
+        // starts from zero: pressure left on a surface now falling away
+        // would push it on, as the solve only adds pressure. Measured on the
+        // still column: all of the last pressure on the compressing particles
+        // made it boil (density 2.3% off, six times the kinetic energy); half
+        // of it settles better than no warm start, in half the iterations, a
+        // quarter needs more (README, "The implicit solver"). Within a frame
+        // only, like the divergence solve's.
+        let mut total = vec![0.0; n];
+        if self.settings.warm_start {
+            let (grads, kappa, vs) = (&self.grads, &self.kappa, &*v);
+            total.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, t)| {
+                if kappa[i] > 0.0 && predicted(view, grads, vs, i) > 0.0 {
+                    *t = 0.5 * kappa[i] * dt;
+                }
+            });
+        }
+        let it = self.solve::<K>(view, v, &mut total, Some(gravity * dt), |view, grads, v, i, alpha, _| {
+            let s = predicted(view, grads, v, i).max(0.0);
+            (s * alpha * inv_dt2 * dt, s / delta0(&view.local[i]))
         });
         total.iter_mut().for_each(|k| *k /= dt);
         self.kappa = total;

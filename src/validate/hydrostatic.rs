@@ -36,6 +36,8 @@ pub struct HydroResult {
     /// Kinetic energy over the last and the previous quarter of the run.
     pub ke_late: f64,
     pub ke_mid: f64,
+    /// DFSPH's density-solve iterations per step (0 with WCSPH).
+    pub density_iterations: f64,
 }
 
 pub fn scene_text(spacing: f64, height: f64, width: f64) -> String {
@@ -141,6 +143,7 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
         ke_ratio: ke.last().copied().unwrap_or(0.0) / peak.max(1e-300),
         ke_late: mean(&ke[n_out - q..]),
         ke_mid: mean(&ke[n_out - 2 * q..n_out - q]),
+        density_iterations: s.dfsph.as_ref().map_or(0.0, |d| d.counts.density as f64 / s.step.max(1) as f64),
     })
 }
 
