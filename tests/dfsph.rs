@@ -54,6 +54,10 @@ fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
         c.density_iterations
     );
     assert!(w.ke_late < c.ke_late, "late kinetic energy {:.3e} warm, {:.3e} cold", w.ke_late, c.ke_late);
+    // The known cost: the pressure profile drifts from the weight above
+    // (8.0% against the cold start's 3.2%; 13.7% when the warm start's
+    // first round pushed every particle against the walls).
+    assert!(w.pressure_error < 0.10, "pressure profile error {:.2}% of rho0 g H", w.pressure_error * 100.0);
     let d = dambreak::run(0.01, &warm()).unwrap();
     assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
 }

@@ -120,7 +120,8 @@ pub struct Solver {
     /// divergence-free SPH).
     #[serde(default, skip_serializing_if = "Method::is_default")]
     pub method: Method,
-    /// DFSPH tolerances and iteration cap (used with `method = "dfsph"`).
+    /// DFSPH tolerances, iteration cap and warm start (used with
+    /// `method = "dfsph"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dfsph: Option<Dfsph>,
 }

@@ -413,8 +413,9 @@ impl Dfsph {
         // still column: all of the last pressure on the compressing particles
         // made it boil (density 2.3% off, six times the kinetic energy); half
         // of it settles better than no warm start, in half the iterations, a
-        // quarter needs more (README, "The implicit solver"). Within a frame
-        // only, like the divergence solve's.
+        // quarter needs more. The price is the pressure profile, 8% off the
+        // weight above against 3.2% (README, "The implicit solver"). Within
+        // a frame only, like the divergence solve's.
         let mut total = vec![0.0; n];
         if self.settings.warm_start {
             let (grads, kappa, vs) = (&self.grads, &self.kappa, &*v);
@@ -457,8 +458,11 @@ impl Dfsph {
         incr.clear();
         incr.extend_from_slice(total);
         let mut err = vec![0.0; n];
-        // The warm start first, walls included, on every particle.
-        let mut active = vec![true; n];
+        // The warm start first, walls included: in the divergence solve on
+        // every particle, in the density solve on those it starts with
+        // pressure (only a particle whose constraint acts feels the walls).
+        let mut active: Vec<bool> =
+            if hydro.is_some() { total.iter().map(|&k| k > 0.0).collect() } else { vec![true; n] };
         let grads = &self.grads;
         let mut by_wall = vec![0.0; view.boundary.len()];
         let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
