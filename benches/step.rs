@@ -147,15 +147,7 @@ fn bench(c: &mut Criterion) {
         let mut sets = sets;
         sets.push("solver.spacing=0.01".into());
         let loaded = froth::validate::dambreak::load(&sets).unwrap();
-        let start = || {
-            let mut s = Solver::new(&loaded.scene, false).unwrap();
-            s.advance_to(0.1, 2, |_| {}).unwrap();
-            s.reorder();
-            s
-        };
-        g.bench_function(name, |b| {
-            b.iter_batched(start, |mut s| s.advance_to(0.15, 3, |_| {}).unwrap(), criterion::BatchSize::LargeInput)
-        });
+        advance_bench(&mut g, name, &loaded.scene, 0.1, 0.15);
     }
     // The density solve's warm start on a still column 20 particles deep
     // (2,000 particles), advanced by 0.1 s after settling for 0.5 s; its
@@ -164,17 +156,29 @@ fn bench(c: &mut Criterion) {
         let sets = vec!["solver.method=dfsph".to_string(), format!("solver.dfsph.warm_start={warm}")];
         let text = froth::validate::hydrostatic::scene_text(0.01, 0.2, 0.1);
         let loaded = froth::scene::load_str("column.toml", &text, None, &sets).unwrap();
-        let start = || {
-            let mut s = Solver::new(&loaded.scene, false).unwrap();
-            s.advance_to(0.5, 2, |_| {}).unwrap();
-            s.reorder();
-            s
-        };
-        g.bench_function(name, |b| {
-            b.iter_batched(start, |mut s| s.advance_to(0.6, 3, |_| {}).unwrap(), criterion::BatchSize::LargeInput)
-        });
+        advance_bench(&mut g, name, &loaded.scene, 0.5, 0.6);
     }
     g.finish();
+}
+
+/// Advancing `scene` from `from` to `to` (in frames 2 and 3), as benchmark
+/// `name`; each sample starts from a fresh run to `from`, reordered.
+fn advance_bench(
+    g: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    name: &str,
+    scene: &froth::scene::Scene,
+    from: f64,
+    to: f64,
+) {
+    let start = || {
+        let mut s = Solver::new(scene, false).unwrap();
+        s.advance_to(from, 2, |_| {}).unwrap();
+        s.reorder();
+        s
+    };
+    g.bench_function(name, |b| {
+        b.iter_batched(start, |mut s| s.advance_to(to, 3, |_| {}).unwrap(), criterion::BatchSize::LargeInput)
+    });
 }
 
 /// One solver step of `s` (reordered first), as benchmark `name`.
