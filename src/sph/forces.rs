@@ -88,16 +88,16 @@ pub struct ForceParams {
     pub domain: Domain,
 }
 
-/// Acceleration of particle `me` from one fluid neighbour `o` (`o != me`).
+/// Acceleration of particle `me` from one fluid neighbour `o` (`o != me`)
+/// at `r = x_me - x_o` (the caller's, which the tension term shares).
 /// Written for the hot loop: per-particle quotients come precomputed in
 /// `Local`, and one division per pair serves both viscosity terms.
-#[inline(always)]
 /// Also returns `F_ij = r^2 f / (r^2 + eta^2)` (`f = W'(r)/r`,
 /// `eta^2 = 0.01 h^2`), the guarded gradient factor that Morris viscosity
 /// and LLSPH diffusion share.
-pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local) -> (Vector3<f64>, f64) {
-    let k = &fp.kernel;
-    let r = fp.domain.delta(&me.x, &o.x);
+#[inline(always)]
+pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local, r: &Vector3<f64>) -> (Vector3<f64>, f64) {
+    let (k, r) = (&fp.kernel, *r);
     let r2 = r.norm_squared();
     let rr = r2.sqrt();
     // No early exit for pairs in the Verlet skin (f = 0 there): branch-free

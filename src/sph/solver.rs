@@ -985,10 +985,11 @@ impl Solver {
                 continue;
             }
             let o = &self.local[j];
-            let (a, ftil) = fluid_pair::<K>(fp, &me, o);
+            let r = fp.domain.delta(&me.x, &o.x);
+            let (a, ftil) = fluid_pair::<K>(fp, &me, o, &r);
             sum += a;
             if let Some(t) = ten {
-                tf += t.fluid(&me, si, o, j, &fp.domain.delta(&me.x, &o.x));
+                tf += t.fluid(&me, si, o, j, &r);
             }
 
             if GAS {
@@ -1029,50 +1030,52 @@ impl Solver {
         gas: (&mut [f64], &mut [f64]),
         ten: Option<&PairSum>,
     ) {
-        let (dcdt, wsum) = mix;
-        let (dgdt, gsum) = gas;
-        let nf = self.mix.as_ref().map_or(1, |m| m.nf);
-        let gas_on = self.gas_diffusion > 0.0;
-        match (self.mix.is_some(), gas_on) {
-            (false, false) => acc.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, a)| {
-                *a = self.particle_accel::<K, false, false>(i, &mut [], &mut 0.0, &mut [0.0; 2], ten);
-            }),
-            (false, true) => acc
-                .par_iter_mut()
-                .zip(dgdt.par_iter_mut().zip(gsum.par_iter_mut()))
-                .enumerate()
-                .with_min_len(CHUNK)
-                .for_each(|(i, (a, (dg, gs)))| {
-                    let mut g = [0.0; 2];
-                    *a = self.particle_accel::<K, false, true>(i, &mut [], &mut 0.0, &mut g, ten);
-                    (*dg, *gs) = (g[0], g[1]);
-                }),
-            (true, false) => acc
-                .par_iter_mut()
-                .zip(dcdt.par_chunks_mut(nf))
-                .zip(wsum.par_iter_mut())
-                .enumerate()
-                .with_min_len(CHUNK)
-                .for_each(|(i, ((a, dc), ws))| {
-                    dc.iter_mut().for_each(|v| *v = 0.0);
-                    *ws = 0.0;
-                    *a = self.particle_accel::<K, true, false>(i, dc, ws, &mut [0.0; 2], ten);
-                }),
-            (true, true) => acc
-                .par_iter_mut()
-                .zip(dcdt.par_chunks_mut(nf))
-                .zip(wsum.par_iter_mut())
-                .zip(dgdt.par_iter_mut().zip(gsum.par_iter_mut()))
-                .enumerate()
-                .with_min_len(CHUNK)
-                .for_each(|(i, (((a, dc), ws), (dg, gs)))| {
-                    dc.iter_mut().for_each(|v| *v = 0.0);
-                    *ws = 0.0;
-                    let mut g = [0.0; 2];
-                    *a = self.particle_accel::<K, true, true>(i, dc, ws, &mut g, ten);
-                    (*dg, *gs) = (g[0], g[1]);
-                }),
+        match (self.mix.is_some(), self.gas_diffusion > 0.0) {
+            (false, false) => self.accel_pass::<K, false, false>(acc, mix, gas, ten),
+            (false, true) => self.accel_pass::<K, false, true>(acc, mix, gas, ten),
+            (true, false) => self.accel_pass::<K, true, false>(acc, mix, gas, ten),
+            (true, true) => self.accel_pass::<K, true, true>(acc, mix, gas, ten),
         }
+    }
+
+    /// `particle_accel` for every particle, by chunks of `CHUNK` particles:
+    /// a chunk writes its own slices of the outputs, the fractions' rates
+    /// and weight sums with `MIX` and the gas's with `GAS` (those arrays are
+    /// empty when off, and the chunk gets empty slices).
+    fn accel_pass<const K: u8, const MIX: bool, const GAS: bool>(
+        &self,
+        acc: &mut [Vector3<f64>],
+        (dcdt, wsum): (&mut [f64], &mut [f64]),
+        (dgdt, gsum): (&mut [f64], &mut [f64]),
+        ten: Option<&PairSum>,
+    ) {
+        let nf = self.mix.as_ref().map_or(1, |m| m.nf);
+        let count = acc.len().div_ceil(CHUNK);
+        fn chunks(v: &mut [f64], per: usize, on: bool, count: usize) -> Vec<&mut [f64]> {
+            if on {
+                v.chunks_mut(CHUNK * per).collect()
+            } else {
+                (0..count).map(|_| &mut [][..]).collect()
+            }
+        }
+        let (dc, ws) = (chunks(dcdt, nf, MIX, count), chunks(wsum, 1, MIX, count));
+        let (dg, gs) = (chunks(dgdt, 1, GAS, count), chunks(gsum, 1, GAS, count));
+        acc.par_chunks_mut(CHUNK).zip(dc).zip(ws).zip(dg.into_par_iter().zip(gs)).enumerate().for_each(
+            |(c, (((acc, dc), ws), (dg, gs)))| {
+                for (k, a) in acc.iter_mut().enumerate() {
+                    let (mut w, mut g) = (0.0, [0.0; 2]);
+                    let d: &mut [f64] = if MIX { &mut dc[k * nf..(k + 1) * nf] } else { &mut [] };
+                    d.fill(0.0);
+                    *a = self.particle_accel::<K, MIX, GAS>(c * CHUNK + k, d, &mut w, &mut g, ten);
+                    if MIX {
+                        ws[k] = w;
+                    }
+                    if GAS {
+                        (dg[k], gs[k]) = (g[0], g[1]);
+                    }
+                }
+            },
+        );
     }
 
     /// Accelerations from the current density; returns the step limits.
