@@ -33,16 +33,10 @@ impl Scene {
             #[serde(skip_serializing_if = "Option::is_none")]
             bubbles: &'a Option<BubbleSettings>,
         }
-        // A `[solver.dfsph]` table that only repeats the defaults is the
-        // same scene as none.
-        let mut solver = self.solver.clone();
-        if solver.dfsph == Some(Dfsph::default()) {
-            solver.dfsph = None;
-        }
         let key = Key {
             fps: self.scene.fps,
             gravity: self.scene.gravity,
-            solver: &solver,
+            solver: &self.solver,
             fluid: &self.fluids,
             solid: &self.solids,
             bubbles: &self.bubbles,

@@ -121,8 +121,9 @@ pub struct Solver {
     #[serde(default, skip_serializing_if = "Method::is_default")]
     pub method: Method,
     /// DFSPH tolerances, iteration cap and warm start (used with
-    /// `method = "dfsph"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// `method = "dfsph"`). A table that only repeats the defaults is
+    /// written as none, so it leaves the settings hash as it is.
+    #[serde(default, skip_serializing_if = "Dfsph::is_default")]
     pub dfsph: Option<Dfsph>,
 }
 
@@ -165,6 +166,12 @@ pub struct Dfsph {
     /// particles that are compressing, instead of from zero.
     #[serde(default = "default_warm_start", skip_serializing_if = "is_false")]
     pub warm_start: bool,
+}
+
+impl Dfsph {
+    fn is_default(d: &Option<Dfsph>) -> bool {
+        d.is_none_or(|d| d == Dfsph::default())
+    }
 }
 
 impl Default for Dfsph {
