@@ -54,20 +54,25 @@ fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
         c.density_iterations
     );
     assert!(w.ke_late < c.ke_late, "late kinetic energy {:.3e} warm, {:.3e} cold", w.ke_late, c.ke_late);
-    // The known cost: the pressure profile drifts from the weight above
-    // (8.0% against the cold start's 3.2%; 13.7% when the warm start's
-    // first round pushed every particle against the walls).
-    assert!(w.pressure_error < 0.10, "pressure profile error {:.2}% of rho0 g H", w.pressure_error * 100.0);
+    // The frame-mean pressure profile is as close to the weight above as
+    // the cold start's (3.9% against 4.2%, both the floor layer; the last
+    // step's pressure alone had read 8.0% against 3.2%).
+    assert!(w.pressure_error < 0.05, "pressure profile error {:.2}% of rho0 g H", w.pressure_error * 100.0);
+    assert!(
+        w.pressure_error < 1.05 * c.pressure_error,
+        "pressure profile error {:.2}% warm, {:.2}% cold",
+        w.pressure_error * 100.0,
+        c.pressure_error * 100.0
+    );
     let d = dambreak::run(0.01, &warm()).unwrap();
     assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
 }
 
 /// Known failure, kept visible: the still column's time-averaged pressure
-/// profile is not within 2% of the weight above. The interior reads about
-/// 1.2% above it and the layer on the floor 3.2% (pressure error 3.17%,
-/// neighbour lists in ascending index); with the lists in bucket order it
-/// read 1.5%, so the earlier pass rested on the order of a sum. The column
-/// also never comes to rest (below), which the profile includes.
+/// profile (frame means of both solves) is not within 2% of the weight
+/// above. The interior reads 0.5-2.3% above it and the layer on the floor
+/// 4.2%. The column also never comes to rest (below), which the profile
+/// includes.
 #[test]
 #[ignore]
 fn dfsph_column_carries_the_weight_above() {

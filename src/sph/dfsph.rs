@@ -96,6 +96,10 @@ pub struct Dfsph {
     pub kappa: Vec<f64>,
     /// The divergence solve's total impulse `dt kappa_v` of the last step.
     kappa_v: Vec<f64>,
+    /// Both solves' impulses summed over the frame so far, and the time
+    /// they span: the pressure reported is their mean.
+    impulse: Vec<f64>,
+    elapsed: f64,
     incr: Vec<f64>,
     grads: Gradients,
     pub counts: Counts,
@@ -265,16 +269,21 @@ impl Dfsph {
             full: Vec::new(),
             kappa: Vec::new(),
             kappa_v: Vec::new(),
+            impulse: Vec::new(),
+            elapsed: 0.0,
             incr: Vec::new(),
             grads: Gradients::default(),
             counts: Counts::default(),
         }
     }
 
-    /// Forget the warm start (a new frame, or particles removed).
+    /// Forget the warm start and the frame's impulses (a new frame, or
+    /// particles removed).
     pub fn reset(&mut self) {
         self.kappa.clear();
         self.kappa_v.clear();
+        self.impulse.clear();
+        self.elapsed = 0.0;
     }
 
     /// Particles appended at the end (an emitter) start with no pressure.
@@ -284,6 +293,7 @@ impl Dfsph {
         }
         self.kappa.resize(n, 0.0);
         self.kappa_v.resize(n, 0.0);
+        self.impulse.resize(n, 0.0);
     }
 
     /// The factors `alpha_i` and which particles have a full neighbourhood,
@@ -383,6 +393,7 @@ impl Dfsph {
             let s = if full { view.rate(grads, v, i).max(0.0) } else { 0.0 };
             (s * alpha, dt * s / delta0(&view.local[i]))
         });
+        self.impulse.iter_mut().zip(&total).for_each(|(s, k)| *s += k);
         self.kappa_v = total;
         self.counts.divergence += it as u64;
     }
@@ -413,9 +424,9 @@ impl Dfsph {
         // still column: all of the last pressure on the compressing particles
         // made it boil (density 2.3% off, six times the kinetic energy); half
         // of it settles better than no warm start, in half the iterations, a
-        // quarter needs more. The price is the pressure profile, 8% off the
-        // weight above against 3.2% (README, "The implicit solver"). Within
-        // a frame only, like the divergence solve's.
+        // quarter needs more. The column's frame-mean pressure profile is as
+        // close to the weight above as from a cold start (README, "The
+        // implicit solver"). Within a frame only, like the divergence solve's.
         let mut total = vec![0.0; n];
         if self.settings.warm_start {
             let (grads, kappa, vs) = (&self.grads, &self.kappa, &*v);
@@ -429,6 +440,8 @@ impl Dfsph {
             let s = predicted(view, grads, v, i).max(0.0);
             (s * alpha * inv_dt2 * dt, s / delta0(&view.local[i]))
         });
+        self.impulse.iter_mut().zip(&total).for_each(|(s, k)| *s += k);
+        self.elapsed += dt;
         total.iter_mut().for_each(|k| *k /= dt);
         self.kappa = total;
         self.counts.density += it as u64;
@@ -502,10 +515,19 @@ impl Dfsph {
         self.incr = incr;
         iterations
     }
-    /// The pressure `kappa delta^2` of particle `i` from the last density
-    /// solve (0 before the first).
+    /// The pressure `kappa delta^2` of particle `i`, the mean over the
+    /// frame so far of both solves' impulses (0 before the first step).
+    /// Neither solve's last value alone is the pressure: both push, and a
+    /// solve stops at its tolerance, so a short step (a frame ends on two
+    /// of them) can end with little pressure. The settled full-resolution
+    /// ale's last density solve of a frame read 0.47 of the hydrostatic
+    /// gradient (README, "The implicit solver").
     pub fn pressure(&self, i: usize, rho: f64, mass: f64) -> f64 {
         let delta = rho / mass;
-        self.kappa.get(i).map_or(0.0, |k| k * delta * delta)
+        if self.elapsed > 0.0 {
+            self.impulse.get(i).map_or(0.0, |s| s / self.elapsed * delta * delta)
+        } else {
+            0.0
+        }
     }
 }
