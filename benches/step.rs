@@ -152,8 +152,17 @@ fn bench(c: &mut Criterion) {
     // The density solve's warm start on a still column 20 particles deep
     // (2,000 particles), advanced by 0.1 s after settling for 0.5 s; its
     // accuracy is in `tests/dfsph.rs`.
-    for (name, warm) in [("dfsph_column_100ms_cold", "false"), ("dfsph_column_100ms_warm", "true")] {
-        let sets = vec!["solver.method=dfsph".to_string(), format!("solver.dfsph.warm_start={warm}")];
+    // And the Chebyshev-accelerated density solve from a cold start.
+    for (name, warm, cheb) in [
+        ("dfsph_column_100ms_cold", "false", "false"),
+        ("dfsph_column_100ms_warm", "true", "false"),
+        ("dfsph_column_100ms_chebyshev", "false", "true"),
+    ] {
+        let sets = vec![
+            "solver.method=dfsph".to_string(),
+            format!("solver.dfsph.warm_start={warm}"),
+            format!("solver.dfsph.chebyshev={cheb}"),
+        ];
         let text = froth::validate::hydrostatic::scene_text(0.01, 0.2, 0.1);
         let loaded = froth::scene::load_str("column.toml", &text, None, &sets).unwrap();
         advance_bench(&mut g, name, &loaded.scene, 0.5, 0.6);

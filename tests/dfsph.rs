@@ -68,6 +68,32 @@ fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
     assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
 }
 
+#[test]
+fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
+    // `dfsph.chebyshev`: the accelerated projected Jacobi density solve, from
+    // a cold start. Against the plain solve: the time-averaged pressure
+    // profile within the 2% asked of the weight above (1.4%; the plain
+    // solve's 4.2% is the ignored test below), a tenth of the kinetic
+    // energy late in the run (the plain solve's never decays), in at most
+    // 60% of the iterations; the dam break's front within the tolerance.
+    let cheb = || vec![DFSPH.to_string(), "solver.dfsph.chebyshev=true".to_string()];
+    let c = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
+    let k = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &cheb()).unwrap();
+    eprintln!("plain: {c:?}\nchebyshev: {k:?}");
+    assert!(k.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", k.pressure_error * 100.0);
+    assert!(k.density_error < 0.01, "density error {:.3}% of rho0", k.density_error * 100.0);
+    assert!(k.ke_late < 0.1 * c.ke_late, "late kinetic energy {:.3e} chebyshev, {:.3e} plain", k.ke_late, c.ke_late);
+    assert!(k.ke_late < k.ke_mid, "kinetic energy decays: {k:?}");
+    assert!(
+        k.density_iterations < 0.6 * c.density_iterations,
+        "{:.1} iterations a step chebyshev, {:.1} plain",
+        k.density_iterations,
+        c.density_iterations
+    );
+    let d = dambreak::run(0.01, &cheb()).unwrap();
+    assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
+}
+
 /// Known failure, kept visible: the still column's time-averaged pressure
 /// profile (frame means of both solves) is not within 2% of the weight
 /// above. The interior reads 0.5-2.3% above it and the layer on the floor

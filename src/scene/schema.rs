@@ -166,6 +166,11 @@ pub struct Dfsph {
     /// particles that are compressing, instead of from zero.
     #[serde(default = "default_warm_start", skip_serializing_if = "is_false")]
     pub warm_start: bool,
+    /// Accelerate the density solve with Chebyshev's semi-iteration on a
+    /// projected Jacobi iteration (pressure may also be taken off, never
+    /// below zero) instead of the Jacobi iteration that only adds pressure.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub chebyshev: bool,
 }
 
 impl Dfsph {
@@ -181,6 +186,7 @@ impl Default for Dfsph {
             divergence_error: default_divergence_error(),
             max_iterations: default_max_iterations(),
             warm_start: default_warm_start(),
+            chebyshev: false,
         }
     }
 }

@@ -27,7 +27,8 @@
 //!    `delta_i + dt D delta_i / Dt (v*)` is at most `delta0_i`;
 //! 5. `x += dt v*`.
 //!
-//! Both solves are Jacobi iterations whose diagonal is exact for one
+//! Both solves are Jacobi iterations (the density solve optionally
+//! Chebyshev-accelerated, `Chebyshev` below) whose diagonal is exact for one
 //! particle's own unknown: pressure on `i` alone changes its predicted
 //! `delta_i` by `-dt^2 kappa_i / alpha_i`, with
 //! `1 / alpha_i = |g_i|^2 / m_i + sum_j |grad W_ij|^2 / m_j` and
@@ -80,6 +81,8 @@ pub struct Counts {
     pub divergence: u64,
     /// Solves that stopped at `max_iterations` above their tolerance.
     pub capped: u64,
+    /// Chebyshev density solves that diverged and finished as plain Jacobi.
+    pub fallbacks: u64,
 }
 
 /// DFSPH's per-particle buffers and settings.
@@ -182,6 +185,69 @@ impl Gradients {
         let (a, b) = (blk.start[k] as usize, blk.start[k + 1] as usize);
         let (c, d) = (blk.bstart[k] as usize, blk.bstart[k + 1] as usize);
         (&blk.j[a..b], &blk.g[a..b], &blk.b[c..d], &blk.bg[c..d])
+    }
+}
+
+/// Chebyshev's semi-iteration (Golub & Varga 1961) on the projected Jacobi
+/// iteration of the density solve, `kappa <- max(0, kappa + omega (gamma r
+/// / a_ii) + (omega - 1) (last change))`, for a spectrum of the diagonally
+/// scaled operator taken in `[LOW, HIGH]`.
+///
+/// Measured (README, "The implicit solver"): the plain signed Jacobi
+/// iteration diverges (the spectrum reaches past 2), the interval
+/// `[0.05, 2.5]` blew the settled ale up and `[0.05, 3]` did not, so
+/// `HIGH = 4` leaves a third of margin; `LOW` is the smooth, hydrostatic
+/// error the plain iteration removes by about 1% an iteration, taken at
+/// 0.05 (0.02 and 0.1 took more iterations on the ale). Where the error
+/// grows anyway, the solve finishes as plain Jacobi.
+struct Chebyshev {
+    last: Vec<f64>,
+    omega: f64,
+    k: u32,
+    best: f64,
+}
+
+impl Chebyshev {
+    const LOW: f64 = 0.05;
+    const HIGH: f64 = 4.0;
+    /// The mean error may grow to this many times its lowest before the
+    /// iteration counts as diverging.
+    const GROWTH: f64 = 4.0;
+
+    fn new(n: usize) -> Chebyshev {
+        Chebyshev { last: vec![0.0; n], omega: 1.0, k: 0, best: f64::INFINITY }
+    }
+
+    fn diverging(&mut self, mean: f64) -> bool {
+        self.best = self.best.min(mean);
+        mean > Self::GROWTH * self.best
+    }
+
+    /// Turn the Jacobi increments `incr` into this round's changes of
+    /// `total`, and mark the particles left under pressure `active`.
+    fn update(&mut self, total: &mut [f64], incr: &mut [f64], active: &mut [bool]) {
+        let (a, b) = (Self::LOW, Self::HIGH);
+        let gamma = 2.0 / (a + b);
+        let rho2 = ((b - a) / (b + a)).powi(2);
+        self.omega = match self.k {
+            0 => 1.0,
+            1 => 1.0 / (1.0 - 0.5 * rho2),
+            _ => 1.0 / (1.0 - 0.25 * rho2 * self.omega),
+        };
+        self.k += 1;
+        let w = self.omega;
+        total
+            .par_iter_mut()
+            .zip(incr.par_iter_mut())
+            .zip(self.last.par_iter_mut())
+            .zip(active.par_iter_mut())
+            .for_each(|(((t, z), p), on)| {
+                let new = (*t + w * gamma * *z + (w - 1.0) * *p).max(0.0);
+                *z = new - *t;
+                *p = *z;
+                *t = new;
+                *on = new > 0.0;
+            });
     }
 }
 
@@ -437,7 +503,7 @@ impl Dfsph {
             });
         }
         let it = self.solve::<K>(view, v, &mut total, Some(gravity * dt), |view, grads, v, i, alpha, _| {
-            let s = predicted(view, grads, v, i).max(0.0);
+            let s = predicted(view, grads, v, i);
             (s * alpha * inv_dt2 * dt, s / delta0(&view.local[i]))
         });
         self.impulse.iter_mut().zip(&total).for_each(|(s, k)| *s += k);
@@ -450,7 +516,9 @@ impl Dfsph {
     /// The Jacobi iteration shared by both solves. `total` holds each
     /// particle's impulse so far (the warm start, applied first);
     /// `residual(view, grads, v, i, alpha_i, full_i)` gives particle `i`'s impulse
-    /// increment and its error. The walls carry the impulse extrapolated
+    /// increment and its error, both signed (negative where the particle
+    /// expands): the plain iteration adds only the positive part, the
+    /// Chebyshev iteration ([`Dfsph::chebyshev`]) both. The walls carry the impulse extrapolated
     /// from the fluid around them (Adami et al. 2012), with the hydrostatic
     /// part `rho g . (x_b - x_f)` (times dt) in the density solve: a wall
     /// that only mirrors its neighbour's own value has no pressure gradient
@@ -491,10 +559,15 @@ impl Dfsph {
             round(&incr, &active, total, v);
         }
         let mut iterations = 0;
+        let mut cheb = (hydro.is_some() && self.settings.chebyshev).then(|| Chebyshev::new(n));
         loop {
             let (alpha, full) = (&self.alpha, &self.full);
+            let signed = cheb.is_some();
+            let tot = &*total;
             incr.par_iter_mut().zip(err.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (inc, e))| {
                 (*inc, *e) = residual(view, grads, v, i, alpha[i], full[i]);
+                // A particle under pressure is off by its expansion too.
+                *e = if signed && tot[i] > 0.0 { e.abs() } else { e.max(0.0) };
             });
             let mean = ordered_sum(&err) / n as f64;
             let worst = err.par_iter().copied().reduce(|| 0.0, f64::max);
@@ -505,10 +578,21 @@ impl Dfsph {
                 self.counts.capped += 1;
                 break;
             }
-            total.iter_mut().zip(&incr).for_each(|(k, d)| *k += d);
-            // Only a particle whose constraint is active this round feels
-            // the walls: a drop sliding down the glass is not pressed.
-            active.par_iter_mut().zip(incr.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+            if cheb.as_mut().is_some_and(|c| c.diverging(mean)) {
+                // The spectrum reached past the interval: the rest of this
+                // solve is the plain iteration.
+                self.counts.fallbacks += 1;
+                cheb = None;
+            }
+            if let Some(c) = cheb.as_mut() {
+                c.update(total, &mut incr, &mut active);
+            } else {
+                incr.iter_mut().for_each(|d| *d = d.max(0.0));
+                total.iter_mut().zip(&incr).for_each(|(k, d)| *k += d);
+                // Only a particle whose constraint is active this round feels
+                // the walls: a drop sliding down the glass is not pressed.
+                active.par_iter_mut().zip(incr.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+            }
             round(&incr, &active, total, v);
             iterations += 1;
         }

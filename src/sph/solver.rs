@@ -154,6 +154,8 @@ pub struct FrameReport {
     /// that stopped at `max_iterations` above their tolerance.
     pub iterations: (u64, u64),
     pub capped: u64,
+    /// Chebyshev density solves that diverged and finished as plain Jacobi.
+    pub fallbacks: u64,
     /// How many adaptive steps each limit set (in `Limits::NAMES` order),
     /// so a slow frame says why it is slow. A step cut to land on the
     /// frame's end counts for the limit it was cut from; fixed steps
@@ -1331,6 +1333,7 @@ impl Solver {
         if let Some(d) = &self.dfsph {
             rep.iterations = (d.counts.density - counts0.density, d.counts.divergence - counts0.divergence);
             rep.capped = d.counts.capped - counts0.capped;
+            rep.fallbacks = d.counts.fallbacks - counts0.fallbacks;
         }
         Ok(rep)
     }

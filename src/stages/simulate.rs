@@ -294,6 +294,16 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             }
             summary.warnings.push(w);
         }
+        if rep.fallbacks > 0 {
+            let w = format!(
+                "frame {f}: {} solver.dfsph.chebyshev density solves diverged and finished as plain Jacobi",
+                rep.fallbacks
+            );
+            if !opts.quiet {
+                progress.println(&format!("warning: {w}"));
+            }
+            summary.warnings.push(w);
+        }
         if rep.removed > 0 {
             let w = format!("frame {f}: {} particles left solver.bounds and were removed", rep.removed);
             if !opts.quiet {
