@@ -508,7 +508,7 @@ pub fn write<W: Write + Seek>(w: &mut W, grids: &[AnyGrid], opts: &WriteOptions)
     write_with(w, grids, opts, &[])
 }
 
-/// [`write`], with extra file-level string metadata beside `creator` (for
+/// [`write()`], with extra file-level string metadata beside `creator` (for
 /// example a settings hash that tells whether a frame is up to date; see
 /// [`read_file_metadata`]). Keys must be unique printable ASCII.
 pub fn write_with<W: Write + Seek>(

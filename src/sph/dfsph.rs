@@ -99,10 +99,12 @@ pub struct Dfsph {
     pub kappa: Vec<f64>,
     /// The divergence solve's total impulse `dt kappa_v` of the last step.
     kappa_v: Vec<f64>,
-    /// Both solves' impulses summed over the frame so far, and the time
-    /// they span: the pressure reported is their mean.
+    /// Both solves' impulses summed over the frame so far, the time they
+    /// span, and when each particle came in (an emitted one later than the
+    /// frame's start): the pressure reported is their mean.
     impulse: Vec<f64>,
     elapsed: f64,
+    born: Vec<f64>,
     incr: Vec<f64>,
     grads: Gradients,
     pub counts: Counts,
@@ -337,6 +339,7 @@ impl Dfsph {
             kappa_v: Vec::new(),
             impulse: Vec::new(),
             elapsed: 0.0,
+            born: Vec::new(),
             incr: Vec::new(),
             grads: Gradients::default(),
             counts: Counts::default(),
@@ -350,6 +353,7 @@ impl Dfsph {
         self.kappa_v.clear();
         self.impulse.clear();
         self.elapsed = 0.0;
+        self.born.clear();
     }
 
     /// Particles appended at the end (an emitter) start with no pressure.
@@ -360,6 +364,7 @@ impl Dfsph {
         self.kappa.resize(n, 0.0);
         self.kappa_v.resize(n, 0.0);
         self.impulse.resize(n, 0.0);
+        self.born.resize(n, self.elapsed);
     }
 
     /// The factors `alpha_i` and which particles have a full neighbourhood,
@@ -518,7 +523,7 @@ impl Dfsph {
     /// `residual(view, grads, v, i, alpha_i, full_i)` gives particle `i`'s impulse
     /// increment and its error, both signed (negative where the particle
     /// expands): the plain iteration adds only the positive part, the
-    /// Chebyshev iteration ([`Dfsph::chebyshev`]) both. The walls carry the impulse extrapolated
+    /// Chebyshev iteration (`dfsph.chebyshev`) both. The walls carry the impulse extrapolated
     /// from the fluid around them (Adami et al. 2012), with the hydrostatic
     /// part `rho g . (x_b - x_f)` (times dt) in the density solve: a wall
     /// that only mirrors its neighbour's own value has no pressure gradient
@@ -608,10 +613,9 @@ impl Dfsph {
     /// gradient (README, "The implicit solver").
     pub fn pressure(&self, i: usize, rho: f64, mass: f64) -> f64 {
         let delta = rho / mass;
-        if self.elapsed > 0.0 {
-            self.impulse.get(i).map_or(0.0, |s| s / self.elapsed * delta * delta)
-        } else {
-            0.0
+        match (self.impulse.get(i), self.born.get(i)) {
+            (Some(s), Some(b)) if self.elapsed > *b => s / (self.elapsed - b) * delta * delta,
+            _ => 0.0,
         }
     }
 }
