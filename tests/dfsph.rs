@@ -72,10 +72,11 @@ fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
 fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
     // `dfsph.chebyshev`: the accelerated projected Jacobi density solve, from
     // a cold start. Against the plain solve: the time-averaged pressure
-    // profile within the 2% asked of the weight above (1.4%; the plain
+    // profile within the 2% asked of the weight above (1.2%; the plain
     // solve's 4.2% is the ignored test below), a tenth of the kinetic
-    // energy late in the run (the plain solve's never decays), in at most
-    // 60% of the iterations; the dam break's front within the tolerance.
+    // energy late in the run, decaying to under 5% of its peak (0.042; the
+    // plain solve's never decays, the other ignored test), in at most 60%
+    // of the iterations; the dam break's front within the tolerance.
     let cheb = || vec![DFSPH.to_string(), "solver.dfsph.chebyshev=true".to_string()];
     let c = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
     let k = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &cheb()).unwrap();
@@ -83,7 +84,7 @@ fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
     assert!(k.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", k.pressure_error * 100.0);
     assert!(k.density_error < 0.01, "density error {:.3}% of rho0", k.density_error * 100.0);
     assert!(k.ke_late < 0.1 * c.ke_late, "late kinetic energy {:.3e} chebyshev, {:.3e} plain", k.ke_late, c.ke_late);
-    assert!(k.ke_late < k.ke_mid, "kinetic energy decays: {k:?}");
+    assert!(k.ke_late < k.ke_mid && k.ke_ratio < 0.05, "kinetic energy must decay: {k:?}");
     assert!(
         k.density_iterations < 0.6 * c.density_iterations,
         "{:.1} iterations a step chebyshev, {:.1} plain",
@@ -163,10 +164,15 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
 
 #[test]
 fn dfsph_runs_are_the_same_at_one_and_two_threads_and_when_resumed() {
-    // With and without the density solve's warm start (kept within a frame).
-    for warm in ["solver.dfsph.warm_start=false", "solver.dfsph.warm_start=true"] {
+    // With and without the density solve's warm start (kept within a frame),
+    // and with the Chebyshev solve.
+    for (warm, cheb) in [
+        ("solver.dfsph.warm_start=false", "solver.dfsph.chebyshev=false"),
+        ("solver.dfsph.warm_start=true", "solver.dfsph.chebyshev=false"),
+        ("solver.dfsph.warm_start=false", "solver.dfsph.chebyshev=true"),
+    ] {
         let (a, b, c) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-        let l = common::dambreak(&["scene.frames=4", DFSPH, warm]);
+        let l = common::dambreak(&["scene.frames=4", DFSPH, warm, cheb]);
         common::with_threads(2, || common::sim(&l, &common::opts(a.path(), None)));
         common::with_threads(1, || common::sim(&l, &common::opts(b.path(), None)));
         common::with_threads(2, || {

@@ -102,11 +102,19 @@ fn hash_ignores_frames_but_not_physics() {
     assert_eq!(a.sim_hash().len(), 64);
     // Keys set to their defaults, a `[solver.dfsph]` table included, are
     // the same scene; a value off the default is not.
-    let d =
-        load_str("s", BASE, None, &["solver.dfsph.density_error=0.001".into(), "solver.cfl=0.4".into()]).unwrap().scene;
+    let d = load_str(
+        "s",
+        BASE,
+        None,
+        &["solver.dfsph.density_error=0.001".into(), "solver.dfsph.chebyshev=false".into(), "solver.cfl=0.4".into()],
+    )
+    .unwrap()
+    .scene;
     let e = load_str("s", BASE, None, &["solver.dfsph.density_error=0.002".into()]).unwrap().scene;
+    let f = load_str("s", BASE, None, &["solver.dfsph.chebyshev=true".into()]).unwrap().scene;
     assert_eq!(a.sim_hash(), d.sim_hash());
     assert_ne!(a.sim_hash(), e.sim_hash());
+    assert_ne!(a.sim_hash(), f.sim_hash());
 }
 
 #[test]

@@ -94,7 +94,7 @@ pub struct Dfsph {
     pub relax_time: f64,
     alpha: Vec<f64>,
     full: Vec<bool>,
-    /// The density solve's total `kappa` of the last step (the pressure is
+    /// The density solve's total `kappa` of the last step (its pressure is
     /// `kappa delta^2`).
     pub kappa: Vec<f64>,
     /// The divergence solve's total impulse `dt kappa_v` of the last step.
@@ -203,6 +203,8 @@ impl Gradients {
 /// 0.05 (0.02 and 0.1 took more iterations on the ale). Where the error
 /// grows anyway, the solve finishes as plain Jacobi.
 struct Chebyshev {
+    /// The impulses the solve started from (the warm start, or zero).
+    start: Vec<f64>,
     last: Vec<f64>,
     omega: f64,
     k: u32,
@@ -216,8 +218,8 @@ impl Chebyshev {
     /// iteration counts as diverging.
     const GROWTH: f64 = 4.0;
 
-    fn new(n: usize) -> Chebyshev {
-        Chebyshev { last: vec![0.0; n], omega: 1.0, k: 0, best: f64::INFINITY }
+    fn new(total: &[f64]) -> Chebyshev {
+        Chebyshev { start: total.to_vec(), last: vec![0.0; total.len()], omega: 1.0, k: 0, best: f64::INFINITY }
     }
 
     fn diverging(&mut self, mean: f64) -> bool {
@@ -274,20 +276,32 @@ impl View<'_> {
     /// for impulses `k` of the particles and `kb` of the active walls (`k_b`
     /// only on the `active` particles). `by_wall` (one entry per boundary
     /// particle, 0 off the active walls) receives the wall impulses by
-    /// boundary index.
+    /// boundary index. With `old` (the walls' earlier impulses and the
+    /// particles that felt them), `kb` are the walls' new impulses and
+    /// each particle trades what it felt for what it feels now (the
+    /// Chebyshev solve, whose impulses fall as well as rise); `by_wall_old`
+    /// receives the earlier ones.
+    #[allow(clippy::too_many_arguments)]
     fn kick(
         &self,
         grads: &Gradients,
         kap: &[f64],
         kb: &[f64],
+        old: Option<(&[f64], &[bool])>,
         active: &[bool],
         by_wall: &mut [f64],
+        by_wall_old: &mut [f64],
         v: &mut [Vector3<f64>],
     ) {
         for (&b, &w) in self.bactive.iter().zip(kb) {
             by_wall[b as usize] = w;
         }
-        let by_wall = &*by_wall;
+        if let Some((kb_old, _)) = old {
+            for (&b, &w) in self.bactive.iter().zip(kb_old) {
+                by_wall_old[b as usize] = w;
+            }
+        }
+        let (by_wall, by_wall_old) = (&*by_wall, &*by_wall_old);
         v.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, vi)| {
             let ki = kap[i];
             let (js, gs, bs, bgs) = grads.of(i);
@@ -297,8 +311,9 @@ impl View<'_> {
             }
             let mut ab = Vector3::zeros();
             let on = if active[i] { 1.0 } else { 0.0 };
+            let off = old.map_or(0.0, |(_, felt)| if felt[i] { 1.0 } else { 0.0 });
             for (&b, g) in bs.iter().zip(bgs) {
-                ab += g * (ki + on * by_wall[b as usize]);
+                ab += g * (ki + on * by_wall[b as usize] - off * by_wall_old[b as usize]);
             }
             a += ab * delta0(&self.local[i]);
             *vi -= a / self.local[i].mass;
@@ -356,9 +371,21 @@ impl Dfsph {
         self.born.clear();
     }
 
+    /// Particles removed (`keep` false): the warm start is forgotten, the
+    /// frame's impulses of the particles kept stay.
+    pub fn retain(&mut self, keep: &[bool]) {
+        let (impulse, born) = (std::mem::take(&mut self.impulse), std::mem::take(&mut self.born));
+        if impulse.len() == keep.len() && born.len() == keep.len() {
+            self.impulse = impulse.iter().zip(keep).filter(|(_, &k)| k).map(|(s, _)| *s).collect();
+            self.born = born.iter().zip(keep).filter(|(_, &k)| k).map(|(b, _)| *b).collect();
+        }
+        self.kappa.clear();
+        self.kappa_v.clear();
+    }
+
     /// Particles appended at the end (an emitter) start with no pressure.
     fn fit(&mut self, n: usize) {
-        if self.kappa.len() > n {
+        if self.kappa.len() > n || self.impulse.len() > n {
             self.reset();
         }
         self.kappa.resize(n, 0.0);
@@ -491,7 +518,7 @@ impl Dfsph {
         // that compress under `v*` (Bender & Koschier's warm start as
         // SPlisHSPlasH applies it). A particle that is not compressing
         // starts from zero: pressure left on a surface now falling away
-        // would push it on, as the solve only adds pressure. Measured on the
+        // would push it on, as the plain solve only adds pressure. Measured on the
         // still column: all of the last pressure on the compressing particles
         // made it boil (density 2.3% off, six times the kinetic energy); half
         // of it settles better than no warm start, in half the iterations, a
@@ -551,20 +578,36 @@ impl Dfsph {
             if hydro.is_some() { total.iter().map(|&k| k > 0.0).collect() } else { vec![true; n] };
         let grads = &self.grads;
         let mut by_wall = vec![0.0; view.boundary.len()];
+        let mut by_wall_old = vec![0.0; view.boundary.len()];
+        // With the Chebyshev solve a particle's pressure may fall and rise
+        // again, so what each particle feels of the walls is tracked
+        // (`felt`): it always holds the walls' latest impulses if it is
+        // under pressure, none otherwise. The plain solve's impulses only
+        // rise, and a particle takes each round's rise of the walls while
+        // its constraint acts.
+        let tracked = hydro.is_some() && self.settings.chebyshev;
+        let mut felt = vec![false; if tracked { n } else { 0 }];
         let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
             view.walls::<K>(total, hydro, &mut wall_step);
-            wall_step.iter_mut().zip(walls.iter_mut()).for_each(|(new, old)| {
-                let d = *new - *old;
-                *old = *new;
-                *new = d;
-            });
-            view.kick(grads, incr, &wall_step, active, &mut by_wall, v);
+            if tracked {
+                let old = Some((&walls[..], &felt[..]));
+                view.kick(grads, incr, &wall_step, old, active, &mut by_wall, &mut by_wall_old, v);
+                walls.copy_from_slice(&wall_step);
+                felt.copy_from_slice(active);
+            } else {
+                wall_step.iter_mut().zip(walls.iter_mut()).for_each(|(new, old)| {
+                    let d = *new - *old;
+                    *old = *new;
+                    *new = d;
+                });
+                view.kick(grads, incr, &wall_step, None, active, &mut by_wall, &mut by_wall_old, v);
+            }
         };
         if incr.iter().any(|&k| k != 0.0) {
             round(&incr, &active, total, v);
         }
         let mut iterations = 0;
-        let mut cheb = (hydro.is_some() && self.settings.chebyshev).then(|| Chebyshev::new(n));
+        let mut cheb = (hydro.is_some() && self.settings.chebyshev).then(|| Chebyshev::new(total));
         loop {
             let (alpha, full) = (&self.alpha, &self.full);
             let signed = cheb.is_some();
@@ -584,10 +627,22 @@ impl Dfsph {
                 break;
             }
             if cheb.as_mut().is_some_and(|c| c.diverging(mean)) {
-                // The spectrum reached past the interval: the rest of this
-                // solve is the plain iteration.
+                // The spectrum reached past the interval: the pressure goes
+                // back to where the solve started (the plain iteration only
+                // adds, so it could not take the overshoot back), and the
+                // rest of this solve is the plain iteration.
                 self.counts.fallbacks += 1;
-                cheb = None;
+                let start = cheb.take().map(|c| c.start).unwrap_or_default();
+                incr.iter_mut().zip(total.iter_mut()).zip(&start).zip(active.iter_mut()).for_each(
+                    |(((d, t), s), a)| {
+                        *d = s - *t;
+                        *t = *s;
+                        *a = *s > 0.0;
+                    },
+                );
+                round(&incr, &active, total, v);
+                iterations += 1;
+                continue;
             }
             if let Some(c) = cheb.as_mut() {
                 c.update(total, &mut incr, &mut active);
@@ -595,8 +650,13 @@ impl Dfsph {
                 incr.iter_mut().for_each(|d| *d = d.max(0.0));
                 total.iter_mut().zip(&incr).for_each(|(k, d)| *k += d);
                 // Only a particle whose constraint is active this round feels
-                // the walls: a drop sliding down the glass is not pressed.
-                active.par_iter_mut().zip(incr.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+                // the walls: a drop sliding down the glass is not pressed
+                // (after a Chebyshev solve fell back: one under pressure).
+                if tracked {
+                    active.par_iter_mut().zip(total.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+                } else {
+                    active.par_iter_mut().zip(incr.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+                }
             }
             round(&incr, &active, total, v);
             iterations += 1;

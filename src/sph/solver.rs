@@ -1315,7 +1315,7 @@ impl Solver {
                     self.p.retain(&keep);
                     self.lists_valid = false;
                     if let Some(d) = self.dfsph.as_mut() {
-                        d.reset();
+                        d.retain(&keep);
                     }
                     self.removed += gone;
                     rep.removed += gone;
