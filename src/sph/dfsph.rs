@@ -361,8 +361,7 @@ impl Dfsph {
         }
     }
 
-    /// Forget the warm start and the frame's impulses (a new frame, or
-    /// particles removed).
+    /// Forget the warm start and the frame's impulses (a new frame).
     pub fn reset(&mut self) {
         self.kappa.clear();
         self.kappa_v.clear();
@@ -375,7 +374,9 @@ impl Dfsph {
     /// frame's impulses of the particles kept stay.
     pub fn retain(&mut self, keep: &[bool]) {
         let (impulse, born) = (std::mem::take(&mut self.impulse), std::mem::take(&mut self.born));
-        if impulse.len() == keep.len() && born.len() == keep.len() {
+        // Particles emitted this step are in `keep` but not yet here: `fit`
+        // appends those kept.
+        if impulse.len() <= keep.len() && born.len() == impulse.len() {
             self.impulse = impulse.iter().zip(keep).filter(|(_, &k)| k).map(|(s, _)| *s).collect();
             self.born = born.iter().zip(keep).filter(|(_, &k)| k).map(|(b, _)| *b).collect();
         }
@@ -677,5 +678,37 @@ impl Dfsph {
             (Some(s), Some(b)) if self.elapsed > *b => s / (self.elapsed - b) * delta * delta,
             _ => 0.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn removal_keeps_the_frame_impulses_of_the_particles_kept() {
+        // Four particles with impulses over a frame; a fifth emitted this
+        // step (not yet in the buffers); the second and the fifth removed.
+        let mut d = Dfsph::new(Settings::default(), 1.0);
+        d.fit(4);
+        d.impulse.copy_from_slice(&[1.0, 2.0, 3.0, 4.0]);
+        d.elapsed = 2.0;
+        d.born[3] = 1.0;
+        d.retain(&[true, false, true, true, false]);
+        d.fit(3);
+        assert_eq!(d.impulse, vec![1.0, 3.0, 4.0]);
+        assert_eq!(d.born, vec![0.0, 0.0, 1.0]);
+        // delta = rho / m = 1: pressure = impulse / time lived.
+        assert_eq!([d.pressure(0, 1.0, 1.0), d.pressure(1, 1.0, 1.0), d.pressure(2, 1.0, 1.0)], [0.5, 1.5, 4.0]);
+        // A kept particle emitted this step joins with nothing yet.
+        let mut e = Dfsph::new(Settings::default(), 1.0);
+        e.fit(2);
+        e.impulse.copy_from_slice(&[1.0, 2.0]);
+        e.elapsed = 1.0;
+        e.retain(&[false, true, true]);
+        e.fit(2);
+        assert_eq!(e.impulse, vec![2.0, 0.0]);
+        assert_eq!(e.pressure(1, 1.0, 1.0), 0.0);
+        assert!(e.kappa.iter().all(|&k| k == 0.0));
     }
 }
