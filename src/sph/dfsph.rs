@@ -312,8 +312,11 @@ impl View<'_> {
             let mut ab = Vector3::zeros();
             let on = if active[i] { 1.0 } else { 0.0 };
             let off = old.map_or(0.0, |(_, felt)| if felt[i] { 1.0 } else { 0.0 });
+            // The earlier walls are read only where a particle felt them
+            // (never in the plain solve, whose hot loop stays as it was).
             for (&b, g) in bs.iter().zip(bgs) {
-                ab += g * (ki + on * by_wall[b as usize] - off * by_wall_old[b as usize]);
+                let b = b as usize;
+                ab += g * if off == 0.0 { ki + on * by_wall[b] } else { ki + on * by_wall[b] - off * by_wall_old[b] };
             }
             a += ab * delta0(&self.local[i]);
             *vi -= a / self.local[i].mass;
@@ -608,7 +611,7 @@ impl Dfsph {
             round(&incr, &active, total, v);
         }
         let mut iterations = 0;
-        let mut cheb = (hydro.is_some() && self.settings.chebyshev).then(|| Chebyshev::new(total));
+        let mut cheb = tracked.then(|| Chebyshev::new(total));
         loop {
             let (alpha, full) = (&self.alpha, &self.full);
             let signed = cheb.is_some();

@@ -273,44 +273,45 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
                 }
             })
             .map_err(|e| StageError::sim(&loaded.file, e))?;
-        if rep.substepped > 0 {
-            let w = format!(
-                "frame {f}: solver.dt exceeded the {} stability limit in {} steps; those were sub-stepped",
-                rep.limit_name, rep.substepped
-            );
+        // What the frame reports: printed (unless quiet) and kept in the
+        // summary.
+        let mut report = |kind: &str, w: String| {
             if !opts.quiet {
-                progress.println(&format!("warning: {w}"));
+                progress.println(&format!("{kind}: {w}"));
             }
             summary.warnings.push(w);
-            summary.substepped += rep.substepped;
+        };
+        if rep.substepped > 0 {
+            report(
+                "warning",
+                format!(
+                    "frame {f}: solver.dt exceeded the {} stability limit in {} steps; those were sub-stepped",
+                    rep.limit_name, rep.substepped
+                ),
+            );
         }
         if rep.capped > 0 {
-            let w = format!(
-                "frame {f}: {} DFSPH solves stopped at solver.dfsph.max_iterations above their tolerance",
-                rep.capped
+            report(
+                "warning",
+                format!(
+                    "frame {f}: {} DFSPH solves stopped at solver.dfsph.max_iterations above their tolerance",
+                    rep.capped
+                ),
             );
-            if !opts.quiet {
-                progress.println(&format!("warning: {w}"));
-            }
-            summary.warnings.push(w);
         }
         if rep.fallbacks > 0 {
-            let w = format!(
-                "frame {f}: {} solver.dfsph.chebyshev density solves diverged and finished as plain Jacobi",
-                rep.fallbacks
+            report(
+                "warning",
+                format!(
+                    "frame {f}: {} solver.dfsph.chebyshev density solves diverged and finished as plain Jacobi",
+                    rep.fallbacks
+                ),
             );
-            if !opts.quiet {
-                progress.println(&format!("warning: {w}"));
-            }
-            summary.warnings.push(w);
         }
         if rep.removed > 0 {
-            let w = format!("frame {f}: {} particles left solver.bounds and were removed", rep.removed);
-            if !opts.quiet {
-                progress.println(&format!("note: {w}"));
-            }
-            summary.warnings.push(w);
+            report("note", format!("frame {f}: {} particles left solver.bounds and were removed", rep.removed));
         }
+        summary.substepped += rep.substepped;
         write_frame(&mut solver, bubbles.as_ref(), out, f, &hash)?;
         summary.frames_written += 1;
         summary.steps += rep.steps;
