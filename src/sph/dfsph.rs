@@ -156,28 +156,33 @@ struct Block {
     /// (one more entry than particles).
     start: Vec<u32>,
     bstart: Vec<u32>,
-    /// Fluid partner and `grad W_ij`.
+    /// Fluid partner and the gradient's factor `F_ij`, with
+    /// `grad W_ij = (x_i - x_j) F_ij`.
     j: Vec<u32>,
-    g: Vec<Vector3<f64>>,
-    /// Wall partner and `V_b grad W_ib`.
+    g: Vec<f64>,
+    /// Wall partner and its factor (`V_b grad W_ib = (x_i - x_b) F_ib V_b`).
     b: Vec<u32>,
-    bg: Vec<Vector3<f64>>,
+    bg: Vec<f64>,
 }
 
 /// The kernel gradients of every pair within the support, worked out once a
 /// step with the factors. Positions do not change during the two solves, so
-/// every iteration reads a gradient instead of a distance, a square root
-/// and the kernel, and skips the Verlet skin's pairs (a third of the
-/// lists): the solve takes half the time (README, "The implicit solver").
-/// Single precision was measured too: no faster, and the still column's
-/// pressure error rose from 1.5% to 3.2%.
+/// every iteration reads a gradient instead of a square root and the
+/// kernel, and skips the Verlet skin's pairs (a third of the lists): the
+/// solve takes half the time (README, "The implicit solver"). A pair keeps
+/// the scalar factor of its gradient and the iteration takes the direction
+/// from the positions again, which it reads from cache (neighbours lie
+/// close in memory): 12 bytes a pair instead of 28, for a solve bound by
+/// memory traffic, with the same gradient bit for bit. Single precision
+/// was measured too: no faster, and the still column's pressure error rose
+/// from 1.5% to 3.2%.
 #[derive(Debug, Clone, Default)]
 pub struct Gradients {
     blocks: Vec<Block>,
 }
 
 /// A particle's fluid partners and gradients, then its walls'.
-type PairsOf<'a> = (&'a [u32], &'a [Vector3<f64>], &'a [u32], &'a [Vector3<f64>]);
+type PairsOf<'a> = (&'a [u32], &'a [f64], &'a [u32], &'a [f64]);
 
 impl Gradients {
     /// Particle `i`'s fluid pairs and wall pairs.
@@ -259,15 +264,18 @@ impl View<'_> {
     /// `D delta_i / Dt` for velocities `v`.
     #[inline(always)]
     fn rate(&self, grads: &Gradients, v: &[Vector3<f64>], i: usize) -> f64 {
-        let vi = v[i];
+        let (vi, xi, dom) = (v[i], self.x[i], &self.domain);
         let (js, gs, bs, bgs) = grads.of(i);
         let mut r = 0.0;
-        for (&j, g) in js.iter().zip(gs) {
-            r += (vi - v[j as usize]).dot(g);
+        for (&j, &f) in js.iter().zip(gs) {
+            let j = j as usize;
+            r += (vi - v[j]).dot(&(dom.delta(&xi, &self.x[j]) * f));
         }
+        let (bx, bv, vol) = (&self.boundary.x, &self.boundary.v, &self.boundary.volume);
         let mut rb = 0.0;
-        for (&b, g) in bs.iter().zip(bgs) {
-            rb += (vi - self.boundary.v[b as usize]).dot(g);
+        for (&b, &f) in bs.iter().zip(bgs) {
+            let b = b as usize;
+            rb += (vi - bv[b]).dot(&(dom.delta(&xi, &bx[b]) * f * vol[b]));
         }
         r + delta0(&self.local[i]) * rb
     }
@@ -303,19 +311,22 @@ impl View<'_> {
         }
         let (by_wall, by_wall_old) = (&*by_wall, &*by_wall_old);
         v.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, vi)| {
-            let ki = kap[i];
+            let (ki, xi, dom) = (kap[i], self.x[i], &self.domain);
+            let (bx, vol) = (&self.boundary.x, &self.boundary.volume);
             let (js, gs, bs, bgs) = grads.of(i);
             let mut a = Vector3::zeros();
-            for (&j, g) in js.iter().zip(gs) {
-                a += g * (ki + kap[j as usize]);
+            for (&j, &f) in js.iter().zip(gs) {
+                let j = j as usize;
+                a += dom.delta(&xi, &self.x[j]) * f * (ki + kap[j]);
             }
             let mut ab = Vector3::zeros();
             let on = if active[i] { 1.0 } else { 0.0 };
             let off = old.map_or(0.0, |(_, felt)| if felt[i] { 1.0 } else { 0.0 });
             // The earlier walls are read only where a particle felt them
             // (never in the plain solve, whose hot loop stays as it was).
-            for (&b, g) in bs.iter().zip(bgs) {
+            for (&b, &f) in bs.iter().zip(bgs) {
                 let b = b as usize;
+                let g = dom.delta(&xi, &bx[b]) * f * vol[b];
                 ab += g * if off == 0.0 { ki + on * by_wall[b] } else { ki + on * by_wall[b] - off * by_wall_old[b] };
             }
             a += ab * delta0(&self.local[i]);
@@ -451,12 +462,13 @@ impl Dfsph {
                         if j == i || d.norm_squared() >= s2 {
                             continue;
                         }
-                        let gr = grad::<K>(k, d);
+                        let f = k.fk::<K>(d.norm());
+                        let gr = d * f;
                         g += gr;
                         sq += gr.norm_squared() / view.local[j].mass;
                         count += 1;
                         blk.j.push(j as u32);
-                        blk.g.push(gr);
+                        blk.g.push(f);
                     }
                     let mut gb = Vector3::zeros();
                     for &b in view.bnbr.of(i) {
@@ -465,11 +477,12 @@ impl Dfsph {
                         if d.norm_squared() >= s2 {
                             continue;
                         }
-                        let gr = grad::<K>(k, d) * view.boundary.volume[b];
+                        let f = k.fk::<K>(d.norm());
+                        let gr = d * f * view.boundary.volume[b];
                         gb += gr;
                         count += 1;
                         blk.b.push(b as u32);
-                        blk.bg.push(gr);
+                        blk.bg.push(f);
                     }
                     let me = &view.local[i];
                     g += gb * delta0(me);
