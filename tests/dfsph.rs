@@ -165,11 +165,13 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
 #[test]
 fn dfsph_runs_are_the_same_at_one_and_two_threads_and_when_resumed() {
     // With and without the density solve's warm start (kept within a frame),
-    // and with the Chebyshev solve.
+    // and with the Chebyshev solve, cold and after plain rounds from a warm
+    // start.
     for (warm, cheb) in [
         ("solver.dfsph.warm_start=false", "solver.dfsph.chebyshev=false"),
         ("solver.dfsph.warm_start=true", "solver.dfsph.chebyshev=false"),
         ("solver.dfsph.warm_start=false", "solver.dfsph.chebyshev=true"),
+        ("solver.dfsph.warm_start=true", "solver.dfsph.chebyshev=true"),
     ] {
         let (a, b, c) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
         let l = common::dambreak(&["scene.frames=4", DFSPH, warm, cheb]);

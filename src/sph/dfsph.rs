@@ -207,8 +207,22 @@ impl Gradients {
 /// error the plain iteration removes by about 1% an iteration, taken at
 /// 0.05 (0.02 and 0.1 took more iterations on the ale). Where the error
 /// grows anyway, the solve finishes as plain Jacobi.
+///
+/// A solve that starts warm (`dfsph.warm_start`) runs `AFTER` rounds of
+/// the plain iteration before the semi-iteration starts: they add the
+/// pressure still missing at full step, where Chebyshev's first step is
+/// damped to `2 / (LOW + HIGH)`. On the full ale's frames resumed from the
+/// same states (pouring, frame 40; settling, frame 61), starting after 0,
+/// 1, 2, 3, 4 and 6 plain rounds took 1,004, 784, 658, 697, 761 and 853
+/// density iterations at frame 40 and 1,115, 1,000, 884, 859, 853 and 865
+/// at frame 61 (the plain solve: 807 and 1,247). From a cold start the
+/// semi-iteration starts at once: the still column, started after two
+/// plain rounds, took 13.8 iterations a step instead of 12.9 and kept
+/// more motion (kinetic energy at the end 0.062 of its peak against
+/// 0.042).
 struct Chebyshev {
-    /// The impulses the solve started from (the warm start, or zero).
+    /// The impulses the semi-iteration started from (after the plain
+    /// rounds).
     start: Vec<f64>,
     last: Vec<f64>,
     omega: f64,
@@ -222,6 +236,8 @@ impl Chebyshev {
     /// The mean error may grow to this many times its lowest before the
     /// iteration counts as diverging.
     const GROWTH: f64 = 4.0;
+    /// Plain rounds before the semi-iteration starts.
+    const AFTER: u32 = 2;
 
     fn new(total: &[f64]) -> Chebyshev {
         Chebyshev { start: total.to_vec(), last: vec![0.0; total.len()], omega: 1.0, k: 0, best: f64::INFINITY }
@@ -620,12 +636,17 @@ impl Dfsph {
                 view.kick(grads, incr, &wall_step, None, active, &mut by_wall, &mut by_wall_old, v);
             }
         };
-        if incr.iter().any(|&k| k != 0.0) {
+        let warm = incr.iter().any(|&k| k != 0.0);
+        if warm {
             round(&incr, &active, total, v);
         }
         let mut iterations = 0;
-        let mut cheb = tracked.then(|| Chebyshev::new(total));
+        let (mut cheb, mut fell_back) = (None, false);
+        let after = if warm { Chebyshev::AFTER } else { 0 };
         loop {
+            if tracked && !fell_back && cheb.is_none() && iterations == after {
+                cheb = Some(Chebyshev::new(total));
+            }
             let (alpha, full) = (&self.alpha, &self.full);
             let signed = cheb.is_some();
             let tot = &*total;
@@ -649,6 +670,7 @@ impl Dfsph {
                 // adds, so it could not take the overshoot back), and the
                 // rest of this solve is the plain iteration.
                 self.counts.fallbacks += 1;
+                fell_back = true;
                 let start = cheb.take().map(|c| c.start).unwrap_or_default();
                 incr.iter_mut().zip(total.iter_mut()).zip(&start).zip(active.iter_mut()).for_each(
                     |(((d, t), s), a)| {
