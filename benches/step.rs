@@ -152,11 +152,13 @@ fn bench(c: &mut Criterion) {
     // The density solve's warm start on a still column 20 particles deep
     // (2,000 particles), advanced by 0.1 s after settling for 0.5 s; its
     // accuracy is in `tests/dfsph.rs`.
-    // And the Chebyshev-accelerated density solve from a cold start.
+    // And the Chebyshev-accelerated density solve from a cold start, and
+    // from the warm start (two plain rounds first, as `beer_ale` runs it).
     for (name, warm, cheb) in [
         ("dfsph_column_100ms_cold", "false", "false"),
         ("dfsph_column_100ms_warm", "true", "false"),
         ("dfsph_column_100ms_chebyshev", "false", "true"),
+        ("dfsph_column_100ms_warm_chebyshev", "true", "true"),
     ] {
         let sets = vec![
             "solver.method=dfsph".to_string(),

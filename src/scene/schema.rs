@@ -168,7 +168,8 @@ pub struct Dfsph {
     pub warm_start: bool,
     /// Accelerate the density solve with Chebyshev's semi-iteration on a
     /// projected Jacobi iteration (pressure may also be taken off, never
-    /// below zero) instead of the Jacobi iteration that only adds pressure.
+    /// below zero) instead of the Jacobi iteration that only adds pressure;
+    /// a warm-started solve runs two rounds of the plain iteration first.
     #[serde(default, skip_serializing_if = "is_false")]
     pub chebyshev: bool,
 }
