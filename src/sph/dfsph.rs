@@ -277,21 +277,33 @@ impl Chebyshev {
 }
 
 impl View<'_> {
+    /// `grad W_ij` of the pair with factor `f` (as [`Gradients`] keeps it),
+    /// for `xi` the position of particle `i`.
+    #[inline(always)]
+    fn fluid_grad(&self, xi: &Vector3<f64>, j: usize, f: f64) -> Vector3<f64> {
+        self.domain.delta(xi, &self.x[j]) * f
+    }
+
+    /// `V_b grad W_ib` of the wall pair with factor `f`.
+    #[inline(always)]
+    fn wall_grad(&self, xi: &Vector3<f64>, b: usize, f: f64) -> Vector3<f64> {
+        self.domain.delta(xi, &self.boundary.x[b]) * f * self.boundary.volume[b]
+    }
+
     /// `D delta_i / Dt` for velocities `v`.
     #[inline(always)]
     fn rate(&self, grads: &Gradients, v: &[Vector3<f64>], i: usize) -> f64 {
-        let (vi, xi, dom) = (v[i], self.x[i], &self.domain);
+        let (vi, xi) = (v[i], self.x[i]);
         let (js, gs, bs, bgs) = grads.of(i);
         let mut r = 0.0;
         for (&j, &f) in js.iter().zip(gs) {
             let j = j as usize;
-            r += (vi - v[j]).dot(&(dom.delta(&xi, &self.x[j]) * f));
+            r += (vi - v[j]).dot(&self.fluid_grad(&xi, j, f));
         }
-        let (bx, bv, vol) = (&self.boundary.x, &self.boundary.v, &self.boundary.volume);
         let mut rb = 0.0;
         for (&b, &f) in bs.iter().zip(bgs) {
             let b = b as usize;
-            rb += (vi - bv[b]).dot(&(dom.delta(&xi, &bx[b]) * f * vol[b]));
+            rb += (vi - self.boundary.v[b]).dot(&self.wall_grad(&xi, b, f));
         }
         r + delta0(&self.local[i]) * rb
     }
@@ -327,13 +339,12 @@ impl View<'_> {
         }
         let (by_wall, by_wall_old) = (&*by_wall, &*by_wall_old);
         v.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, vi)| {
-            let (ki, xi, dom) = (kap[i], self.x[i], &self.domain);
-            let (bx, vol) = (&self.boundary.x, &self.boundary.volume);
+            let (ki, xi) = (kap[i], self.x[i]);
             let (js, gs, bs, bgs) = grads.of(i);
             let mut a = Vector3::zeros();
             for (&j, &f) in js.iter().zip(gs) {
                 let j = j as usize;
-                a += dom.delta(&xi, &self.x[j]) * f * (ki + kap[j]);
+                a += self.fluid_grad(&xi, j, f) * (ki + kap[j]);
             }
             let mut ab = Vector3::zeros();
             let on = if active[i] { 1.0 } else { 0.0 };
@@ -342,7 +353,7 @@ impl View<'_> {
             // (never in the plain solve, whose hot loop stays as it was).
             for (&b, &f) in bs.iter().zip(bgs) {
                 let b = b as usize;
-                let g = dom.delta(&xi, &bx[b]) * f * vol[b];
+                let g = self.wall_grad(&xi, b, f);
                 ab += g * if off == 0.0 { ki + on * by_wall[b] } else { ki + on * by_wall[b] - off * by_wall_old[b] };
             }
             a += ab * delta0(&self.local[i]);
@@ -641,10 +652,12 @@ impl Dfsph {
             round(&incr, &active, total, v);
         }
         let mut iterations = 0;
-        let (mut cheb, mut fell_back) = (None, false);
+        let mut cheb = None;
         let after = if warm { Chebyshev::AFTER } else { 0 };
         loop {
-            if tracked && !fell_back && cheb.is_none() && iterations == after {
+            // Once only: a fallback comes rounds later, and the solve then
+            // stays plain.
+            if tracked && iterations == after {
                 cheb = Some(Chebyshev::new(total));
             }
             let (alpha, full) = (&self.alpha, &self.full);
@@ -670,7 +683,6 @@ impl Dfsph {
                 // adds, so it could not take the overshoot back), and the
                 // rest of this solve is the plain iteration.
                 self.counts.fallbacks += 1;
-                fell_back = true;
                 let start = cheb.take().map(|c| c.start).unwrap_or_default();
                 incr.iter_mut().zip(total.iter_mut()).zip(&start).zip(active.iter_mut()).for_each(
                     |(((d, t), s), a)| {
