@@ -7,6 +7,13 @@ use froth::validate::{dambreak, hydrostatic, DAMBREAK_RMS, HYDRO_PRESSURE};
 
 const DFSPH: &str = "solver.method=dfsph";
 
+/// The still column from a cold start, run once for every test that
+/// compares against it (about 14 s each time).
+fn cold_column() -> &'static hydrostatic::HydroResult {
+    static COLD: std::sync::OnceLock<hydrostatic::HydroResult> = std::sync::OnceLock::new();
+    COLD.get_or_init(|| hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap())
+}
+
 #[test]
 fn dfsph_dam_break_matches_martin_and_moyce_in_a_tenth_of_the_steps() {
     let d = dambreak::run(0.01, &[DFSPH.into()]).unwrap();
@@ -29,7 +36,7 @@ fn dfsph_dam_break_matches_martin_and_moyce_in_a_tenth_of_the_steps() {
 fn dfsph_column_stays_at_rest_density() {
     // Incompressible: the interior stays within 1% of the rest density
     // (WCSPH's reference is its EOS, 1% denser at the bottom by design).
-    let r = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
+    let r = cold_column();
     eprintln!("{r:?}");
     assert!(r.density_error < 0.01, "density error {:.3}% of rho0", r.density_error * 100.0);
 }
@@ -43,7 +50,7 @@ fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
     // (density 2.3% off, six times the kinetic energy). The dam break's
     // front stays within the tolerance.
     let warm = || vec![DFSPH.to_string(), "solver.dfsph.warm_start=true".to_string()];
-    let c = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
+    let c = cold_column();
     let w = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &warm()).unwrap();
     eprintln!("cold: {c:?}\nwarm: {w:?}");
     assert!(w.density_error < 0.01, "density error {:.3}% of rho0", w.density_error * 100.0);
@@ -78,7 +85,7 @@ fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
     // plain solve's never decays, the other ignored test), in at most 60%
     // of the iterations; the dam break's front within the tolerance.
     let cheb = || vec![DFSPH.to_string(), "solver.dfsph.chebyshev=true".to_string()];
-    let c = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
+    let c = cold_column();
     let k = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &cheb()).unwrap();
     eprintln!("plain: {c:?}\nchebyshev: {k:?}");
     assert!(k.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", k.pressure_error * 100.0);
@@ -103,7 +110,7 @@ fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
 #[test]
 #[ignore]
 fn dfsph_column_carries_the_weight_above() {
-    let r = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
+    let r = cold_column();
     eprintln!("{r:?}");
     assert!(r.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", r.pressure_error * 100.0);
 }
@@ -111,7 +118,7 @@ fn dfsph_column_carries_the_weight_above() {
 #[test]
 #[ignore]
 fn dfsph_column_comes_to_rest() {
-    let r = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap();
+    let r = cold_column();
     assert!(r.ke_late < r.ke_mid && r.ke_ratio < 0.05, "kinetic energy must decay: {r:?}");
 }
 
