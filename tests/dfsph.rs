@@ -232,3 +232,39 @@ fn dfsph_settings_are_checked_by_key() {
     let e = common::load_error("scene.toml", scene, &[DFSPH, "solver.kernel=paper"]);
     assert!(e.contains("solver.method") && e.contains("cubic"), "{e}");
 }
+
+#[test]
+fn dfsph_warm_chebyshev_solve_settles_the_column_in_a_fifth_of_the_iterations() {
+    // `dfsph.warm_start` with `dfsph.chebyshev`: 0.8 of the last pressure
+    // on every particle that had some, the overshoot taken back by the
+    // semi-iteration. Measured: 5.3 iterations a step (the cold plain solve
+    // 25.6, the cold Chebyshev 12.9, half the pressure on the compressing
+    // particles 10.3), pressure profile 1.9%, late kinetic energy 1.9e-4 J
+    // (half the pressure: 3.7e-4 J; the cold plain solve 4.7e-3 J) and
+    // decaying; the dam break's front within the tolerance (6.96%).
+    let mut sets = vec![DFSPH.to_string(), "solver.dfsph.chebyshev=true".to_string()];
+    sets.push("solver.dfsph.warm_start=true".to_string());
+    let c = cold_column();
+    let w = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &sets).unwrap();
+    eprintln!(
+        "plain, cold: {c:?}
+chebyshev, warm: {w:?}"
+    );
+    assert!(w.density_error < 0.01, "density error {:.3}% of rho0", w.density_error * 100.0);
+    assert!(w.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", w.pressure_error * 100.0);
+    assert!(
+        w.density_iterations < 0.25 * c.density_iterations,
+        "{:.1} iterations a step warm chebyshev, {:.1} cold plain",
+        w.density_iterations,
+        c.density_iterations
+    );
+    assert!(
+        w.ke_late < 0.1 * c.ke_late,
+        "late kinetic energy {:.3e} warm chebyshev, {:.3e} plain",
+        w.ke_late,
+        c.ke_late
+    );
+    assert!(w.ke_late < w.ke_mid, "kinetic energy must decay: {w:?}");
+    let d = dambreak::run(0.01, &sets).unwrap();
+    assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
+}

@@ -40,7 +40,8 @@
 //! kept within a frame only, so a run resumed from a frame's state continues
 //! bit for bit); the density solve starts from zero, or with
 //! `dfsph.warm_start` from half the last step's pressure on the particles
-//! that are compressing.
+//! that are compressing (with `dfsph.chebyshev`, which can take pressure
+//! back: 0.8 of it on every particle that had some).
 //!
 //! Walls: a boundary particle carries the value extrapolated from the fluid
 //! around it (Adami et al. 2012, as the WCSPH walls), with the hydrostatic
@@ -238,6 +239,18 @@ impl Chebyshev {
     const GROWTH: f64 = 4.0;
     /// Plain rounds before the semi-iteration starts.
     const AFTER: u32 = 2;
+    /// The warm start (`dfsph.warm_start`): this much of the last step's
+    /// pressure on every particle that had some (the plain solve: half, on
+    /// the compressing particles only). The solve's stop counts the
+    /// expansion of particles under pressure from the first round, so the
+    /// semi-iteration takes back a push that is too hard; without that
+    /// (stopping on compression alone in the plain rounds) every particle's
+    /// full pressure boiled the ale. Measured (README, "The Chebyshev
+    /// density solve"): the still column in 5.3 iterations a step against
+    /// 10.3 with half on the compressing particles, and calmer; the full
+    /// ale's frame 40 in 432 density iterations (0.9: 448, 1.0: 532 and
+    /// expanding) against 659, frames 48-49 in 885 against 1,579.
+    const WARM: f64 = 0.8;
 
     fn new(total: &[f64]) -> Chebyshev {
         Chebyshev { start: total.to_vec(), last: vec![0.0; total.len()], omega: 1.0, k: 0, best: f64::INFINITY }
@@ -569,8 +582,19 @@ impl Dfsph {
         // quarter needs more. The column's frame-mean pressure profile is as
         // close to the weight above as from a cold start (README, "The
         // implicit solver"). Within a frame only, like the divergence solve's.
+        //
+        // The Chebyshev solve takes pressure off as well as adding it, and
+        // its stop counts the expansion of particles under pressure from
+        // the first round: it starts from `Chebyshev::WARM` of the last
+        // pressure on every particle that had some, and takes back what is
+        // too much (`Chebyshev::WARM` below).
         let mut total = vec![0.0; n];
-        if self.settings.warm_start {
+        if self.settings.warm_start && self.settings.chebyshev {
+            let kappa = &self.kappa;
+            total.par_iter_mut().zip(kappa.par_iter()).with_min_len(CHUNK).for_each(|(t, &k)| {
+                *t = Chebyshev::WARM * k * dt;
+            });
+        } else if self.settings.warm_start {
             let (grads, kappa, vs) = (&self.grads, &self.kappa, &*v);
             total.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, t)| {
                 if kappa[i] > 0.0 && predicted(view, grads, vs, i) > 0.0 {
@@ -661,7 +685,9 @@ impl Dfsph {
                 cheb = Some(Chebyshev::new(total));
             }
             let (alpha, full) = (&self.alpha, &self.full);
-            let signed = cheb.is_some();
+            // A warm start may push too hard: its expansion counts from the
+            // first round, so the semi-iteration takes it back.
+            let signed = cheb.is_some() || (tracked && warm);
             let tot = &*total;
             incr.par_iter_mut().zip(err.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (inc, e))| {
                 (*inc, *e) = residual(view, grads, v, i, alpha[i], full[i]);
