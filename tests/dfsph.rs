@@ -7,11 +7,17 @@ use froth::validate::{dambreak, hydrostatic, DAMBREAK_RMS, HYDRO_PRESSURE};
 
 const DFSPH: &str = "solver.method=dfsph";
 
+/// The still column every column test runs: 10 mm particles, 20 deep,
+/// 2 s, with the settings `sets`.
+fn column(sets: &[String]) -> hydrostatic::HydroResult {
+    hydrostatic::run(0.01, 0.2, 0.1, 2.0, sets).unwrap()
+}
+
 /// The still column from a cold start, run once for every test that
 /// compares against it (about 14 s each time).
 fn cold_column() -> &'static hydrostatic::HydroResult {
     static COLD: std::sync::OnceLock<hydrostatic::HydroResult> = std::sync::OnceLock::new();
-    COLD.get_or_init(|| hydrostatic::run(0.01, 0.2, 0.1, 2.0, &[DFSPH.into()]).unwrap())
+    COLD.get_or_init(|| column(&[DFSPH.into()]))
 }
 
 #[test]
@@ -51,7 +57,7 @@ fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
     // front stays within the tolerance.
     let warm = || vec![DFSPH.to_string(), "solver.dfsph.warm_start=true".to_string()];
     let c = cold_column();
-    let w = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &warm()).unwrap();
+    let w = column(&warm());
     eprintln!("cold: {c:?}\nwarm: {w:?}");
     assert!(w.density_error < 0.01, "density error {:.3}% of rho0", w.density_error * 100.0);
     assert!(
@@ -86,7 +92,7 @@ fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
     // of the iterations; the dam break's front within the tolerance.
     let cheb = || vec![DFSPH.to_string(), "solver.dfsph.chebyshev=true".to_string()];
     let c = cold_column();
-    let k = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &cheb()).unwrap();
+    let k = column(&cheb());
     eprintln!("plain: {c:?}\nchebyshev: {k:?}");
     assert!(k.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", k.pressure_error * 100.0);
     assert!(k.density_error < 0.01, "density error {:.3}% of rho0", k.density_error * 100.0);
@@ -234,7 +240,7 @@ fn dfsph_settings_are_checked_by_key() {
 }
 
 #[test]
-fn dfsph_warm_chebyshev_solve_settles_the_column_in_a_fifth_of_the_iterations() {
+fn dfsph_warm_chebyshev_solve_settles_the_column_in_a_quarter_of_the_iterations() {
     // `dfsph.warm_start` with `dfsph.chebyshev`: 0.8 of the last pressure
     // on every particle that had some, the overshoot taken back by the
     // semi-iteration. Measured: 5.3 iterations a step (the cold plain solve
@@ -242,14 +248,10 @@ fn dfsph_warm_chebyshev_solve_settles_the_column_in_a_fifth_of_the_iterations() 
     // particles 10.3), pressure profile 1.9%, late kinetic energy 1.9e-4 J
     // (half the pressure: 3.7e-4 J; the cold plain solve 4.7e-3 J) and
     // decaying; the dam break's front within the tolerance (6.96%).
-    let mut sets = vec![DFSPH.to_string(), "solver.dfsph.chebyshev=true".to_string()];
-    sets.push("solver.dfsph.warm_start=true".to_string());
+    let sets = [DFSPH, "solver.dfsph.chebyshev=true", "solver.dfsph.warm_start=true"].map(String::from);
     let c = cold_column();
-    let w = hydrostatic::run(0.01, 0.2, 0.1, 2.0, &sets).unwrap();
-    eprintln!(
-        "plain, cold: {c:?}
-chebyshev, warm: {w:?}"
-    );
+    let w = column(&sets);
+    eprintln!("plain, cold: {c:?}\nchebyshev, warm: {w:?}");
     assert!(w.density_error < 0.01, "density error {:.3}% of rho0", w.density_error * 100.0);
     assert!(w.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", w.pressure_error * 100.0);
     assert!(
