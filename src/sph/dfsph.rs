@@ -183,7 +183,7 @@ pub struct Gradients {
 }
 
 /// A particle's fluid partners and gradients, then its walls'.
-type PairsOf<'a> = (&'a [u32], &'a [f64], &'a [u32], &'a [f64]);
+pub type PairsOf<'a> = (&'a [u32], &'a [f64], &'a [u32], &'a [f64]);
 
 impl Gradients {
     /// Particle `i`'s fluid pairs and wall pairs.
@@ -447,6 +447,14 @@ impl Dfsph {
         self.kappa_v.resize(n, 0.0);
         self.impulse.resize(n, 0.0);
         self.born.resize(n, self.elapsed);
+    }
+
+    /// Particle `i`'s pairs within the support at the positions of the
+    /// last `factors`, in list order: fluid partners and `W'(r) / r`, then
+    /// walls and theirs (the force pass of the same step reads them).
+    #[inline(always)]
+    pub fn pairs(&self, i: usize) -> PairsOf<'_> {
+        self.grads.of(i)
     }
 
     /// The factors `alpha_i` and which particles have a full neighbourhood,

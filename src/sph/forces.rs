@@ -89,20 +89,26 @@ pub struct ForceParams {
 }
 
 /// Acceleration of particle `me` from one fluid neighbour `o` (`o != me`)
-/// at `r = x_me - x_o` (the caller's, which the tension term shares).
+/// at `r = x_me - x_o` (the caller's, which the tension term shares), with
+/// the kernel's `f = W'(|r|) / |r|` from the caller too (DFSPH's step has
+/// it cached for the pairs within the support, see `Solver::particle_accel`).
 /// Written for the hot loop: per-particle quotients come precomputed in
 /// `Local`, and one division per pair serves both viscosity terms.
 /// Also returns `F_ij = r^2 f / (r^2 + eta^2)` (`f = W'(r)/r`,
 /// `eta^2 = 0.01 h^2`), the guarded gradient factor that Morris viscosity
 /// and LLSPH diffusion share.
 #[inline(always)]
-pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local, r: &Vector3<f64>) -> (Vector3<f64>, f64) {
+pub fn fluid_pair<const K: u8>(
+    fp: &ForceParams,
+    me: &Local,
+    o: &Local,
+    r: &Vector3<f64>,
+    f: f64,
+) -> (Vector3<f64>, f64) {
     let (k, r) = (&fp.kernel, *r);
     let r2 = r.norm_squared();
-    let rr = r2.sqrt();
     // No early exit for pairs in the Verlet skin (f = 0 there): branch-free
     // code is faster than a mispredicted test, and every term is then 0.
-    let f = k.fk::<K>(rr);
     let h = k.h;
     let vij = me.v - o.v;
     // Scalar factor of grad W = r f, accumulated over the terms.
@@ -124,7 +130,7 @@ pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local, r: &Vect
     if fp.laminar {
         if K == PAPER {
             let mu = 0.5 * (me.mu + o.mu);
-            a -= vij * (mu * o.mass * o.inv_rho * me.inv_rho * k.visc_lap(rr));
+            a -= vij * (mu * o.mass * o.inv_rho * me.inv_rho * k.visc_lap(r2.sqrt()));
         } else {
             let coef = o.mass * (me.mu + o.mu) * me.inv_rho * o.inv_rho * ftil;
             a += vij * coef;
@@ -133,24 +139,23 @@ pub fn fluid_pair<const K: u8>(fp: &ForceParams, me: &Local, o: &Local, r: &Vect
     (a, ftil)
 }
 
-/// Acceleration of fluid particle `me` from a boundary particle at `xb`
-/// moving with `vb`, of volume `vol`, carrying the pressure `pb` that
-/// `boundary_pressure` extrapolated to it.
+/// Acceleration of fluid particle `me` from a boundary particle at
+/// `r = x_me - x_b` moving with `vb`, of volume `vol`, carrying the
+/// pressure `pb` that `boundary_pressure` extrapolated to it; `f` as in
+/// `fluid_pair`.
 #[inline(always)]
 pub fn boundary_pair<const K: u8>(
     fp: &ForceParams,
     me: &Local,
-    xb: &Vector3<f64>,
+    r: &Vector3<f64>,
+    f: f64,
     vb: &Vector3<f64>,
     vol: f64,
     pb: f64,
 ) -> Vector3<f64> {
-    let k = &fp.kernel;
-    let r = fp.domain.delta(&me.x, xb);
+    let (k, r) = (&fp.kernel, *r);
     let r2 = r.norm_squared();
-    let rr = r2.sqrt();
     // Branch-free as in `fluid_pair`: f = 0 beyond the support.
-    let f = k.fk::<K>(rr);
     let h = k.h;
     let mb = me.rho0 * vol; // the mass the boundary particle stands for
     let mut g = if K == PAPER {
@@ -168,7 +173,7 @@ pub fn boundary_pair<const K: u8>(
     let mut a = r * (g * f);
     if fp.laminar {
         if K == PAPER {
-            a -= vib * (me.mu * mb * me.inv_rho * me.inv_rho * k.visc_lap(rr));
+            a -= vib * (me.mu * mb * me.inv_rho * me.inv_rho * k.visc_lap(r2.sqrt()));
         } else {
             let coef = mb * 2.0 * me.mu * me.inv_rho * me.inv_rho * (r2 * f) * inv_d;
             a += vib * coef;

@@ -254,6 +254,9 @@ pub struct Solver {
     skin: f64,
     built_at: Vec<Vector3<f64>>,
     lists_valid: bool,
+    /// DFSPH's cache of the pairs within the support is at the current
+    /// positions (from the step's divergence solve to its position update).
+    pairs_fresh: bool,
     /// Neighbour-list rebuilds so far, and partial ones (for reports and
     /// benchmarks).
     pub rebuilds: u64,
@@ -647,6 +650,7 @@ impl Solver {
             skin,
             built_at: Vec::new(),
             lists_valid: false,
+            pairs_fresh: false,
             rebuilds: 0,
             partial_rebuilds: 0,
             timing: PhaseTimes::default(),
@@ -891,6 +895,7 @@ impl Solver {
     /// positions; also packs the per-particle values the force loop reads.
     pub fn compute_density(&mut self) {
         let n = self.p.len();
+        self.pairs_fresh = false;
         self.update_lists();
         let t1 = Instant::now();
         self.rho.resize(n, 0.0);
@@ -981,19 +986,13 @@ impl Solver {
         let nf = self.p.nf;
         let si = ten.map_or(0.0, |t| t.sigma(i));
         let (mut tf, mut tw) = (Vector3::zeros(), Vector3::zeros());
-        for &j in self.nbr.of(i) {
-            let j = j as usize;
-            if j == i {
-                continue;
-            }
+        let mut fluid = |j: usize, r: Vector3<f64>, f: f64| {
             let o = &self.local[j];
-            let r = fp.domain.delta(&me.x, &o.x);
-            let (a, ftil) = fluid_pair::<K>(fp, &me, o, &r);
+            let (a, ftil) = fluid_pair::<K>(fp, &me, o, &r, f);
             sum += a;
             if let Some(t) = ten {
                 tf += t.fluid(&me, si, o, j, &r);
             }
-
             if GAS {
                 let d = self.gas_diffusion;
                 let w = crate::mixing::llsph_weight(o.mass, me.inv_rho, o.inv_rho, d, d, ftil);
@@ -1010,13 +1009,46 @@ impl Solver {
                     }
                 }
             }
+        };
+        // Within a DFSPH step the factors' pass has just listed the pairs
+        // inside the support, with `W'(r) / r`, at these positions: the
+        // loop skips the Verlet skin's pairs (a third of the lists, every
+        // one of whose terms is 0) and the kernel. The sums are the same
+        // bit for bit: the terms are added in the same order, and adding a
+        // zero changes no sum that starts at +0 or gravity.
+        let cached = if self.pairs_fresh { self.dfsph.as_ref().map(|d| d.pairs(i)) } else { None };
+        if let Some((js, fs, _, _)) = cached {
+            for (&j, &f) in js.iter().zip(fs) {
+                let j = j as usize;
+                fluid(j, fp.domain.delta(&me.x, &self.local[j].x), f);
+            }
+        } else {
+            for &j in self.nbr.of(i) {
+                let j = j as usize;
+                if j == i {
+                    continue;
+                }
+                let r = fp.domain.delta(&me.x, &self.local[j].x);
+                fluid(j, r, fp.kernel.fk::<K>(r.norm()));
+            }
         }
-        for &b in self.bnbr.of(i) {
-            let b = b as usize;
-            let (xb, vol) = (&self.boundary.x[b], self.boundary.volume[b]);
-            sum += boundary_pair::<K>(fp, &me, xb, &self.boundary.v[b], vol, self.bpress[b]);
+        let mut wall = |b: usize, r: Vector3<f64>, f: f64| {
+            let vol = self.boundary.volume[b];
+            sum += boundary_pair::<K>(fp, &me, &r, f, &self.boundary.v[b], vol, self.bpress[b]);
             if let Some(t) = ten.filter(|_| si > 0.0) {
-                tw += t.wall(&fp.domain.delta(&me.x, xb), vol);
+                tw += t.wall(&r, vol);
+            }
+        };
+        if let Some((_, _, bs, bfs)) = cached {
+            for (&b, &f) in bs.iter().zip(bfs) {
+                let b = b as usize;
+                wall(b, fp.domain.delta(&me.x, &self.boundary.x[b]), f);
+            }
+        } else {
+            for &b in self.bnbr.of(i) {
+                let b = b as usize;
+                let r = fp.domain.delta(&me.x, &self.boundary.x[b]);
+                wall(b, r, fp.kernel.fk::<K>(r.norm()));
             }
         }
         match ten {
@@ -1401,6 +1433,7 @@ impl Solver {
         self.local.par_iter_mut().zip(v.par_iter()).for_each(|(l, v)| l.v = *v);
         self.p.v = v;
         self.dfsph = Some(d);
+        self.pairs_fresh = true;
         self.timing.pressure_solve += t0.elapsed();
     }
 
