@@ -147,6 +147,17 @@ fn ordered_sum(v: &[f64]) -> f64 {
     parts.iter().sum()
 }
 
+/// Whether a density solve's error counts the expansion of particles under
+/// pressure, not only compression: while the semi-iteration runs (it can
+/// take pressure back), and in a warm Chebyshev solve's plain rounds before
+/// it starts (a warm start may push too hard, and the semi-iteration takes
+/// that back). After a fallback the plain iteration only adds pressure, so
+/// only compression counts again: counting expansion too, such a solve
+/// could stop only at `max_iterations` (frame 6 of the full ale did).
+fn counts_expansion(semi: bool, warm_chebyshev: bool, iterations: u32, after: u32) -> bool {
+    semi || (warm_chebyshev && iterations < after)
+}
+
 /// Particles per block of the [`Gradients`] cache.
 const BLOCK: usize = 1024;
 
@@ -693,9 +704,7 @@ impl Dfsph {
                 cheb = Some(Chebyshev::new(total));
             }
             let (alpha, full) = (&self.alpha, &self.full);
-            // A warm start may push too hard: its expansion counts from the
-            // first round, so the semi-iteration takes it back.
-            let signed = cheb.is_some() || (tracked && warm);
+            let signed = counts_expansion(cheb.is_some(), tracked && warm, iterations, after);
             let tot = &*total;
             incr.par_iter_mut().zip(err.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(|(i, (inc, e))| {
                 (*inc, *e) = residual(view, grads, v, i, alpha[i], full[i]);
@@ -768,6 +777,21 @@ impl Dfsph {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn after_a_fallback_only_compression_counts() {
+        let after = Chebyshev::AFTER;
+        // A warm Chebyshev solve: its plain rounds and its semi-iteration
+        // count expansion.
+        assert!((0..after).all(|it| counts_expansion(false, true, it, after)));
+        assert!(counts_expansion(true, true, after + 3, after));
+        // Fallen back (no semi-iteration, rounds past its start): not.
+        assert!(!counts_expansion(false, true, after + 3, after));
+        // The plain solve never does; a cold Chebyshev solve only in its
+        // semi-iteration.
+        assert!(!counts_expansion(false, false, 0, 0));
+        assert!(counts_expansion(true, false, 0, 0));
+    }
 
     #[test]
     fn removal_keeps_the_frame_impulses_of_the_particles_kept() {
