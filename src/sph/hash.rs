@@ -112,6 +112,10 @@ pub struct SpatialHash {
     sparse: bool,
     /// Buckets by `row_hash` (see [`SpatialHash::rows`]).
     rows: bool,
+    /// With [`SpatialHash::mark_reach`]: a bit per cell hash (modulo
+    /// `reach_n`), set for every cell within one cell of a point.
+    reach: Vec<u64>,
+    reach_n: usize,
 }
 
 impl SpatialHash {
@@ -169,6 +173,8 @@ impl SpatialHash {
     pub fn build(&mut self, x: &[Vector3<f64>]) {
         let n = (2 * x.len()).max(64).next_power_of_two();
         self.n = n;
+        self.reach.clear();
+        self.reach_n = 0;
         let cells = self.cells;
         let f = if self.sparse || self.rows { row_hash } else { hash };
         self.keys.resize(x.len(), 0);
@@ -192,6 +198,37 @@ impl SpatialHash {
             self.pos[*c as usize] = x[i];
             *c += 1;
         }
+    }
+
+    /// After `build`: mark the cells a query can find a point from (those
+    /// within one cell of a point), so [`SpatialHash::append_near`] from
+    /// any other cell returns at once. The marks are bits by the cell's
+    /// hash modulo 16 bits a point: a collision only lets a query run that
+    /// finds nothing, so the lists are the same. Written for the walls:
+    /// every liquid particle queries the glass's hash, most of them far
+    /// from it, and those 27 empty buckets a particle were a fifth of a
+    /// full rebuild of the ale's lists (87 of 440 ms, README "Speed").
+    /// Not for sparse hashes.
+    pub fn mark_reach(&mut self) {
+        if self.sparse || self.pos.is_empty() {
+            return;
+        }
+        let n = (16 * self.pos.len()).next_power_of_two().max(64);
+        let (cl, f) = (&self.cells, if self.rows { row_hash } else { hash });
+        let mut bits = vec![0u64; n / 64];
+        for p in &self.pos {
+            let c = cl.of(p);
+            for dx in -1..=1i64 {
+                for dy in -1..=1i64 {
+                    for dz in -1..=1i64 {
+                        let b = f([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)], n);
+                        bits[b / 64] |= 1 << (b % 64);
+                    }
+                }
+            }
+        }
+        self.reach = bits;
+        self.reach_n = n;
     }
 
     /// Call `visit(j, r2)` for the points of bucket `b` closer to `p` than
@@ -266,6 +303,12 @@ impl SpatialHash {
             return self.buckets_near(p, scan);
         }
         let c = self.cells.of(p);
+        if self.reach_n > 0 {
+            let b = if self.rows { row_hash(c, self.reach_n) } else { hash(c, self.reach_n) };
+            if self.reach[b / 64] >> (b % 64) & 1 == 0 {
+                return;
+            }
+        }
         if near.cell != Some(c) || near.n != self.n || near.rows != self.rows {
             near.len = self.cell_buckets(c, &mut near.buckets);
             (near.cell, near.n, near.rows) = (Some(c), self.n, self.rows);
@@ -499,6 +542,63 @@ mod tests {
                 assert_eq!(got[0], 7);
                 assert_eq!(got[1..], want[..]);
             }
+        }
+    }
+
+    #[test]
+    fn marked_reach_keeps_every_pair() {
+        // Small clumps of points (so the marks must reach a cell along
+        // every axis, across the periodic edges too) queried from a cloud
+        // around and far from them: with the reach marked, every query
+        // lists what it did without (dense, periodic, by rows), and most of
+        // the cloud finds nothing.
+        let mut seed = 29;
+        let s = 0.01;
+        let mut r = |scale: f64| (lcg(&mut seed) - 0.5) * scale;
+        let centres: Vec<Vector3<f64>> = (0..12)
+            .map(|k| Vector3::new(0.15 + r(0.32), 0.1 + r(0.2), 0.085 + r(0.18)) + Vector3::repeat(k as f64 * 1e-4))
+            .collect();
+        let wall: Vec<Vector3<f64>> =
+            (0..600).map(|k| centres[k % 12] + Vector3::new(r(0.004), r(0.004), r(0.004))).collect();
+        let cloud: Vec<Vector3<f64>> = (0..6000)
+            .map(|k| {
+                if k % 4 == 0 {
+                    centres[k % 12] + Vector3::new(r(5.0 * s), r(5.0 * s), r(5.0 * s))
+                } else {
+                    Vector3::new(0.15 + r(0.3), 0.1 + r(0.2), 0.085 + r(0.17))
+                }
+            })
+            .collect();
+        let dom = Domain::new(Some(&crate::scene::Periodic {
+            min: [0.0, 0.0, 0.0],
+            max: [0.3, 0.2, 0.17],
+            axes: [true, false, true],
+        }));
+        for h0 in [SpatialHash::new(s), SpatialHash::with_domain(s, dom), SpatialHash::new(s).rows()] {
+            let mut plain = h0.clone();
+            plain.build(&wall);
+            let mut marked = h0;
+            marked.build(&wall);
+            marked.mark_reach();
+            let (mut a, mut b) = (NeighborLists::new(true), NeighborLists::new(true));
+            a.build(&plain, &cloud);
+            b.build(&marked, &cloud);
+            let empty = (0..cloud.len()).filter(|&i| a.of(i).is_empty()).count();
+            let found: usize = (0..cloud.len()).map(|i| a.of(i).len()).sum();
+            assert!(
+                empty > cloud.len() / 2 && found > 1000,
+                "the case is exercised: {empty} find nothing, {found} pairs"
+            );
+            for i in 0..cloud.len() {
+                assert_eq!(a.of(i), b.of(i), "query {i}");
+            }
+            // A rebuild clears the marks.
+            marked.build(&cloud);
+            let (mut c, mut d) = (NeighborLists::new(true), NeighborLists::new(true));
+            plain.build(&cloud);
+            c.build(&plain, &wall);
+            d.build(&marked, &wall);
+            assert!((0..wall.len()).all(|i| c.of(i) == d.of(i)));
         }
     }
 

@@ -622,6 +622,7 @@ impl Solver {
         };
         let mut bgrid = hash();
         bgrid.build(&boundary.x);
+        bgrid.mark_reach();
         Ok(Solver {
             kernel,
             fluids,
@@ -1263,6 +1264,7 @@ impl Solver {
                 // motion has them now, and every list is rebuilt.
                 self.boundary.move_to(self.time);
                 self.bgrid.build(&self.boundary.x);
+                self.bgrid.mark_reach();
                 self.lists_valid = false;
             }
             self.compute_density();
