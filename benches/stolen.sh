@@ -15,7 +15,7 @@ status=0
 /usr/bin/time -f "%U %S" -o /tmp/stolen.$$ "$@" || status=$?
 end=$(date +%s.%N)
 after=$(read_cpu)
-cpu=$(cat /tmp/stolen.$$ | tail -1)
+cpu=$(tail -1 /tmp/stolen.$$)
 rm -f /tmp/stolen.$$
 echo "$before $after $start $end $cpu" | awk '{
   total = $3 - $1; steal = $4 - $2; wall = $6 - $5

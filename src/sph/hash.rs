@@ -214,18 +214,13 @@ impl SpatialHash {
             return;
         }
         let n = (16 * self.pos.len()).next_power_of_two().max(64);
-        let (cl, f) = (&self.cells, if self.rows { row_hash } else { hash });
+        let f = if self.rows { row_hash } else { hash };
         let mut bits = vec![0u64; n / 64];
         for p in &self.pos {
-            let c = cl.of(p);
-            for dx in -1..=1i64 {
-                for dy in -1..=1i64 {
-                    for dz in -1..=1i64 {
-                        let b = f([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)], n);
-                        bits[b / 64] |= 1 << (b % 64);
-                    }
-                }
-            }
+            self.neighbour_cells(self.cells.of(p), |c| {
+                let b = f(c, n);
+                bits[b / 64] |= 1 << (b % 64);
+            });
         }
         self.reach = bits;
         self.reach_n = n;
@@ -320,24 +315,32 @@ impl SpatialHash {
     /// in the fixed order of every query; returns how many.
     #[inline(always)]
     fn cell_buckets(&self, c: [i64; 3], out: &mut [usize; 27]) -> usize {
-        let cl = &self.cells;
         let f = if self.rows { row_hash } else { hash };
         let mut nseen = 0;
+        self.neighbour_cells(c, |c| {
+            let b = f(c, self.n);
+            if !out[..nseen].contains(&b) {
+                out[nseen] = b;
+                nseen += 1;
+            }
+        });
+        nseen
+    }
+
+    /// The 27 cells around cell `c` (itself included, across periodic
+    /// edges), in a fixed order: by rows, x innermost (three consecutive
+    /// buckets of `row_hash`).
+    #[inline(always)]
+    fn neighbour_cells(&self, c: [i64; 3], mut visit: impl FnMut([i64; 3])) {
+        let cl = &self.cells;
         for o1 in -1..=1i64 {
             for dy in -1..=1i64 {
                 for o3 in -1..=1i64 {
-                    // By rows, x innermost: three consecutive buckets.
                     let (dx, dz) = if self.rows { (o3, o1) } else { (o1, o3) };
-                    let b = f([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)], self.n);
-                    if out[..nseen].contains(&b) {
-                        continue;
-                    }
-                    out[nseen] = b;
-                    nseen += 1;
+                    visit([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)]);
                 }
             }
         }
-        nseen
     }
 
     /// Call `visit(b)` for each distinct bucket a query at `p` reads, in a

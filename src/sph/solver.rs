@@ -255,7 +255,8 @@ pub struct Solver {
     built_at: Vec<Vector3<f64>>,
     lists_valid: bool,
     /// DFSPH's cache of the pairs within the support is at the current
-    /// positions (from the step's divergence solve to its position update).
+    /// positions: set by the step's divergence solve, cleared by the force
+    /// pass that reads it (nothing moves a particle between the two).
     pairs_fresh: bool,
     /// Neighbour-list rebuilds so far, and partial ones (for reports and
     /// benchmarks).
@@ -896,7 +897,6 @@ impl Solver {
     /// positions; also packs the per-particle values the force loop reads.
     pub fn compute_density(&mut self) {
         let n = self.p.len();
-        self.pairs_fresh = false;
         self.update_lists();
         let t1 = Instant::now();
         self.rho.resize(n, 0.0);
@@ -1146,6 +1146,7 @@ impl Solver {
             KernelKind::Paper => this.accelerations::<PAPER>(&mut acc, mix, gas, ten),
         }
         let paper = pairs.is_none();
+        self.pairs_fresh = false;
         self.dgdt = dgdt;
         // The gas's positivity bound, like the mixing's below.
         let gmax = gsum.par_iter().copied().reduce(|| 0.0, f64::max);
