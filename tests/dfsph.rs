@@ -175,6 +175,110 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
     assert_eq!(s.missing_pair(), None, "(particle, partner, is a wall) missed");
 }
 
+/// The dam break's block at 5 mm (8,000 particles, 32 chunks of lists),
+/// DFSPH (lists refreshed in part), reordered, lists not yet built.
+fn block() -> froth::sph::Solver {
+    let l = common::dambreak(&[DFSPH, "solver.spacing=0.005"]);
+    let mut s = froth::sph::Solver::new(&l.scene, false).unwrap();
+    s.reorder();
+    s
+}
+
+#[test]
+fn a_partner_drifting_past_a_remade_list_stays_listed() {
+    // Three particles of the block taken far above it, in three chunks of
+    // the lists, lists built: `j` is within `i`'s list. Then `j` drifts away
+    // from `i`, under the drift limit, while `k` moves past the limit beside
+    // `i`, so `i`'s list is made again (and `j`, now beyond it, left out).
+    // Then `j` drifts back past where it started, under the limit of its
+    // anchor, and `i` toward it: had `i`'s remade list moved its anchor,
+    // with half the skin as the limit, the two would be within the support
+    // with `j` missing from `i`'s list.
+    let mut s = block();
+    let n = s.p.len();
+    let (i, k, j) = (0, froth::sph::hash::CHUNK, n - 1);
+    assert!(j / froth::sph::hash::CHUNK > 1, "{n} particles");
+    let (sup, d) = (s.kernel.s, s.drift_limit());
+    let skin = froth::sph::solver::SKIN * sup;
+    let e = nalgebra::Vector3::x();
+    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
+    let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
+    s.p.x[i] = p0;
+    s.p.x[j] = p0 + (sup + skin + 0.01 * d - 0.98 * d) * e;
+    s.p.x[k] = p0 - (sup + 4.0 * d) * e;
+    s.update_lists();
+    s.p.x[j] += 0.98 * d * e;
+    s.p.x[k] += 1.5 * d * e;
+    s.update_lists();
+    assert_eq!((s.rebuilds, s.partial_rebuilds), (1, 1), "one full build, then one in part");
+    assert_eq!(s.missing_pair(), None, "(particle, partner, is a wall) missed");
+    s.p.x[j] -= 1.96 * d * e;
+    s.p.x[i] += 0.98 * d * e;
+    s.update_lists();
+    assert_eq!(s.missing_pair(), None, "(particle, partner, is a wall) missed");
+}
+
+#[test]
+fn a_partner_that_jumps_within_reach_is_listed() {
+    // Two particles of the block taken far above it, lists built, the
+    // partner `j` just beyond `i`'s list. `i` drifts away under the drift
+    // limit while `j` jumps (past the limit) to within `s + 3 d` of it:
+    // `i`'s list must be made again then, for `i` may still close in by
+    // twice the limit and `j` by the limit once more, as they do.
+    let mut s = block();
+    let n = s.p.len();
+    let (i, j) = (0, n - 1);
+    let (sup, d) = (s.kernel.s, s.drift_limit());
+    let skin = froth::sph::solver::SKIN * sup;
+    let e = nalgebra::Vector3::x();
+    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
+    let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
+    s.p.x[i] = p0;
+    s.p.x[j] = p0 + (sup + skin + 0.01 * d) * e;
+    s.update_lists();
+    s.p.x[i] -= 0.99 * d * e;
+    s.p.x[j] -= (skin + 0.01 * d + 0.99 * d - 2.5 * d) * e;
+    s.update_lists();
+    assert_eq!(s.missing_pair(), None, "(particle, partner, is a wall) missed");
+    s.p.x[i] += 1.98 * d * e;
+    s.p.x[j] -= 0.99 * d * e;
+    s.update_lists();
+    assert!((s.p.x[j] - s.p.x[i]).norm() < sup, "the two end within the support");
+    assert_eq!(s.missing_pair(), None, "(particle, partner, is a wall) missed");
+}
+
+#[test]
+fn a_partner_drifting_on_through_remade_lists_is_listed() {
+    // Three particles of the block taken far above it, lists built, the
+    // partner `j` just beyond `i`'s list. `j` closes in on `i` by 0.9 of
+    // the drift limit an update, five times, while `k`, beyond `j` and out
+    // of `i`'s reach, jumps past the limit each time, so `j`'s list is
+    // made again at every update. Had a remade list moved its particle's
+    // anchor, `j` would never count as moved, `i`'s list would never be
+    // made again, and the two would end within the support unlisted.
+    let mut s = block();
+    let n = s.p.len();
+    let (i, k, j) = (0, froth::sph::hash::CHUNK, n - 1);
+    let (sup, d) = (s.kernel.s, s.drift_limit());
+    let skin = froth::sph::solver::SKIN * sup;
+    let (e, up) = (nalgebra::Vector3::x(), nalgebra::Vector3::y());
+    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
+    let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
+    s.p.x[i] = p0;
+    s.p.x[j] = p0 + (sup + skin + 0.01 * d) * e;
+    s.p.x[k] = s.p.x[j] + (sup + 2.0 * d) * e;
+    s.update_lists();
+    for step in 1..=5 {
+        s.p.x[j] -= 0.9 * d * e;
+        let side = if step % 2 == 0 { 1.2 } else { -1.2 };
+        s.p.x[k] = s.p.x[j] + (sup + 2.0 * d) * e + side * d * up;
+        s.update_lists();
+        assert_eq!(s.missing_pair(), None, "(particle, partner, is a wall) missed at update {step}");
+    }
+    assert!((s.p.x[j] - s.p.x[i]).norm() < sup, "the two end within the support");
+    assert_eq!(s.partial_rebuilds, 5, "every update in part");
+}
+
 #[test]
 fn dfsph_runs_are_the_same_at_one_and_two_threads_and_when_resumed() {
     // With and without the density solve's warm start (kept within a frame),

@@ -250,9 +250,13 @@ pub struct Solver {
     grid: SpatialHash,
     bgrid: SpatialHash,
     /// Verlet skin: lists hold pairs within `s + skin` and are reused until
-    /// some particle has moved `skin / 2` since they were built.
+    /// some particle has moved [`Solver::drift_limit`] since its anchor.
     skin: f64,
-    built_at: Vec<Vector3<f64>>,
+    /// Where each particle was at the last full build, or when it last
+    /// moved past the drift limit (and its list and its neighbours' were
+    /// made again). A list remade only for being near such a particle
+    /// keeps its particle's anchor ([`Solver::refresh_lists`]).
+    anchor: Vec<Vector3<f64>>,
     lists_valid: bool,
     /// DFSPH's cache of the pairs within the support is at the current
     /// positions: set by the step's divergence solve, cleared by the force
@@ -650,7 +654,7 @@ impl Solver {
             acc: Vec::new(),
             grid: hash(),
             skin,
-            built_at: Vec::new(),
+            anchor: Vec::new(),
             lists_valid: false,
             pairs_fresh: false,
             rebuilds: 0,
@@ -753,8 +757,20 @@ impl Solver {
         }
     }
 
+    /// How far a particle may move from its anchor before lists are made
+    /// again: half the skin when all lists are built at once (each of a
+    /// pair then moved at most half, together at most the skin), a quarter
+    /// when they are refreshed in part ([`Solver::refresh_lists`]).
+    pub fn drift_limit(&self) -> f64 {
+        if self.dfsph.is_some() {
+            0.25 * self.skin
+        } else {
+            0.5 * self.skin
+        }
+    }
+
     /// Rebuild the neighbour lists if they are invalid or a particle moved
-    /// more than half the skin since they were built.
+    /// past the drift limit since its anchor.
     pub fn update_lists(&mut self) {
         // DFSPH's step moves the stream past half the skin every step, so
         // its lists are refreshed in part, in ascending index; WCSPH's ten
@@ -762,12 +778,12 @@ impl Solver {
         // keep the order (and the outputs) they always had.
         let partial = self.dfsph.is_some();
         let t0 = Instant::now();
-        if !(self.lists_valid && self.built_at.len() <= self.p.len() && self.refresh_lists(partial)) {
+        if !(self.lists_valid && self.anchor.len() <= self.p.len() && self.refresh_lists(partial)) {
             self.grid.build(&self.p.x);
             self.nbr.build(&self.grid, &self.p.x);
             self.bnbr.build(&self.bgrid, &self.p.x);
             self.build_reverse_boundary_lists();
-            self.built_at.clone_from(&self.p.x);
+            self.anchor.clone_from(&self.p.x);
             self.lists_valid = true;
             self.rebuilds += 1;
         }
@@ -803,23 +819,39 @@ impl Solver {
         })
     }
 
-    /// Valid lists brought up to date in part, if that is worth it: the
-    /// lists of particles that moved more than half the skin since theirs
-    /// were made (or were just emitted) are made again, with those of every
-    /// particle within `s + 1.5 skin` of one (a particle left alone has
-    /// moved less than a skin since that neighbour's last list, so every
-    /// pair within `s` stays listed), by whole chunks. In a pour the
-    /// stream and the splash move a skin a step while the glass's liquid
-    /// barely moves, and a full rebuild every step cost more than the
-    /// pressure solve. Returns false when a full rebuild is due (any list
-    /// stale without `partial`; most chunks touched, or a periodic domain).
+    /// Valid lists brought up to date in part, if that is worth it. A
+    /// particle is fast when it has moved more than the drift limit `d =
+    /// skin / 4` from its anchor, or was just emitted. The lists of the
+    /// fast particles are made again, with those of every particle within
+    /// `s + 3 d` of one, by whole chunks, and only the fast particles'
+    /// anchors move. In a pour the stream and the splash move a skin a step
+    /// while the glass's liquid barely moves, and a full rebuild every step
+    /// cost more than the pressure solve. Returns false when a full rebuild
+    /// is due (any particle fast without `partial`; many fast particles,
+    /// most chunks touched, or a periodic domain).
+    ///
+    /// Why every pair within `s` stays listed. Take particle `i`, its list
+    /// made at time `T` (holding all within `s + skin` then), and a
+    /// partner `j`. An anchor moves only when its particle's list is made,
+    /// so `i`'s anchor is at least as old as `T`, and `i` moved at most `2
+    /// d` since `T` (it was within `d` of the anchor then and is now). If
+    /// `j`'s anchor is older than `T` too, `j` also moved at most `2 d`: the
+    /// two closed in by at most `4 d = skin`. If `j`'s anchor moved after
+    /// `T`, at time `A`, `j` was fast then and `i`'s list was not made, so
+    /// `i` was more than `s + 3 d` away; since `A`, `j` moved at most `d` and
+    /// `i` at most `2 d`, so they are still `s` apart. (With half the skin
+    /// for `d`, or with every remade list moving its anchor, a partner that
+    /// drifts back and forth, or on and on, while its neighbours' lists are
+    /// remade could close in by more than the skin: the tests
+    /// `a_partner_drifting_past_a_remade_list_stays_listed` and
+    /// `a_partner_drifting_on_through_remade_lists_is_listed`.)
     fn refresh_lists(&mut self, partial: bool) -> bool {
         let n = self.p.len();
-        let listed = self.built_at.len();
-        let half = 0.5 * self.skin;
+        let listed = self.anchor.len();
+        let d = self.drift_limit();
         let dom = self.forces.domain;
-        let (x, built_at) = (&self.p.x, &self.built_at);
-        let moved = |i: usize| dom.delta(&x[i], &built_at[i]).norm_squared() > half * half;
+        let (x, anchor) = (&self.p.x, &self.anchor);
+        let moved = |i: usize| dom.delta(&x[i], &anchor[i]).norm_squared() > d * d;
         if !partial {
             return listed == n && !(0..listed).into_par_iter().any(moved);
         }
@@ -833,7 +865,7 @@ impl Solver {
         }
         self.grid.build(&self.p.x);
         let nchunks = n.div_ceil(CHUNK);
-        let reach = self.kernel.s + 1.5 * self.skin;
+        let reach = self.kernel.s + 3.0 * d;
         let (grid, x) = (&self.grid, &self.p.x);
         let touched: Vec<Vec<usize>> = fast
             .par_iter()
@@ -856,13 +888,10 @@ impl Solver {
         self.nbr.rebuild(&self.grid, &self.p.x, Some(&redo));
         self.bnbr.rebuild(&self.bgrid, &self.p.x, Some(&redo));
         self.build_reverse_boundary_lists();
-        self.built_at.resize(n, Vector3::zeros());
-        let x = &self.p.x;
-        self.built_at.par_chunks_mut(CHUNK).zip(redo.par_iter()).enumerate().for_each(|(c, (b, &r))| {
-            if r {
-                b.copy_from_slice(&x[c * CHUNK..c * CHUNK + b.len()]);
-            }
-        });
+        self.anchor.resize(n, Vector3::zeros());
+        for &i in &fast {
+            self.anchor[i] = self.p.x[i];
+        }
         self.partial_rebuilds += 1;
         true
     }
@@ -1511,7 +1540,7 @@ impl Solver {
                 self.next_id += 1;
             }
             // New particles are listed by the next `update_lists`, with
-            // their neighbours (they have no `built_at` yet).
+            // their neighbours (they have no anchor yet).
         }
     }
 

@@ -355,8 +355,11 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
     let ph = &solver.timing;
     let sec = |d: std::time::Duration| d.as_secs_f64();
     summary.phases = format!(
-        "lists {:.1} s, density {:.1} s, forces {:.1} s, tension {:.1} s, pressure solve {:.1} s, bubbles {:.1} s",
+        "lists {:.1} s ({} built whole, {} in part), density {:.1} s, forces {:.1} s, tension {:.1} s, pressure \
+         solve {:.1} s, bubbles {:.1} s",
         sec(ph.lists),
+        solver.rebuilds,
+        solver.partial_rebuilds,
         sec(ph.density + ph.boundary_pressure),
         sec(ph.forces),
         sec(ph.tension),
