@@ -176,12 +176,28 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
 }
 
 /// The dam break's block at 5 mm (8,000 particles, 32 chunks of lists),
-/// DFSPH (lists refreshed in part), reordered, lists not yet built.
-fn block() -> froth::sph::Solver {
+/// DFSPH (lists refreshed in part), reordered, lists not yet built, and
+/// where the list tests below put their particles: `p0`, ten supports
+/// above the block, far from every other particle.
+struct Block {
+    s: froth::sph::Solver,
+    /// The support, the drift limit and the skin.
+    sup: f64,
+    d: f64,
+    skin: f64,
+    p0: nalgebra::Vector3<f64>,
+}
+
+fn block() -> Block {
     let l = common::dambreak(&[DFSPH, "solver.spacing=0.005"]);
     let mut s = froth::sph::Solver::new(&l.scene, false).unwrap();
     s.reorder();
-    s
+    assert!(s.p.len() / froth::sph::hash::CHUNK > 2, "{} particles", s.p.len());
+    let (sup, d) = (s.kernel.s, s.drift_limit());
+    let skin = froth::sph::solver::SKIN * sup;
+    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
+    let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
+    Block { s, sup, d, skin, p0 }
 }
 
 #[test]
@@ -194,15 +210,9 @@ fn a_partner_drifting_past_a_remade_list_stays_listed() {
     // anchor, and `i` toward it: had `i`'s remade list moved its anchor,
     // with half the skin as the limit, the two would be within the support
     // with `j` missing from `i`'s list.
-    let mut s = block();
-    let n = s.p.len();
-    let (i, k, j) = (0, froth::sph::hash::CHUNK, n - 1);
-    assert!(j / froth::sph::hash::CHUNK > 1, "{n} particles");
-    let (sup, d) = (s.kernel.s, s.drift_limit());
-    let skin = froth::sph::solver::SKIN * sup;
+    let Block { mut s, sup, d, skin, p0 } = block();
+    let (i, k, j) = (0, froth::sph::hash::CHUNK, s.p.len() - 1);
     let e = nalgebra::Vector3::x();
-    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
-    let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
     s.p.x[i] = p0;
     s.p.x[j] = p0 + (sup + skin + 0.01 * d - 0.98 * d) * e;
     s.p.x[k] = p0 - (sup + 4.0 * d) * e;
@@ -225,14 +235,9 @@ fn a_partner_that_jumps_within_reach_is_listed() {
     // limit while `j` jumps (past the limit) to within `s + 3 d` of it:
     // `i`'s list must be made again then, for `i` may still close in by
     // twice the limit and `j` by the limit once more, as they do.
-    let mut s = block();
-    let n = s.p.len();
-    let (i, j) = (0, n - 1);
-    let (sup, d) = (s.kernel.s, s.drift_limit());
-    let skin = froth::sph::solver::SKIN * sup;
+    let Block { mut s, sup, d, skin, p0 } = block();
+    let (i, j) = (0, s.p.len() - 1);
     let e = nalgebra::Vector3::x();
-    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
-    let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
     s.p.x[i] = p0;
     s.p.x[j] = p0 + (sup + skin + 0.01 * d) * e;
     s.update_lists();
@@ -256,14 +261,9 @@ fn a_partner_drifting_on_through_remade_lists_is_listed() {
     // made again at every update. Had a remade list moved its particle's
     // anchor, `j` would never count as moved, `i`'s list would never be
     // made again, and the two would end within the support unlisted.
-    let mut s = block();
-    let n = s.p.len();
-    let (i, k, j) = (0, froth::sph::hash::CHUNK, n - 1);
-    let (sup, d) = (s.kernel.s, s.drift_limit());
-    let skin = froth::sph::solver::SKIN * sup;
+    let Block { mut s, sup, d, skin, p0 } = block();
+    let (i, k, j) = (0, froth::sph::hash::CHUNK, s.p.len() - 1);
     let (e, up) = (nalgebra::Vector3::x(), nalgebra::Vector3::y());
-    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
-    let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
     s.p.x[i] = p0;
     s.p.x[j] = p0 + (sup + skin + 0.01 * d) * e;
     s.p.x[k] = s.p.x[j] + (sup + 2.0 * d) * e;

@@ -772,7 +772,7 @@ impl Solver {
     /// Rebuild the neighbour lists if they are invalid or a particle moved
     /// past the drift limit since its anchor.
     pub fn update_lists(&mut self) {
-        // DFSPH's step moves the stream past half the skin every step, so
+        // DFSPH's step moves the stream past the drift limit every step, so
         // its lists are refreshed in part, in ascending index; WCSPH's ten
         // times shorter step keeps its lists for several steps, and they
         // keep the order (and the outputs) they always had.
