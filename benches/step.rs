@@ -124,7 +124,11 @@ fn bench(c: &mut Criterion) {
     s.reorder();
     let reach = s.kernel.s * (1.0 + froth::sph::solver::SKIN);
     let scattered = froth::sph::hash::SpatialHash::new(reach);
-    for (name, mut grid) in [("build_100k", scattered.clone()), ("build_100k_rows", scattered.rows())] {
+    for (name, mut grid) in [
+        ("build_100k", scattered.clone()),
+        ("build_100k_rows", scattered.clone().rows()),
+        ("build_100k_fine", scattered.fine()),
+    ] {
         let mut lists = froth::sph::hash::NeighborLists::new(true);
         g.bench_function(name, |b| {
             b.iter(|| {

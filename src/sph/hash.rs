@@ -29,6 +29,32 @@ const P3: i64 = 83_492_791;
 /// Particles per neighbour-list chunk (the unit of parallel work).
 pub const CHUNK: usize = 256;
 
+/// Cells per search radius of a fine hash ([`SpatialHash::fine`]).
+const FINE: i64 = 2;
+/// Rows of cells along y (and z) a fine query reads.
+const FINE_ROWS: usize = 2 * FINE as usize + 1;
+/// The most cells one row's run of a fine query spans: the `2 FINE + 1`
+/// its ball can reach, and one more each side for rounding.
+const FINE_RUN: usize = 2 * FINE as usize + 3;
+
+/// Whether, with `n` buckets, the runs of two rows of one fine query never
+/// share a bucket. Row `(y + a, z + b)` starts `a P2 + b P3` buckets
+/// (modulo `n`) after row `(y, z)` whatever the cell, and each run lies
+/// within `FINE_RUN` buckets of its row's start at the query's own x, so
+/// the starts of every two rows must be at least that far apart (both
+/// ways round). Holds at every power of two from 2^9 to 2^26
+/// (`fine_rows_are_apart_at_usual_sizes`); a smaller hash fails it and
+/// then deduplicates its buckets.
+fn fine_rows_apart(n: usize) -> bool {
+    let span = 2 * FINE;
+    (-span..=span).all(|a| {
+        (-span..=span).all(|b| {
+            let o = (a.wrapping_mul(P2)).wrapping_add(b.wrapping_mul(P3)) as u64 & (n as u64 - 1);
+            (a, b) == (0, 0) || o.min(n as u64 - o) >= FINE_RUN as u64
+        })
+    })
+}
+
 /// Cell geometry: cubes of the search radius on open axes; on a periodic
 /// axis, `n` cells that tile its length exactly (each at least the radius).
 #[derive(Debug, Clone, Copy, Default)]
@@ -60,7 +86,7 @@ impl Cells {
         // `as` saturates, so a particle thrown to 1e300 still gets a cell.
         let mut c = [0i64; 3];
         for a in 0..3 {
-            c[a] = ((x[a] - self.origin[a]) * self.inv[a]).floor() as i64;
+            c[a] = floor((x[a] - self.origin[a]) * self.inv[a]);
             if self.wrap[a] > 0 {
                 c[a] = c[a].rem_euclid(self.wrap[a]);
             }
@@ -76,6 +102,15 @@ impl Cells {
             c.wrapping_add(d)
         }
     }
+}
+
+/// `v.floor() as i64` (saturating, 0 for NaN), without the call to libm's
+/// `floor` that the baseline x86-64 target makes of `f64::floor` (no
+/// SSE4.1 rounding instruction): that call was 2.6% of a pouring frame.
+#[inline(always)]
+fn floor(v: f64) -> i64 {
+    let t = v as i64;
+    t.saturating_sub((v < t as f64) as i64)
 }
 
 #[inline(always)]
@@ -112,6 +147,12 @@ pub struct SpatialHash {
     sparse: bool,
     /// Buckets by `row_hash` (see [`SpatialHash::rows`]).
     rows: bool,
+    /// Cells of `s / FINE` queried by clipped rows (see
+    /// [`SpatialHash::fine`]).
+    fine: bool,
+    /// For a fine hash at the current bucket count: no two rows of one
+    /// query share a bucket, so their runs need no deduplication.
+    rows_apart: bool,
     /// With [`SpatialHash::mark_reach`]: a bit per cell hash (modulo
     /// `reach_n`), set for every cell within one cell of a point.
     reach: Vec<u64>,
@@ -140,6 +181,22 @@ impl SpatialHash {
     /// WCSPH and DFSPH).
     pub fn rows(mut self) -> SpatialHash {
         self.rows = true;
+        self
+    }
+
+    /// The row hash with cells of half the radius, on an open domain (a
+    /// periodic one keeps its cells). A query then reads, for each of the
+    /// 25 rows of cells along x around its cell whose y-z square the ball
+    /// reaches, only the run of cells the ball's chord spans: about 2.5
+    /// times the ball's volume in candidates, on average over where the
+    /// query sits in its cell, instead of the 27 cells' 6.4 times. Each run is one stretch of consecutive buckets, so of
+    /// memory. The distance test, hence the set found, is the same.
+    pub fn fine(mut self) -> SpatialHash {
+        self.rows = true;
+        if !self.dom.periodic {
+            self.fine = true;
+            self.cells = Cells::new(self.s / FINE as f64, &self.dom);
+        }
         self
     }
 
@@ -173,6 +230,7 @@ impl SpatialHash {
     pub fn build(&mut self, x: &[Vector3<f64>]) {
         let n = (2 * x.len()).max(64).next_power_of_two();
         self.n = n;
+        self.rows_apart = self.fine && fine_rows_apart(n);
         self.reach.clear();
         self.reach_n = 0;
         let cells = self.cells;
@@ -201,7 +259,7 @@ impl SpatialHash {
     }
 
     /// After `build`: mark the cells a query can find a point from (those
-    /// within one cell of a point), so [`SpatialHash::append_near`] from
+    /// within one cell of a point, `FINE` cells for a fine hash), so [`SpatialHash::append_near`] from
     /// any other cell returns at once. The marks are bits by the cell's
     /// hash modulo 16 bits a point: a collision only lets a query run that
     /// finds nothing, so the lists are the same. Written for the walls:
@@ -216,8 +274,9 @@ impl SpatialHash {
         let n = (16 * self.pos.len()).next_power_of_two().max(64);
         let f = if self.rows { row_hash } else { hash };
         let mut bits = vec![0u64; n / 64];
+        let k = if self.fine { FINE } else { 1 };
         for p in &self.pos {
-            self.neighbour_cells(self.cells.of(p), |c| {
+            self.neighbour_cells(self.cells.of(p), k, |c| {
                 let b = f(c, n);
                 bits[b / 64] |= 1 << (b % 64);
             });
@@ -230,7 +289,13 @@ impl SpatialHash {
     /// `sqrt(r2max)` (distances through the domain's periodic axes, if any).
     #[inline(always)]
     fn scan(&self, b: usize, p: &Vector3<f64>, r2max: f64, visit: &mut impl FnMut(usize, f64)) {
-        let range = self.start[b] as usize..self.start[b + 1] as usize;
+        self.scan_run(b, b + 1, p, r2max, visit);
+    }
+
+    /// [`SpatialHash::scan`] over the buckets `b0..b1`.
+    #[inline(always)]
+    fn scan_run(&self, b0: usize, b1: usize, p: &Vector3<f64>, r2max: f64, visit: &mut impl FnMut(usize, f64)) {
+        let range = self.start[b0] as usize..self.start[b1] as usize;
         for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
             let r2 = self.dom.delta(p, q).norm_squared();
             if r2 < r2max {
@@ -245,6 +310,10 @@ impl SpatialHash {
     pub fn for_each_in_ball(&self, p: &Vector3<f64>, radius: f64, mut visit: impl FnMut(usize, f64)) {
         if self.n == 0 {
             return;
+        }
+        if self.fine && radius <= self.s {
+            let r2max = radius * radius;
+            return self.fine_runs(p, radius, |b0, b1| self.scan_run(b0, b1, p, r2max, &mut visit));
         }
         let lo = self.cells.of(&(p - Vector3::repeat(radius)));
         let hi = self.cells.of(&(p + Vector3::repeat(radius)));
@@ -270,6 +339,12 @@ impl SpatialHash {
     #[inline]
     pub fn for_each_near(&self, p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
         let s2 = self.s * self.s;
+        if self.fine {
+            if self.n > 0 {
+                self.fine_runs(p, self.s, |b0, b1| self.scan_run(b0, b1, p, s2, &mut visit));
+            }
+            return;
+        }
         self.buckets_near(p, |b| self.scan(b, p, s2, &mut visit));
     }
 
@@ -284,8 +359,8 @@ impl SpatialHash {
     #[inline]
     pub fn append_near(&self, p: &Vector3<f64>, near: &mut NearBuckets, out: &mut Vec<u32>) {
         let s2 = self.s * self.s;
-        let mut scan = |b: usize| {
-            let range = self.start[b] as usize..self.start[b + 1] as usize;
+        let mut scan_run = |b0: usize, b1: usize| {
+            let range = self.start[b0] as usize..self.start[b1] as usize;
             let mut k = out.len();
             out.resize(k + range.len(), 0);
             for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
@@ -295,7 +370,7 @@ impl SpatialHash {
             out.truncate(k);
         };
         if self.sparse || self.n == 0 {
-            return self.buckets_near(p, scan);
+            return self.buckets_near(p, |b| scan_run(b, b + 1));
         }
         let c = self.cells.of(p);
         if self.reach_n > 0 {
@@ -304,11 +379,112 @@ impl SpatialHash {
                 return;
             }
         }
+        if self.fine {
+            // The runs' points first, so `out` grows once for them all.
+            let mut runs = [(0usize, 0usize); FINE_ROWS * FINE_ROWS * FINE_RUN];
+            let (mut nruns, mut total) = (0, 0);
+            self.fine_runs(p, self.s, |b0, b1| {
+                let run = (self.start[b0] as usize, self.start[b1] as usize);
+                runs[nruns] = run;
+                nruns += 1;
+                total += run.1 - run.0;
+            });
+            let mut k = out.len();
+            out.resize(k + total, 0);
+            for &(a, b) in &runs[..nruns] {
+                for (&j, q) in self.sorted[a..b].iter().zip(&self.pos[a..b]) {
+                    out[k] = j;
+                    k += (self.dom.delta(p, q).norm_squared() < s2) as usize;
+                }
+            }
+            out.truncate(k);
+            return;
+        }
         if near.cell != Some(c) || near.n != self.n || near.rows != self.rows {
             near.len = self.cell_buckets(c, &mut near.buckets);
             (near.cell, near.n, near.rows) = (Some(c), self.n, self.rows);
         }
-        near.buckets[..near.len].iter().for_each(|&b| scan(b));
+        near.buckets[..near.len].iter().for_each(|&b| scan_run(b, b + 1));
+    }
+
+    /// For a fine hash: call `visit(b0, b1)` for runs of buckets that
+    /// together hold, each bucket once, every point within `r` (at most
+    /// the support) of `p`, in a fixed order; rows by z, then y, each
+    /// clipped to the ball's chord. Without [`fine_rows_apart`] the runs
+    /// are visited bucket by bucket, each once.
+    #[inline(always)]
+    fn fine_runs(&self, p: &Vector3<f64>, r: f64, mut visit: impl FnMut(usize, usize)) {
+        if self.rows_apart {
+            return self.fine_rows(p, r, visit);
+        }
+        let mut seen = [0usize; FINE_ROWS * FINE_ROWS * FINE_RUN];
+        let mut nseen = 0;
+        self.fine_rows(p, r, |b0, b1| {
+            for b in b0..b1 {
+                if !seen[..nseen].contains(&b) {
+                    seen[nseen] = b;
+                    nseen += 1;
+                    visit(b, b + 1);
+                }
+            }
+        });
+    }
+
+    /// The runs of [`SpatialHash::fine_runs`], which may share buckets.
+    ///
+    /// In cell units (`u = p / cell`, the query's cell `c = floor(u)`), a
+    /// row `(c_y + a, c_z + b)` is `g_y(a)` and `g_z(b)` away from `p` (0
+    /// for its own row, else to the row's nearer face); a point of it within
+    /// `r` has `|u_x - q_x| < sqrt(r^2 - g_y^2 - g_z^2)`, so its cell lies
+    /// between the floors of `u_x` minus and plus that chord. `r` gets a
+    /// margin for rounding, which only adds candidates the exact distance
+    /// test removes.
+    #[inline(always)]
+    fn fine_rows(&self, p: &Vector3<f64>, r: f64, mut visit: impl FnMut(usize, usize)) {
+        let inv = self.cells.inv[0];
+        let u = [p.x * inv, p.y * inv, p.z * inv];
+        let c = self.cells.of(p);
+        let big = u.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        let rr = r * inv * (1.0 + 1e-9) + 1e-9 * big;
+        let rr2 = rr * rr;
+        let gap = |a: usize| -> [f64; FINE_ROWS] {
+            std::array::from_fn(|k| {
+                let d = k as i64 - FINE;
+                let g = match d.signum() {
+                    1 => c[a].wrapping_add(d) as f64 - u[a],
+                    -1 => u[a] - c[a].wrapping_add(d + 1) as f64,
+                    _ => 0.0,
+                };
+                let g = g.max(0.0);
+                g * g
+            })
+        };
+        let (gy, gz) = (gap(1), gap(2));
+        let n = self.n;
+        let (xlo, xhi) = (c[0].saturating_sub(FINE + 1), c[0].saturating_add(FINE + 1));
+        for (kz, gz2) in gz.iter().enumerate() {
+            let cz = c[2].wrapping_add(kz as i64 - FINE);
+            for (ky, gy2) in gy.iter().enumerate() {
+                let left = rr2 - gz2 - gy2;
+                if left <= 0.0 {
+                    continue;
+                }
+                let chord = left.sqrt();
+                let lo = floor(u[0] - chord).max(xlo);
+                let hi = floor(u[0] + chord).min(xhi);
+                if hi < lo {
+                    continue;
+                }
+                let len = (hi - lo) as usize + 1;
+                let b0 = row_hash([lo, c[1].wrapping_add(ky as i64 - FINE), cz], n);
+                if b0 + len <= n {
+                    visit(b0, b0 + len);
+                } else {
+                    visit(b0, n);
+                    visit(0, b0 + len - n);
+                }
+            }
+        }
     }
 
     /// The distinct buckets of the 27 cells around cell `c` (not sparse),
@@ -317,7 +493,7 @@ impl SpatialHash {
     fn cell_buckets(&self, c: [i64; 3], out: &mut [usize; 27]) -> usize {
         let f = if self.rows { row_hash } else { hash };
         let mut nseen = 0;
-        self.neighbour_cells(c, |c| {
+        self.neighbour_cells(c, 1, |c| {
             let b = f(c, self.n);
             if !out[..nseen].contains(&b) {
                 out[nseen] = b;
@@ -327,15 +503,15 @@ impl SpatialHash {
         nseen
     }
 
-    /// The 27 cells around cell `c` (itself included, across periodic
-    /// edges), in a fixed order: by rows, x innermost (three consecutive
-    /// buckets of `row_hash`).
+    /// The cells within `k` cells of cell `c` (the 27 around it for `k =
+    /// 1`; itself included, across periodic edges), in a fixed order: by
+    /// rows, x innermost (consecutive buckets of `row_hash`).
     #[inline(always)]
-    fn neighbour_cells(&self, c: [i64; 3], mut visit: impl FnMut([i64; 3])) {
+    fn neighbour_cells(&self, c: [i64; 3], k: i64, mut visit: impl FnMut([i64; 3])) {
         let cl = &self.cells;
-        for o1 in -1..=1i64 {
-            for dy in -1..=1i64 {
-                for o3 in -1..=1i64 {
+        for o1 in -k..=k {
+            for dy in -k..=k {
+                for o3 in -k..=k {
                     let (dx, dz) = if self.rows { (o3, o1) } else { (o1, o3) };
                     visit([cl.step(c[0], dx, 0), cl.step(c[1], dy, 1), cl.step(c[2], dz, 2)]);
                 }
@@ -499,7 +675,7 @@ mod tests {
         let mut seed = 5;
         let x: Vec<Vector3<f64>> =
             (0..3000).map(|_| Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) * 0.3, lcg(&mut seed) - 2.0)).collect();
-        for mut h in [SpatialHash::sparse(0.02), SpatialHash::new(0.02)] {
+        for mut h in [SpatialHash::sparse(0.02), SpatialHash::new(0.02), SpatialHash::new(0.02).fine()] {
             h.build(&x);
             for (i, p) in x.iter().enumerate().step_by(7) {
                 let radius = 0.013 * (1 + i % 6) as f64;
@@ -532,6 +708,8 @@ mod tests {
             SpatialHash::with_domain(s, dom),
             SpatialHash::new(s).rows(),
             SpatialHash::with_domain(s, dom).rows(),
+            SpatialHash::new(s).fine(),
+            SpatialHash::with_domain(s, dom).fine(),
         ];
         // One cache carried across all of them too: each hash's own buckets.
         let mut near = NearBuckets::default();
@@ -577,7 +755,12 @@ mod tests {
             max: [0.3, 0.2, 0.17],
             axes: [true, false, true],
         }));
-        for h0 in [SpatialHash::new(s), SpatialHash::with_domain(s, dom), SpatialHash::new(s).rows()] {
+        for h0 in [
+            SpatialHash::new(s),
+            SpatialHash::with_domain(s, dom),
+            SpatialHash::new(s).rows(),
+            SpatialHash::new(s).fine(),
+        ] {
             let mut plain = h0.clone();
             plain.build(&wall);
             let mut marked = h0;
@@ -632,7 +815,7 @@ mod tests {
         x.push(Vector3::new(1e6, -3e7, 42.0)); // coincident
         x.push(Vector3::new(1e300, 0.0, 0.0)); // saturating cell
         let s = 0.05;
-        for mut h in [SpatialHash::new(s), SpatialHash::new(s).rows()] {
+        for mut h in [SpatialHash::new(s), SpatialHash::new(s).rows(), SpatialHash::new(s).fine()] {
             h.build(&x);
             let mut nl = NeighborLists::new(true);
             nl.build(&h, &x);
@@ -642,6 +825,58 @@ mod tests {
                     (0..x.len()).filter(|&j| (x[i] - x[j]).norm_squared() < s * s).map(|j| j as u32).collect();
                 assert_eq!(got, want, "particle {i}");
             }
+        }
+    }
+
+    #[test]
+    fn fine_rows_are_apart_at_usual_sizes() {
+        assert!((9..=26).all(|e| fine_rows_apart(1 << e)));
+        assert!(!fine_rows_apart(1 << 8), "the small sizes exercise the deduplicating path");
+    }
+
+    #[test]
+    fn fine_hashes_match_brute_force_with_and_without_apart_rows() {
+        // Clustered points (many to a cell) at sizes whose rows share
+        // buckets (64 to 256 buckets) and whose rows do not: every query,
+        // of the support and of smaller balls, finds each point within
+        // reach once.
+        let mut seed = 3;
+        let s = 0.02;
+        for count in [12, 60, 120, 400, 3000] {
+            let x: Vec<Vector3<f64>> = (0..count)
+                .map(|_| Vector3::new(lcg(&mut seed) * 0.08, lcg(&mut seed) * 0.05 - 1.0, lcg(&mut seed) * 0.06))
+                .collect();
+            let mut h = SpatialHash::new(s).fine();
+            h.build(&x);
+            assert_eq!(h.rows_apart, count >= 256, "{count} points");
+            let mut nl = NeighborLists::new(true);
+            nl.build(&h, &x);
+            for (i, p) in x.iter().enumerate() {
+                let within =
+                    |r: f64| -> Vec<usize> { (0..count).filter(|&j| (p - x[j]).norm_squared() < r * r).collect() };
+                let listed: Vec<usize> = nl.of(i).iter().map(|&j| j as usize).collect();
+                assert_eq!(listed, within(s), "{count} points, point {i}");
+                let mut near = Vec::new();
+                h.for_each_near(p, |j, _| near.push(j));
+                near.sort_unstable();
+                assert_eq!(near, within(s), "{count} points, point {i}");
+                let r = s * (0.3 + 0.7 * lcg(&mut seed));
+                let mut ball = Vec::new();
+                h.for_each_in_ball(p, r, |j, _| ball.push(j));
+                ball.sort_unstable();
+                assert_eq!(ball, within(r), "{count} points, point {i}, radius {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn floor_is_the_saturating_cast_of_floor() {
+        let mut seed = 17;
+        let mut cases = vec![0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 1e300, -1e300, f64::NAN, f64::INFINITY, -f64::INFINITY];
+        cases.extend([9.3e18, -9.3e18, 2f64.powi(53) + 2.0, -(2f64.powi(53)) - 2.0, -1e-300, 4503599627370495.5]);
+        cases.extend((0..1000).map(|_| (lcg(&mut seed) - 0.5) * 1e4));
+        for v in cases {
+            assert_eq!(floor(v), v.floor() as i64, "{v}");
         }
     }
 }

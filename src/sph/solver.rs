@@ -620,7 +620,7 @@ impl Solver {
         let hash = || {
             let h = SpatialHash::with_domain(kernel.s + skin, domain);
             if sorted {
-                h.rows()
+                h.fine()
             } else {
                 h
             }
