@@ -14,6 +14,11 @@
 //! axis) instead of 27: more candidates, but a third of the bucket lookups,
 //! which are what a sparse search costs.
 //!
+//! DFSPH's lists use a fine hash ([`SpatialHash::fine`]): cells of half
+//! the radius, buckets by rows along x, and queries that read only the
+//! cells of each row their ball's chord spans, each row one stretch of
+//! memory (two fifths of the 27 cells' candidates).
+//!
 //! Neighbour lists are stored per fixed-size chunk of particles, so they are
 //! built in parallel with each chunk's buffer reused from step to step, and
 //! their order depends only on the particle order, never on threads.
@@ -189,8 +194,9 @@ impl SpatialHash {
     /// 25 rows of cells along x around its cell whose y-z square the ball
     /// reaches, only the run of cells the ball's chord spans: about 2.5
     /// times the ball's volume in candidates, on average over where the
-    /// query sits in its cell, instead of the 27 cells' 6.4 times. Each run is one stretch of consecutive buckets, so of
-    /// memory. The distance test, hence the set found, is the same.
+    /// query sits in its cell, instead of the 27 cells' 6.4 times. Each
+    /// run is one stretch of consecutive buckets, so of memory. The
+    /// distance test, hence the set found, is the same.
     pub fn fine(mut self) -> SpatialHash {
         self.rows = true;
         if !self.dom.periodic {
@@ -259,8 +265,8 @@ impl SpatialHash {
     }
 
     /// After `build`: mark the cells a query can find a point from (those
-    /// within one cell of a point, `FINE` cells for a fine hash), so [`SpatialHash::append_near`] from
-    /// any other cell returns at once. The marks are bits by the cell's
+    /// within one cell of a point, `FINE` cells for a fine hash), so
+    /// [`SpatialHash::append_near`] from any other cell returns at once. The marks are bits by the cell's
     /// hash modulo 16 bits a point: a collision only lets a query run that
     /// finds nothing, so the lists are the same. Written for the walls:
     /// every liquid particle queries the glass's hash, most of them far

@@ -616,7 +616,7 @@ impl Solver {
         let domain = Domain::new(sv.periodic.as_ref());
         let sorted = dfsph.is_some();
         // Sorted lists do not depend on the order the hash visits points,
-        // so they may use the faster row buckets.
+        // so they may use the faster fine row buckets.
         let hash = || {
             let h = SpatialHash::with_domain(kernel.s + skin, domain);
             if sorted {
