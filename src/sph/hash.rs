@@ -159,7 +159,7 @@ pub struct SpatialHash {
     /// query share a bucket, so their runs need no deduplication.
     rows_apart: bool,
     /// With [`SpatialHash::mark_reach`]: a bit per cell hash (modulo
-    /// `reach_n`), set for every cell within one cell of a point.
+    /// `reach_n`), set for every cell a query can find a point from.
     reach: Vec<u64>,
     reach_n: usize,
 }
@@ -266,8 +266,8 @@ impl SpatialHash {
 
     /// After `build`: mark the cells a query can find a point from (those
     /// within one cell of a point, `FINE` cells for a fine hash), so
-    /// [`SpatialHash::append_near`] from any other cell returns at once. The marks are bits by the cell's
-    /// hash modulo 16 bits a point: a collision only lets a query run that
+    /// [`SpatialHash::append_near`] from any other cell returns at once.
+    /// The marks are bits by the cell's hash modulo 16 bits a point: a collision only lets a query run that
     /// finds nothing, so the lists are the same. Written for the walls:
     /// every liquid particle queries the glass's hash, most of them far
     /// from it, and those 27 empty buckets a particle were a fifth of a
@@ -346,10 +346,7 @@ impl SpatialHash {
     pub fn for_each_near(&self, p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
         let s2 = self.s * self.s;
         if self.fine {
-            if self.n > 0 {
-                self.fine_runs(p, self.s, |b0, b1| self.scan_run(b0, b1, p, s2, &mut visit));
-            }
-            return;
+            return self.fine_runs(p, self.s, |b0, b1| self.scan_run(b0, b1, p, s2, &mut visit));
         }
         self.buckets_near(p, |b| self.scan(b, p, s2, &mut visit));
     }
@@ -367,13 +364,10 @@ impl SpatialHash {
         let s2 = self.s * self.s;
         let mut scan_run = |b0: usize, b1: usize| {
             let range = self.start[b0] as usize..self.start[b1] as usize;
-            let mut k = out.len();
+            let k = out.len();
             out.resize(k + range.len(), 0);
-            for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
-                out[k] = j;
-                k += (self.dom.delta(p, q).norm_squared() < s2) as usize;
-            }
-            out.truncate(k);
+            let kept = self.keep_near(p, s2, range, &mut out[k..]);
+            out.truncate(k + kept);
         };
         if self.sparse || self.n == 0 {
             return self.buckets_near(p, |b| scan_run(b, b + 1));
@@ -385,11 +379,15 @@ impl SpatialHash {
                 return;
             }
         }
+        if self.fine && !self.rows_apart {
+            return self.fine_runs(p, self.s, scan_run);
+        }
         if self.fine {
-            // The runs' points first, so `out` grows once for them all.
-            let mut runs = [(0usize, 0usize); FINE_ROWS * FINE_ROWS * FINE_RUN];
+            // The runs' points first, so `out` grows once for them all: at
+            // most two runs a row (one split at the end of the buckets).
+            let mut runs = [(0usize, 0usize); 2 * FINE_ROWS * FINE_ROWS];
             let (mut nruns, mut total) = (0, 0);
-            self.fine_runs(p, self.s, |b0, b1| {
+            self.fine_rows(p, self.s, |b0, b1| {
                 let run = (self.start[b0] as usize, self.start[b1] as usize);
                 runs[nruns] = run;
                 nruns += 1;
@@ -398,10 +396,7 @@ impl SpatialHash {
             let mut k = out.len();
             out.resize(k + total, 0);
             for &(a, b) in &runs[..nruns] {
-                for (&j, q) in self.sorted[a..b].iter().zip(&self.pos[a..b]) {
-                    out[k] = j;
-                    k += (self.dom.delta(p, q).norm_squared() < s2) as usize;
-                }
+                k += self.keep_near(p, s2, a..b, &mut out[k..]);
             }
             out.truncate(k);
             return;
@@ -413,6 +408,20 @@ impl SpatialHash {
         near.buckets[..near.len].iter().for_each(|&b| scan_run(b, b + 1));
     }
 
+    /// Write to the front of `out` the points of `range` (in bucket order)
+    /// closer to `p` than `sqrt(s2)`; returns how many. Written without a
+    /// branch per candidate (see [`SpatialHash::append_near`]): each is
+    /// stored and the count advanced by whether it is in reach.
+    #[inline(always)]
+    fn keep_near(&self, p: &Vector3<f64>, s2: f64, range: std::ops::Range<usize>, out: &mut [u32]) -> usize {
+        let mut k = 0;
+        for (&j, q) in self.sorted[range.clone()].iter().zip(&self.pos[range]) {
+            out[k] = j;
+            k += (self.dom.delta(p, q).norm_squared() < s2) as usize;
+        }
+        k
+    }
+
     /// For a fine hash: call `visit(b0, b1)` for runs of buckets that
     /// together hold, each bucket once, every point within `r` (at most
     /// the support) of `p`, in a fixed order; rows by z, then y, each
@@ -420,6 +429,9 @@ impl SpatialHash {
     /// are visited bucket by bucket, each once.
     #[inline(always)]
     fn fine_runs(&self, p: &Vector3<f64>, r: f64, mut visit: impl FnMut(usize, usize)) {
+        if self.n == 0 {
+            return;
+        }
         if self.rows_apart {
             return self.fine_rows(p, r, visit);
         }
