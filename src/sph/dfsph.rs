@@ -469,8 +469,14 @@ impl Dfsph {
     }
 
     /// The factors `alpha_i` and which particles have a full neighbourhood,
-    /// at the current positions.
-    pub fn factors<const K: u8>(&mut self, view: &View) {
+    /// at the current positions, with the density sums in the same pass
+    /// over the lists: `rho_i = m_i sum_j W_ij` over the fluid list (itself
+    /// included) and `bsum_i = sum_b V_b W_ib` (as `Solver::density_sums`,
+    /// term for term in the same order, so the same bits). One pass reads
+    /// each neighbour's position once for both: the separate density pass
+    /// was 5% of a pouring frame. `view.local` needs only the masses and
+    /// rest densities.
+    pub fn factors<const K: u8>(&mut self, view: &View, rho: &mut [f64], bsum: &mut [f64]) {
         let n = view.x.len();
         self.alpha.resize(n, 0.0);
         self.full.resize(n, false);
@@ -501,24 +507,29 @@ impl Dfsph {
             .par_chunks_mut(BLOCK)
             .zip(self.full.par_chunks_mut(BLOCK))
             .zip(self.grads.blocks.par_iter_mut())
+            .zip(rho.par_chunks_mut(BLOCK).zip(bsum.par_chunks_mut(BLOCK)))
             .enumerate()
-            .for_each(|(c, ((alpha, full), blk))| {
+            .for_each(|(c, (((alpha, full), blk), (rho, bsum)))| {
                 blk.start.clear();
                 blk.bstart.clear();
                 blk.j.clear();
                 blk.g.clear();
                 blk.b.clear();
                 blk.bg.clear();
-                for (q, (alpha, full)) in alpha.iter_mut().zip(full.iter_mut()).enumerate() {
+                let rows = alpha.iter_mut().zip(full.iter_mut()).zip(rho.iter_mut().zip(bsum.iter_mut()));
+                for (q, ((alpha, full), (rho, bsum))) in rows.enumerate() {
                     let i = c * BLOCK + q;
                     blk.start.push(blk.j.len() as u32);
                     blk.bstart.push(blk.b.len() as u32);
                     let xi = view.x[i];
                     let (mut g, mut sq, mut count) = (Vector3::zeros(), 0.0, 0u32);
+                    let mut w = 0.0;
                     for &j in view.nbr.of(i) {
                         let j = j as usize;
                         let d = dom.delta(&xi, &view.x[j]);
-                        if j == i || d.norm_squared() >= s2 {
+                        let r2 = d.norm_squared();
+                        w += k.w2k::<K>(r2);
+                        if j == i || r2 >= s2 {
                             continue;
                         }
                         let f = k.fk::<K>(d.norm());
@@ -529,11 +540,14 @@ impl Dfsph {
                         blk.j.push(j as u32);
                         blk.g.push(f);
                     }
-                    let mut gb = Vector3::zeros();
+                    *rho = view.local[i].mass * w;
+                    let (mut gb, mut wb) = (Vector3::zeros(), 0.0);
                     for &b in view.bnbr.of(i) {
                         let b = b as usize;
                         let d = dom.delta(&xi, &view.boundary.x[b]);
-                        if d.norm_squared() >= s2 {
+                        let r2 = d.norm_squared();
+                        wb += view.boundary.volume[b] * k.w2k::<K>(r2);
+                        if r2 >= s2 {
                             continue;
                         }
                         let f = k.fk::<K>(d.norm());
@@ -543,6 +557,7 @@ impl Dfsph {
                         blk.b.push(b as u32);
                         blk.bg.push(f);
                     }
+                    *bsum = wb;
                     let me = &view.local[i];
                     g += gb * delta0(me);
                     let den = (g.norm_squared() / me.mass + sq).max(0.5 * lattice_g2 / me.mass);

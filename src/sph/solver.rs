@@ -925,15 +925,62 @@ impl Solver {
     /// Neighbour lists, density, pressure and sound speed at the current
     /// positions; also packs the per-particle values the force loop reads.
     pub fn compute_density(&mut self) {
+        self.density_pass(false);
+    }
+
+    /// `compute_density` for a DFSPH step: the density sums and the
+    /// solves' factors and gradients in one pass over the lists
+    /// (`Dfsph::factors`), the same values bit for bit.
+    fn compute_density_and_factors(&mut self) {
+        self.density_pass(self.dfsph.is_some());
+    }
+
+    fn density_pass(&mut self, factors: bool) {
         let n = self.p.len();
         self.update_lists();
         let t1 = Instant::now();
         self.rho.resize(n, 0.0);
         self.bsum.resize(n, 0.0);
-        match self.kernel.kind {
-            KernelKind::Cubic => self.density_sums::<CUBIC>(),
-            KernelKind::Wendland => self.density_sums::<WENDLAND>(),
-            KernelKind::Paper => self.density_sums::<PAPER>(),
+        if let Some(mut d) = self.dfsph.take_if(|_| factors) {
+            // The factors read the masses and rest densities (set again,
+            // the same, with the rest below).
+            self.local.resize(n, Local::default());
+            let (fl, fluids, mix, cfr) = (&self.p.fluid, &self.fluids, self.mix.as_ref(), &self.p.c);
+            self.local.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, loc)| {
+                let f = &fluids[fl[i] as usize];
+                loc.mass = f.mass;
+                loc.rho0 = match mix {
+                    Some(m) => mixture(fluids, &cfr[i * m.nf..(i + 1) * m.nf], f).0.rho0,
+                    None => f.eos.rho0,
+                };
+            });
+            let view = View {
+                kernel: &self.kernel,
+                domain: self.forces.domain,
+                x: &self.p.x,
+                local: &self.local,
+                nbr: &self.nbr,
+                bnbr: &self.bnbr,
+                bactive: &self.bactive,
+                bcount: &self.bcount,
+                brev: &self.brev,
+                boundary: &self.boundary,
+                dt: 0.0,
+            };
+            let (rho, bsum) = (&mut self.rho, &mut self.bsum);
+            match self.kernel.kind {
+                KernelKind::Cubic => d.factors::<CUBIC>(&view, rho, bsum),
+                KernelKind::Wendland => d.factors::<WENDLAND>(&view, rho, bsum),
+                // `check` rejects DFSPH with the paper's mixed kernels.
+                KernelKind::Paper => d.factors::<PAPER>(&view, rho, bsum),
+            }
+            self.dfsph = Some(d);
+        } else {
+            match self.kernel.kind {
+                KernelKind::Cubic => self.density_sums::<CUBIC>(),
+                KernelKind::Wendland => self.density_sums::<WENDLAND>(),
+                KernelKind::Paper => self.density_sums::<PAPER>(),
+            }
         }
         let (x, fl, fluids) = (&self.p.x, &self.p.fluid, &self.fluids);
         self.pressure.resize(n, 0.0);
@@ -1297,7 +1344,7 @@ impl Solver {
                 self.bgrid.mark_reach();
                 self.lists_valid = false;
             }
-            self.compute_density();
+            self.compute_density_and_factors();
             if self.dfsph.is_some() {
                 self.implicit_divergence();
             }
@@ -1431,9 +1478,9 @@ impl Solver {
         }
     }
 
-    /// DFSPH, after `compute_density`: the factors at the current positions
-    /// and the divergence solve of the current velocities (the force pass
-    /// then sees the corrected velocities).
+    /// DFSPH, after `compute_density_and_factors` (which made the factors
+    /// at the current positions): the divergence solve of the current
+    /// velocities (the force pass then sees the corrected velocities).
     fn implicit_divergence(&mut self) {
         let t0 = Instant::now();
         let (Some(mut d), mut v) = (self.dfsph.take(), std::mem::take(&mut self.p.v)) else { return };
@@ -1447,19 +1494,9 @@ impl Solver {
         {
             let view = self.view(dt);
             match self.kernel.kind {
-                KernelKind::Cubic => {
-                    d.factors::<CUBIC>(&view);
-                    d.divergence::<CUBIC>(&view, &mut v, dt);
-                }
-                KernelKind::Wendland => {
-                    d.factors::<WENDLAND>(&view);
-                    d.divergence::<WENDLAND>(&view, &mut v, dt);
-                }
-                // `check` rejects DFSPH with the paper's mixed kernels.
-                KernelKind::Paper => {
-                    d.factors::<PAPER>(&view);
-                    d.divergence::<PAPER>(&view, &mut v, dt);
-                }
+                KernelKind::Cubic => d.divergence::<CUBIC>(&view, &mut v, dt),
+                KernelKind::Wendland => d.divergence::<WENDLAND>(&view, &mut v, dt),
+                KernelKind::Paper => d.divergence::<PAPER>(&view, &mut v, dt),
             }
         }
         self.local.par_iter_mut().zip(v.par_iter()).for_each(|(l, v)| l.v = *v);
