@@ -954,26 +954,17 @@ impl Solver {
                     None => f.eos.rho0,
                 };
             });
-            let view = View {
-                kernel: &self.kernel,
-                domain: self.forces.domain,
-                x: &self.p.x,
-                local: &self.local,
-                nbr: &self.nbr,
-                bnbr: &self.bnbr,
-                bactive: &self.bactive,
-                bcount: &self.bcount,
-                brev: &self.brev,
-                boundary: &self.boundary,
-                dt: 0.0,
-            };
-            let (rho, bsum) = (&mut self.rho, &mut self.bsum);
+            // Out of `self` while the view borrows it (the factors do not
+            // read the step).
+            let (mut rho, mut bsum) = (std::mem::take(&mut self.rho), std::mem::take(&mut self.bsum));
+            let view = self.view(0.0);
             match self.kernel.kind {
-                KernelKind::Cubic => d.factors::<CUBIC>(&view, rho, bsum),
-                KernelKind::Wendland => d.factors::<WENDLAND>(&view, rho, bsum),
+                KernelKind::Cubic => d.factors::<CUBIC>(&view, &mut rho, &mut bsum),
+                KernelKind::Wendland => d.factors::<WENDLAND>(&view, &mut rho, &mut bsum),
                 // `check` rejects DFSPH with the paper's mixed kernels.
-                KernelKind::Paper => d.factors::<PAPER>(&view, rho, bsum),
+                KernelKind::Paper => d.factors::<PAPER>(&view, &mut rho, &mut bsum),
             }
+            (self.rho, self.bsum) = (rho, bsum);
             self.dfsph = Some(d);
         } else {
             match self.kernel.kind {
