@@ -108,6 +108,7 @@ pub struct Dfsph {
     born: Vec<f64>,
     incr: Vec<f64>,
     grads: Gradients,
+    walls: WallWeights,
     pub counts: Counts,
 }
 
@@ -205,6 +206,37 @@ impl Gradients {
         let (c, d) = (blk.bstart[k] as usize, blk.bstart[k + 1] as usize);
         (&blk.j[a..b], &blk.g[a..b], &blk.b[c..d], &blk.bg[c..d])
     }
+}
+
+/// Active walls per block of the [`WallWeights`] cache.
+const WALL_BLOCK: usize = 256;
+
+/// One block of active walls' interpolation weights.
+#[derive(Debug, Clone, Default)]
+struct WallBlock {
+    /// Per wall of the block, where its fluid pairs start (one more entry
+    /// than walls).
+    start: Vec<u32>,
+    /// Fluid partner, `W_bf`, and the hydrostatic term `(m_f / delta0_f) h
+    /// . (x_b - x_f)` (the density solve's only), of the pairs within the
+    /// support.
+    f: Vec<u32>,
+    w: Vec<f64>,
+    h: Vec<f64>,
+    /// Per wall, `sum_f W_bf`.
+    sum: Vec<f64>,
+}
+
+/// The weights with which the walls take their impulses from the fluid
+/// ([`View::walls`]), worked out once a solve: positions do not change
+/// during it, and every round of the solve extrapolates the walls again.
+/// Working out each pair's kernel and hydrostatic term every round was a
+/// seventh of a settled frame of the full ale (where the glass is wetted
+/// all over); a round now reads them. The skin's pairs (weight 0) are left
+/// out, which changes no sum: they only ever added zeros.
+#[derive(Debug, Clone, Default)]
+pub struct WallWeights {
+    blocks: Vec<WallBlock>,
 }
 
 /// Chebyshev's semi-iteration (Golub & Varga 1961) on the projected Jacobi
@@ -385,25 +417,66 @@ impl View<'_> {
         });
     }
 
-    /// The walls' impulses extrapolated from the fluid's `total`:
-    /// `k_b = (sum_f k_f W_bf + sum_f (m_f / delta0_f) h . (x_b - x_f) W_bf) / sum_f W_bf`,
-    /// at least 0, with `h` the hydrostatic term (`g dt`) or none.
-    fn walls<const K: u8>(&self, total: &[f64], hydro: Option<Vector3<f64>>, out: &mut [f64]) {
+    /// The walls' weights for a solve with hydrostatic term `hydro` (`g
+    /// dt`, or none), into `cache`.
+    fn wall_weights<const K: u8>(&self, hydro: Option<Vector3<f64>>, cache: &mut WallWeights) {
         let (k, dom, moving) = (self.kernel, &self.domain, self.boundary.moving());
-        out.par_iter_mut().zip(self.bactive.par_iter()).with_min_len(CHUNK).for_each(|(o, &b)| {
-            let b = b as usize;
-            let (mut kw, mut w) = (0.0, 0.0);
-            for &f in &self.brev[self.bcount[b] as usize..self.bcount[b + 1] as usize] {
-                let f = f as usize;
-                let d = dom.delta(&self.boundary.x[b], &self.x[f]);
-                let wf = k.w2k::<K>(d.norm_squared());
-                let l = &self.local[f];
+        cache.blocks.resize_with(self.bactive.len().div_ceil(WALL_BLOCK), WallBlock::default);
+        cache.blocks.par_iter_mut().zip(self.bactive.par_chunks(WALL_BLOCK)).for_each(|(blk, walls)| {
+            blk.start.clear();
+            blk.f.clear();
+            blk.w.clear();
+            blk.h.clear();
+            blk.sum.clear();
+            for &b in walls {
+                let b = b as usize;
+                blk.start.push(blk.f.len() as u32);
                 // A wall accelerating at a_b pushes like gravity g - a_b.
                 let h = hydro.map(|h| if moving { h - self.boundary.accel(b) * self.dt } else { h });
-                kw += (total[f] + h.map_or(0.0, |h| l.mass / delta0(l) * h.dot(&d))) * wf;
-                w += wf;
+                let mut w = 0.0;
+                for &f in &self.brev[self.bcount[b] as usize..self.bcount[b + 1] as usize] {
+                    let d = dom.delta(&self.boundary.x[b], &self.x[f as usize]);
+                    let wf = k.w2k::<K>(d.norm_squared());
+                    w += wf;
+                    if wf == 0.0 {
+                        continue;
+                    }
+                    blk.f.push(f);
+                    blk.w.push(wf);
+                    if let Some(h) = h {
+                        let l = &self.local[f as usize];
+                        blk.h.push(l.mass / delta0(l) * h.dot(&d));
+                    }
+                }
+                blk.sum.push(w);
             }
-            *o = if w > 0.0 { (kw / w).max(0.0) } else { 0.0 };
+            blk.start.push(blk.f.len() as u32);
+        });
+    }
+
+    /// The walls' impulses extrapolated from the fluid's `total`:
+    /// `k_b = (sum_f k_f W_bf + sum_f (m_f / delta0_f) h . (x_b - x_f) W_bf) / sum_f W_bf`,
+    /// at least 0, with `h` the hydrostatic term (`g dt`) or none, for the
+    /// weights `cache` of the solve (`hydro`: it has the hydrostatic term).
+    fn walls(&self, total: &[f64], cache: &WallWeights, hydro: bool, out: &mut [f64]) {
+        out.par_chunks_mut(WALL_BLOCK).zip(cache.blocks.par_iter()).for_each(|(out, blk)| {
+            for (q, o) in out.iter_mut().enumerate() {
+                let (a, b) = (blk.start[q] as usize, blk.start[q + 1] as usize);
+                let (fs, ws) = (&blk.f[a..b], &blk.w[a..b]);
+                let mut kw = 0.0;
+                if hydro {
+                    for ((&f, &wf), &h) in fs.iter().zip(ws).zip(&blk.h[a..b]) {
+                        kw += (total[f as usize] + h) * wf;
+                    }
+                } else {
+                    // `+ 0.0` as the sum without the hydrostatic term always had.
+                    for (&f, &wf) in fs.iter().zip(ws) {
+                        kw += (total[f as usize] + 0.0) * wf;
+                    }
+                }
+                let w = blk.sum[q];
+                *o = if w > 0.0 { (kw / w).max(0.0) } else { 0.0 };
+            }
         });
     }
 }
@@ -422,6 +495,7 @@ impl Dfsph {
             born: Vec::new(),
             incr: Vec::new(),
             grads: Gradients::default(),
+            walls: WallWeights::default(),
             counts: Counts::default(),
         }
     }
@@ -688,9 +762,12 @@ impl Dfsph {
         // rise, and a particle takes each round's rise of the walls while
         // its constraint acts.
         let tracked = hydro.is_some() && self.settings.chebyshev;
+        let mut cache = std::mem::take(&mut self.walls);
+        view.wall_weights::<K>(hydro, &mut cache);
+        let wall_cache = &cache;
         let mut felt = vec![false; if tracked { n } else { 0 }];
         let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
-            view.walls::<K>(total, hydro, &mut wall_step);
+            view.walls(total, wall_cache, hydro.is_some(), &mut wall_step);
             if tracked {
                 let old = Some((&walls[..], &felt[..]));
                 view.kick(grads, incr, &wall_step, old, active, &mut by_wall, &mut by_wall_old, v);
@@ -771,6 +848,7 @@ impl Dfsph {
             iterations += 1;
         }
         self.incr = incr;
+        self.walls = cache;
         iterations
     }
     /// The pressure `kappa delta^2` of particle `i`, the mean over the
