@@ -230,13 +230,15 @@ struct WallBlock {
 /// The weights with which the walls take their impulses from the fluid
 /// ([`View::walls`]), worked out once a solve: positions do not change
 /// during it, and every round of the solve extrapolates the walls again.
-/// Working out each pair's kernel and hydrostatic term every round was a
-/// seventh of a settled frame of the full ale (where the glass is wetted
-/// all over); a round now reads them. The skin's pairs (weight 0) are left
+/// Working out each pair's kernel and hydrostatic term every round was 5%
+/// of the samples of a settled frame of the full ale (where the glass is
+/// wetted all over); a round now reads them. The skin's pairs (weight 0) are left
 /// out, which changes no sum: they only ever added zeros.
 #[derive(Debug, Clone, Default)]
 pub struct WallWeights {
     blocks: Vec<WallBlock>,
+    /// Built with the hydrostatic term (the density solve).
+    hydro: bool,
 }
 
 /// Chebyshev's semi-iteration (Golub & Varga 1961) on the projected Jacobi
@@ -421,6 +423,7 @@ impl View<'_> {
     /// dt`, or none), into `cache`.
     fn wall_weights<const K: u8>(&self, hydro: Option<Vector3<f64>>, cache: &mut WallWeights) {
         let (k, dom, moving) = (self.kernel, &self.domain, self.boundary.moving());
+        cache.hydro = hydro.is_some();
         cache.blocks.resize_with(self.bactive.len().div_ceil(WALL_BLOCK), WallBlock::default);
         cache.blocks.par_iter_mut().zip(self.bactive.par_chunks(WALL_BLOCK)).for_each(|(blk, walls)| {
             blk.start.clear();
@@ -456,9 +459,10 @@ impl View<'_> {
 
     /// The walls' impulses extrapolated from the fluid's `total`:
     /// `k_b = (sum_f k_f W_bf + sum_f (m_f / delta0_f) h . (x_b - x_f) W_bf) / sum_f W_bf`,
-    /// at least 0, with `h` the hydrostatic term (`g dt`) or none, for the
-    /// weights `cache` of the solve (`hydro`: it has the hydrostatic term).
-    fn walls(&self, total: &[f64], cache: &WallWeights, hydro: bool, out: &mut [f64]) {
+    /// at least 0, with `h` the hydrostatic term (`g dt`) or none, as the
+    /// solve's weights `cache` were built.
+    fn walls(&self, total: &[f64], cache: &WallWeights, out: &mut [f64]) {
+        let hydro = cache.hydro;
         out.par_chunks_mut(WALL_BLOCK).zip(cache.blocks.par_iter()).for_each(|(out, blk)| {
             for (q, o) in out.iter_mut().enumerate() {
                 let (a, b) = (blk.start[q] as usize, blk.start[q + 1] as usize);
@@ -767,7 +771,7 @@ impl Dfsph {
         let wall_cache = &cache;
         let mut felt = vec![false; if tracked { n } else { 0 }];
         let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
-            view.walls(total, wall_cache, hydro.is_some(), &mut wall_step);
+            view.walls(total, wall_cache, &mut wall_step);
             if tracked {
                 let old = Some((&walls[..], &felt[..]));
                 view.kick(grads, incr, &wall_step, old, active, &mut by_wall, &mut by_wall_old, v);
