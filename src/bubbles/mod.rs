@@ -409,7 +409,11 @@ impl Bubbles {
         // Each pair with a stiff bubble is implicit: its spring at the
         // current positions joins the force, its linearised spring and
         // dashpot the coupling; every other pair is explicit as a whole.
-        let results: Vec<Contacts> = (0..n)
+        // Each bubble's force, and its implicit couplings, handed shares
+        // and solid contact only where it has any (boxed: most bubbles have
+        // none, and a full `Contacts` per bubble was 160 bytes of fresh
+        // memory each step).
+        let results: Vec<(Vector3<f64>, Option<Box<Contacts>>)> = (0..n)
             .into_par_iter()
             .map(|i| {
                 let mut out = Contacts::default();
@@ -461,28 +465,32 @@ impl Bubbles {
                     }
                 }
                 out.f += motion::buoyancy(r[i], p.gravity, body[i], media[i].0.density);
-                out
+                let f = out.f;
+                let any = !(out.couplings.is_empty()
+                    && out.handed.is_empty()
+                    && out.handed_couplings.is_empty()
+                    && out.solid.is_none());
+                (f, any.then(|| Box::new(out)))
             })
             .collect();
-        let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.f).collect();
-        let mut couplings: Vec<Vec<Coupling>> = Vec::with_capacity(n);
-        let mut solid = Vec::with_capacity(n);
-        let mut handed = Vec::new();
-        for e in results {
-            couplings.push(e.couplings);
-            solid.push(e.solid);
-            handed.push((e.handed, e.handed_couplings));
-        }
-        for (forces_handed, couplings_handed) in &handed {
-            for &(j, fj) in forces_handed {
+        let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.0).collect();
+        let mut contacts: Vec<Option<Box<Contacts>>> = results.into_iter().map(|e| e.1).collect();
+        // What big bubbles hand to their partners, in bubble order, after
+        // every bubble's own couplings.
+        for i in 0..n {
+            let Some(c) = contacts[i].as_mut() else { continue };
+            let (forces_handed, couplings_handed) =
+                (std::mem::take(&mut c.handed), std::mem::take(&mut c.handed_couplings));
+            for (j, fj) in forces_handed {
                 forces[j as usize] += fj;
             }
-            for &(j, c) in couplings_handed {
-                couplings[j as usize].push(c);
+            for (j, cp) in couplings_handed {
+                contacts[j as usize].get_or_insert_with(Default::default).couplings.push(cp);
             }
         }
+        let implicit_of = |i: usize| contacts[i].as_deref().filter(|c| !c.couplings.is_empty() || c.solid.is_some());
         // The implicit rows, numbered in bubble order.
-        let set: Vec<usize> = (0..n).filter(|&i| !couplings[i].is_empty() || solid[i].is_some()).collect();
+        let set: Vec<usize> = (0..n).filter(|&i| implicit_of(i).is_some()).collect();
         let mut row_of = vec![u32::MAX; n];
         for (k, &i) in set.iter().enumerate() {
             row_of[i] = k as u32;
@@ -494,12 +502,13 @@ impl Bubbles {
                 let (mt, beta) = implicit::drag_mass(&v[i], r[i], mass[i], medium, dt);
                 let mut diagonal = Matrix3::identity() * (mt + beta * dt);
                 let mut rhs = v[i] * mt + (forces[i] + medium.velocity * beta) * dt;
-                let mut row_couplings = Vec::with_capacity(couplings[i].len());
-                for c in &couplings[i] {
+                let own = implicit_of(i).expect("a bubble of the set");
+                let mut row_couplings = Vec::with_capacity(own.couplings.len());
+                for c in &own.couplings {
                     diagonal += c.n * c.n.transpose() * c.w;
                     row_couplings.push(Coupling { j: row_of[c.j as usize], ..*c });
                 }
-                if let Some((nrm, w, vs)) = solid[i] {
+                if let Some((nrm, w, vs)) = own.solid {
                     diagonal += nrm * nrm.transpose() * w;
                     rhs += nrm * (w * nrm.dot(&vs));
                 }

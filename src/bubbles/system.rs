@@ -160,6 +160,16 @@ fn liquid_lattice(s: &Solver, volume: f64, spare: Vec<f64>) -> Lattice {
 }
 
 impl View<'_> {
+    /// [`Liquid::at`] with the lattice corners of `p` already found.
+    fn at_corners(&self, p: &Vector3<f64>, corners: &Corners) -> (LiquidAt, f64) {
+        let (l, presence) = self.liquid(corners);
+        if presence <= 0.0 {
+            return (l, 0.0);
+        }
+        let d = self.s.boundary.nearest(p).map_or(f64::INFINITY, |n| n.0);
+        (l, presence + solid_presence(d, self.lattice.cube))
+    }
+
     /// The liquid at the point of `corners`, and its presence.
     fn liquid(&self, corners: &Corners) -> (LiquidAt, f64) {
         let f = self.lattice.sample(corners);
@@ -177,12 +187,7 @@ impl Liquid for View<'_> {
     /// own presence falls to 1/2 as at a free surface, and a bubble there
     /// is in the liquid, not in foam.
     fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64) {
-        let (l, presence) = self.liquid(&self.lattice.corners(p));
-        if presence <= 0.0 {
-            return (l, 0.0);
-        }
-        let d = self.s.boundary.nearest(p).map_or(f64::INFINITY, |n| n.0);
-        (l, presence + solid_presence(d, self.lattice.cube))
+        self.at_corners(p, &self.lattice.corners(p))
     }
     fn solid(&self, p: &Vector3<f64>, within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
         if self.s.boundary.nearest(p)?.0 >= within {
@@ -325,11 +330,15 @@ impl System {
         }
         let lattice = liquid_lattice(s, self.volume, std::mem::take(&mut self.spare));
         let view = View { s, lattice: &lattice };
-        let at: Vec<(LiquidAt, f64)> = self.bubbles.x.par_iter().map(|x| view.at(x)).collect();
+        // Each bubble's lattice corners, found once for the liquid it sees
+        // and for its growth.
+        let corners: Vec<Corners> = self.bubbles.x.par_iter().map(|x| lattice.corners(x)).collect();
+        let at: Vec<(LiquidAt, f64)> =
+            self.bubbles.x.par_iter().zip(&corners).map(|(x, c)| view.at_corners(x, c)).collect();
         let t3 = Instant::now();
         self.timing.grid += t3 - t2;
         if self.settings.growth {
-            self.grow(s, &lattice, &at, dt);
+            self.grow(s, &lattice, &at, &corners, dt);
         }
         let t4 = Instant::now();
         self.timing.growth += t4 - t3;
@@ -408,23 +417,25 @@ impl System {
     /// share in the node. Every particle therefore gives at most what it
     /// holds, and what the particles give is what the bubbles get, whatever
     /// the order or thread count.
-    fn grow(&mut self, s: &mut Solver, lattice: &Lattice, at: &[(LiquidAt, f64)], dt: f64) {
+    fn grow(&mut self, s: &mut Solver, lattice: &Lattice, at: &[(LiquidAt, f64)], corners: &[Corners], dt: f64) {
         let wet: Vec<usize> = (0..self.bubbles.len()).filter(|&i| !self.bubbles.dry[i]).collect();
         if wet.is_empty() {
             return;
         }
-        let demand: Vec<(Corners, f64)> = wet
+        let demand: Vec<f64> = wet
             .par_iter()
             .map(|&i| {
-                let c = lattice.corners(&self.bubbles.x[i]);
                 let (l, presence) = at[i];
-                let k = if presence > 0.0 { self.drink_rate / l.density * presence.min(1.0) } else { 0.0 };
-                (c, k)
+                if presence > 0.0 {
+                    self.drink_rate / l.density * presence.min(1.0)
+                } else {
+                    0.0
+                }
             })
             .collect();
         let mut node_demand = vec![0.0; lattice.nodes()];
-        for (c, k) in &demand {
-            for &(n, w) in c {
+        for (&i, k) in wet.iter().zip(&demand) {
+            for &(n, w) in &corners[i] {
                 if n != NONE {
                     node_demand[n as usize] += k * w;
                 }
@@ -445,8 +456,11 @@ impl System {
                 (a, a * v[GAS] / d)
             })
             .unzip();
-        let got: Vec<f64> =
-            demand.par_iter().map(|(c, k)| if *k > 0.0 { k * Lattice::read(&given, c) } else { 0.0 }).collect();
+        let got: Vec<f64> = wet
+            .par_iter()
+            .zip(&demand)
+            .map(|(&i, k)| if *k > 0.0 { k * Lattice::read(&given, &corners[i]) } else { 0.0 })
+            .collect();
         for (&i, g) in wet.iter().zip(got) {
             self.bubbles.gas[i] += g;
         }
