@@ -398,3 +398,50 @@ fn sites_on_a_moving_solid_ride_with_it_and_release_bubbles_there() {
         assert!(owner == 1 && (0.0..1e-3).contains(&d), "bubble at {x:?} (age {a} s) is {d} m from solid {owner}");
     }
 }
+
+#[test]
+fn sites_fill_the_wall_region_of_the_set_depth_and_sit_on_the_wall() {
+    // A block alone: its wall region `d` deep has the volume of Steiner's
+    // formula, `S d + pi (a + b + c) d^2 + 4 pi d^3 / 3`, and holds
+    // `density` sites per m^3 of it, one spacing deep by default and two
+    // here; every site is moved onto the layer one spacing deep.
+    let text = r#"
+[scene]
+name = "block"
+frames = 1
+[solver]
+spacing = 0.01
+[bubbles]
+nucleation_density = 2e7
+[[fluid]]
+name = "soda"
+density = 1000.0
+gas_fraction = 0.15
+[[fluid.box]]
+min = [0.3, 0.3, 0.3]
+max = [0.32, 0.32, 0.32]
+[[solid]]
+name = "block"
+min = [0.03, 0.015, 0.03]
+max = [0.05, 0.035, 0.07]
+"#;
+    let [a, b, c] = [0.02, 0.02, 0.04];
+    let region = |d: f64| {
+        let pi = std::f64::consts::PI;
+        2.0 * (a * b + b * c + c * a) * d + pi * (a + b + c) * d * d + 4.0 * pi * d * d * d / 3.0
+    };
+    for (sets, depth) in [(vec![], 0.01), (vec!["bubbles.nucleation_depth=0.02".to_string()], 0.02)] {
+        let scene = froth::scene::load_str("block.toml", text, None, &sets).unwrap().scene;
+        let s = froth::sph::Solver::new(&scene, false).unwrap();
+        let sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+        let want = 2e7 * region(depth);
+        let n = sys.sites.x.len() as f64;
+        eprintln!("depth {depth}: {n} sites, want {want:.0} +- {:.0}", want.sqrt());
+        assert!((n - want).abs() < 4.0 * want.sqrt(), "depth {depth}: {n} sites, want {want:.0} +- {:.0}", want.sqrt());
+        for (k, x) in sys.sites.x.iter().enumerate() {
+            let (d, _) = s.boundary.nearest(x).unwrap();
+            let w = sys.sites.wall[k];
+            assert!(d > 0.0 && d <= 0.01 + 1e-12 && (d - w).abs() < 1e-9, "site {k} at {x:?}: {d} from the block, {w}");
+        }
+    }
+}

@@ -238,7 +238,7 @@ impl System {
         };
         let dx = s.spacing;
         let nucleates: Vec<bool> = scene.solids.iter().map(|sd| sd.nucleation).collect();
-        let sites = sample_sites(s, b.nucleation_density, dx, b.seed, &nucleates);
+        let sites = sample_sites(s, b.nucleation_density, b.nucleation_depth.unwrap_or(dx), b.seed, &nucleates);
         let eta2 = 0.01 * s.kernel.h * s.kernel.h;
         // A particle of volume dx^3 gives `w = 2 D dx^3 |F| / rho` of its gas
         // per second to a sink; a full neighbourhood holding the fraction `c`
@@ -582,38 +582,58 @@ fn sink_integral(s: &Solver, eta2: f64) -> f64 {
         .sum()
 }
 
-/// Sites at `density` per m^3 in the liquid-side layer, one spacing deep,
-/// along every solid: uniform draws in the solids' bounding box grown by a
-/// spacing, kept where the distance to a solid is in (0, dx].
-fn sample_sites(s: &Solver, density: f64, dx: f64, seed: u64, nucleates: &[bool]) -> Sites {
+/// Sites at `density` per m^3 of the wall region, the layer `depth` deep
+/// along every solid: uniform draws in the solids' bounding box grown by
+/// the depth, kept where the distance to a solid is in (0, depth]. A site
+/// drawn deeper than one spacing is moved along the wall's normal into the
+/// layer one spacing deep, at the same fraction of it (distance
+/// `d dx / depth`), and kept if it lands there: a site sits on the wall and
+/// drinks from the liquid touching it, whatever the region's depth.
+fn sample_sites(s: &Solver, density: f64, depth: f64, seed: u64, nucleates: &[bool]) -> Sites {
     let mut sites = Sites::default();
     if density <= 0.0 || s.boundary.is_empty() {
         return sites;
     }
+    let dx = s.spacing;
+    // The solids' own bounds, where they stand now: their particles lie
+    // inside, half a spacing or more from the surface, so a box around
+    // those would cut the outer part of the region.
     let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
-    for x in &s.boundary.x {
-        lo = lo.inf(x);
-        hi = hi.sup(x);
+    for (k, shape) in s.boundary.shapes.iter().enumerate() {
+        let (a, b) = shape.bounds();
+        let o = s.boundary.offset.get(k).copied().unwrap_or_else(Vector3::zeros);
+        lo = lo.inf(&(a + o));
+        hi = hi.sup(&(b + o));
     }
-    lo -= Vector3::repeat(dx);
-    hi += Vector3::repeat(dx);
+    let grow = depth.max(dx);
+    lo -= Vector3::repeat(grow);
+    hi += Vector3::repeat(grow);
     let ext = hi - lo;
     let count = (density * ext.x * ext.y * ext.z).round() as u64;
+    let nucleating =
+        |p: &Vector3<f64>| solid_normal(s, p).filter(|&(d, _, k)| d > 0.0 && nucleates.get(k).copied().unwrap_or(true));
     for k in 0..count {
         let u = |a: u64| uniform(seed, (k & 0xffff_ffff) as u32, k >> 32, SITE_X + 16 * a);
-        let p = lo + Vector3::new(u(0) * ext.x, u(1) * ext.y, u(2) * ext.z);
-        let found = solid_normal(s, &p).filter(|&(_, _, k)| nucleates.get(k).copied().unwrap_or(true));
-        if let Some((d, n, owner)) = found {
-            if d > 0.0 && d <= dx {
-                sites.x.push(p);
-                sites.normal.push(n);
-                sites.wall.push(d);
-                sites.held.push(0.0);
-                sites.released.push(0);
-                sites.owner.push(owner as u32);
-                let offset = if s.boundary.moving() { s.boundary.offset[owner] } else { Vector3::zeros() };
-                sites.base.push(p - offset);
-            }
+        let mut p = lo + Vector3::new(u(0) * ext.x, u(1) * ext.y, u(2) * ext.z);
+        let Some(mut found) = nucleating(&p) else { continue };
+        if found.0 > depth {
+            continue;
+        }
+        if depth > dx {
+            p -= found.1 * (found.0 * (1.0 - dx / depth));
+            let Some(moved) = nucleating(&p) else { continue };
+            found = moved;
+        }
+        let (d, n, owner) = found;
+        if d <= dx {
+            sites.x.push(p);
+            sites.normal.push(n);
+            sites.wall.push(d);
+            sites.held.push(0.0);
+            sites.released.push(0);
+            sites.owner.push(owner as u32);
+            let offset = if s.boundary.moving() { s.boundary.offset[owner] } else { Vector3::zeros() };
+            sites.base.push(p - offset);
         }
     }
     sites

@@ -98,6 +98,9 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         };
         nonneg("bubbles.gas_diffusion", b.gas_diffusion)?;
         nonneg("bubbles.nucleation_density", b.nucleation_density)?;
+        if let Some(d) = b.nucleation_depth {
+            positive("bubbles.nucleation_depth", d)?;
+        }
         nonneg("bubbles.cohesion_stiffness", b.cohesion_stiffness)?;
         nonneg("bubbles.breakage", b.breakage)?;
         nonneg("bubbles.coalescence", b.coalescence)?;

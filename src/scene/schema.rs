@@ -251,10 +251,18 @@ pub struct BubbleSettings {
     /// mixing's: the diffusivity is `D / rho` (beer 0.05; range 1e-4 to 100).
     #[serde(default = "default_gas_diffusion")]
     pub gas_diffusion: f64,
-    /// Nucleation sites per m^3 of the liquid-side layer (one spacing deep)
-    /// along every solid (Table 1: 5 per cm^3 = 5e6 per m^3); 0: none.
+    /// Nucleation sites per m^3 of the wall region, the layer
+    /// `nucleation_depth` deep along every solid (Table 1: 5 per cm^3 = 5e6
+    /// per m^3); 0: none.
     #[serde(default = "default_nucleation_density")]
     pub nucleation_density: f64,
+    /// Depth of the wall region the nucleation density counts, m; absent:
+    /// one particle spacing. Sites drawn deeper are moved along the wall's
+    /// normal into the layer one spacing deep, so they always sit on the
+    /// wall; a set depth gives a site count per wall area that does not
+    /// change with the resolution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nucleation_depth: Option<f64>,
     /// Radius range of a released bubble, m (Table 1: 0.4-0.5 mm).
     #[serde(default = "default_nucleation_radius")]
     pub nucleation_radius: [f64; 2],

@@ -75,7 +75,7 @@ impl Shape {
     }
 
     /// Bounding box (min, max).
-    fn bounds(&self) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn bounds(&self) -> (Vector3<f64>, Vector3<f64>) {
         match self {
             Shape::Box { min, max } => (*min, *max),
             Shape::Cylinder { base, radius, height } => {
