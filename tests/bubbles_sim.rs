@@ -403,7 +403,7 @@ fn sites_on_a_moving_solid_ride_with_it_and_release_bubbles_there() {
 fn sites_fill_the_wall_region_of_the_set_depth_and_sit_on_the_wall() {
     // A block alone: its wall region `d` deep has the volume of Steiner's
     // formula, `S d + pi (a + b + c) d^2 + 4 pi d^3 / 3`, and holds
-    // `density` sites per m^3 of it, one spacing deep by default and two
+    // `density` sites per m^3 of it, one spacing deep by default and three
     // here; every site is moved onto the layer one spacing deep.
     let text = r#"
 [scene]
@@ -430,7 +430,7 @@ max = [0.05, 0.035, 0.07]
         let pi = std::f64::consts::PI;
         2.0 * (a * b + b * c + c * a) * d + pi * (a + b + c) * d * d + 4.0 * pi * d * d * d / 3.0
     };
-    for (sets, depth) in [(vec![], 0.01), (vec!["bubbles.nucleation_depth=0.02".to_string()], 0.02)] {
+    for (sets, depth) in [(vec![], 0.01), (vec!["bubbles.nucleation_depth=0.03".to_string()], 0.03)] {
         let scene = froth::scene::load_str("block.toml", text, None, &sets).unwrap().scene;
         let s = froth::sph::Solver::new(&scene, false).unwrap();
         let sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
@@ -444,4 +444,14 @@ max = [0.05, 0.035, 0.07]
             assert!(d > 0.0 && d <= 0.01 + 1e-12 && (d - w).abs() < 1e-9, "site {k} at {x:?}: {d} from the block, {w}");
         }
     }
+}
+
+#[test]
+fn a_wall_region_deeper_than_a_mesh_distance_grid_is_an_error_naming_the_key() {
+    // The ale's glass is a mesh; its distance grid reaches support + 2
+    // spacings (5.6 mm at 1.4 mm), the region may reach support + 1 (4.2 mm).
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline/beer_ale/scene.toml");
+    assert!(froth::scene::load(&path, None, &["bubbles.nucleation_depth=4.2e-3".to_string()]).is_ok());
+    let e = froth::scene::load(&path, None, &["bubbles.nucleation_depth=4.3e-3".to_string()]).unwrap_err().to_string();
+    assert!(e.contains("bubbles.nucleation_depth") && e.contains("glass"), "{e}");
 }
