@@ -447,11 +447,25 @@ max = [0.05, 0.035, 0.07]
 }
 
 #[test]
-fn a_wall_region_deeper_than_a_mesh_distance_grid_is_an_error_naming_the_key() {
-    // The ale's glass is a mesh; its distance grid reaches support + 2
-    // spacings (5.6 mm at 1.4 mm), the region may reach support + 1 (4.2 mm).
+fn a_set_wall_region_gives_a_mesh_glass_the_same_sites_at_a_finer_spacing() {
+    // The ale's glass (a mesh), its wall region 4 mm deep at 2e7 sites per
+    // m^3: at 1.4 mm the distance grid reaches 5.6 mm, at 0.9 mm it would
+    // reach only 3.6 mm were it not built to the region's depth, and the
+    // sites drawn past it (a tenth) would be lost.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline/beer_ale/scene.toml");
-    assert!(froth::scene::load(&path, None, &["bubbles.nucleation_depth=4.2e-3".to_string()]).is_ok());
-    let e = froth::scene::load(&path, None, &["bubbles.nucleation_depth=4.3e-3".to_string()]).unwrap_err().to_string();
-    assert!(e.contains("bubbles.nucleation_depth") && e.contains("glass"), "{e}");
+    let sites = |dx: f64| {
+        let sets = [format!("solver.spacing={dx}"), "bubbles.nucleation_density=2e7".to_string()];
+        let scene = froth::scene::load(&path, None, &sets).unwrap().scene;
+        let s = froth::sph::Solver::new(&scene, false).unwrap();
+        let sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+        for (k, x) in sys.sites.x.iter().enumerate() {
+            let (d, _) = s.boundary.nearest(x).unwrap();
+            assert!(d > 0.0 && d <= dx + 1e-9, "{dx}: site {k} at {x:?} is {d} from the glass");
+        }
+        sys.sites.x.len() as f64
+    };
+    let (coarse, fine) = (sites(1.4e-3), sites(0.9e-3));
+    let sigma = (coarse + fine).sqrt();
+    eprintln!("sites: {coarse} at 1.4 mm, {fine} at 0.9 mm (sigma of the difference {sigma:.0})");
+    assert!((coarse - fine).abs() < 4.0 * sigma, "{coarse} sites at 1.4 mm, {fine} at 0.9 mm");
 }

@@ -100,23 +100,6 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         nonneg("bubbles.nucleation_density", b.nucleation_density)?;
         if let Some(d) = b.nucleation_depth {
             positive("bubbles.nucleation_depth", d)?;
-            // Sites are placed by the solids' distances, and a mesh's
-            // distance grid is exact only within `support + 2` spacings of
-            // its surface (`sph::sdf`): deeper draws would read the grid's
-            // cap and be lost or bent. The region keeps a spacing inside.
-            let reach = (s.solver.support + 1.0) * s.solver.spacing;
-            let mesh = s.solids.iter().find(|so| so.shape == ShapeKind::Mesh && so.nucleation);
-            if let (true, Some(m)) = (d > reach, mesh) {
-                return Err(err(
-                    l,
-                    "bubbles.nucleation_depth",
-                    format!(
-                        "is {d} m, deeper than the distance grid of mesh solid '{}' reaches ({reach} m, \
-                         solver.support + 1 spacings); lower it or coarsen solver.spacing",
-                        m.name
-                    ),
-                ));
-            }
         }
         nonneg("bubbles.cohesion_stiffness", b.cohesion_stiffness)?;
         nonneg("bubbles.breakage", b.breakage)?;

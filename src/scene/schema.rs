@@ -260,8 +260,8 @@ pub struct BubbleSettings {
     /// one particle spacing. Sites drawn deeper are moved along the wall's
     /// normal into the layer one spacing deep, so they always sit on the
     /// wall; a set depth gives a site count per wall area that does not
-    /// change with the resolution (with a mesh solid, up to `support + 1`
-    /// spacings, the reach of its distance grid).
+    /// change with the resolution (a mesh solid's distance grid is built to
+    /// reach it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nucleation_depth: Option<f64>,
     /// Radius range of a released bubble, m (Table 1: 0.4-0.5 mm).

@@ -186,7 +186,15 @@ impl Boundary {
     /// points closer than half a spacing to one already kept, so tanks made
     /// of overlapping walls get one clean shell.
     pub fn sample(solids: &[Solid], dx: f64, depth: f64, lattice_volume: f64) -> Boundary {
-        let shapes: Vec<Shape> = solids.iter().map(|s| Shape::from_scene(s, depth, dx)).collect();
+        Self::sample_with(solids, dx, depth, lattice_volume, depth)
+    }
+
+    /// [`Boundary::sample`] with the meshes' distance grids exact within
+    /// `reach + 2 dx` of their surfaces instead of `depth + 2 dx` (the
+    /// nucleation sites' wall region may be deeper than the kernel's
+    /// support); `reach <= depth` changes nothing.
+    pub fn sample_with(solids: &[Solid], dx: f64, depth: f64, lattice_volume: f64, reach: f64) -> Boundary {
+        let shapes: Vec<Shape> = solids.iter().map(|s| Shape::from_scene(s, depth.max(reach), dx)).collect();
         let mut b = Boundary { shapes: shapes.clone(), ..Default::default() };
         let mut grid = super::hash::SpatialHash::new(0.5 * dx);
         for (si, shape) in shapes.iter().enumerate() {

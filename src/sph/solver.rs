@@ -555,7 +555,10 @@ impl Solver {
         let kernel = Kernel::new(sv.kernel, sv.support * dx);
         let fluids = fluid_params(scene, &kernel)?;
         let lattice_volume = 1.0 / kernel.lattice_sum(dx);
-        let boundary = Boundary::sample(&scene.solids, dx, kernel.s, lattice_volume);
+        // A mesh's distance grid reaches the nucleation sites' wall region
+        // with a spacing to spare (`bubbles::system::sample_sites`).
+        let sites = scene.bubbles.as_ref().and_then(|b| b.nucleation_depth).map_or(0.0, |d| d - dx);
+        let boundary = Boundary::sample_with(&scene.solids, dx, kernel.s, lattice_volume, sites);
         let mut p = sample_fluid(scene, &boundary, &fluids);
         let mix = Mixing::new(scene);
         if let Some(m) = &mix {
