@@ -399,6 +399,16 @@ fn sites_on_a_moving_solid_ride_with_it_and_release_bubbles_there() {
     }
 }
 
+/// Every site of `sys` is outside the solids, within `layer` of the
+/// nearest, at the wall distance it records.
+fn assert_sites_on_the_wall(s: &froth::sph::Solver, sys: &froth::bubbles::system::System, layer: f64) {
+    for (k, x) in sys.sites.x.iter().enumerate() {
+        let (d, _) = s.boundary.nearest(x).unwrap();
+        let w = sys.sites.wall[k];
+        assert!(d > 0.0 && d <= layer && (d - w).abs() < 1e-9, "site {k} at {x:?}: {d} from the nearest solid, {w}");
+    }
+}
+
 #[test]
 fn sites_fill_the_wall_region_of_the_set_depth_and_sit_on_the_wall() {
     // A block alone: its wall region `d` deep has the volume of Steiner's
@@ -438,11 +448,7 @@ max = [0.05, 0.035, 0.07]
         let n = sys.sites.x.len() as f64;
         eprintln!("depth {depth}: {n} sites, want {want:.0} +- {:.0}", want.sqrt());
         assert!((n - want).abs() < 4.0 * want.sqrt(), "depth {depth}: {n} sites, want {want:.0} +- {:.0}", want.sqrt());
-        for (k, x) in sys.sites.x.iter().enumerate() {
-            let (d, _) = s.boundary.nearest(x).unwrap();
-            let w = sys.sites.wall[k];
-            assert!(d > 0.0 && d <= 0.01 + 1e-12 && (d - w).abs() < 1e-9, "site {k} at {x:?}: {d} from the block, {w}");
-        }
+        assert_sites_on_the_wall(&s, &sys, 0.01 + 1e-12);
     }
 }
 
@@ -458,10 +464,7 @@ fn a_set_wall_region_gives_a_mesh_glass_the_same_sites_at_a_finer_spacing() {
         let scene = froth::scene::load(&path, None, &sets).unwrap().scene;
         let s = froth::sph::Solver::new(&scene, false).unwrap();
         let sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
-        for (k, x) in sys.sites.x.iter().enumerate() {
-            let (d, _) = s.boundary.nearest(x).unwrap();
-            assert!(d > 0.0 && d <= dx + 1e-9, "{dx}: site {k} at {x:?} is {d} from the glass");
-        }
+        assert_sites_on_the_wall(&s, &sys, dx + 1e-9);
         sys.sites.x.len() as f64
     };
     let (coarse, fine) = (sites(1.4e-3), sites(0.9e-3));

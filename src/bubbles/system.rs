@@ -601,7 +601,7 @@ fn sample_sites(s: &Solver, density: f64, depth: f64, seed: u64, nucleates: &[bo
     let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
     for (k, shape) in s.boundary.shapes.iter().enumerate() {
         let (a, b) = shape.bounds();
-        let o = s.boundary.offset.get(k).copied().unwrap_or_else(Vector3::zeros);
+        let o = s.boundary.offset_of(k);
         lo = lo.inf(&(a + o));
         hi = hi.sup(&(b + o));
     }
@@ -632,8 +632,7 @@ fn sample_sites(s: &Solver, density: f64, depth: f64, seed: u64, nucleates: &[bo
             sites.held.push(0.0);
             sites.released.push(0);
             sites.owner.push(owner as u32);
-            let offset = if s.boundary.moving() { s.boundary.offset[owner] } else { Vector3::zeros() };
-            sites.base.push(p - offset);
+            sites.base.push(p - s.boundary.offset_of(owner));
         }
     }
     sites

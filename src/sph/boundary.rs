@@ -281,6 +281,12 @@ impl Boundary {
         self.nearest(p).map_or(f64::INFINITY, |n| n.0)
     }
 
+    /// Where solid `k` stands against where it was sampled (zero for a
+    /// solid that does not move).
+    pub fn offset_of(&self, k: usize) -> Vector3<f64> {
+        self.offset.get(k).copied().unwrap_or_else(Vector3::zeros)
+    }
+
     /// Signed distance to the nearest solid and that solid's index.
     pub fn nearest(&self, p: &Vector3<f64>) -> Option<(f64, usize)> {
         let mut best: Option<(f64, usize)> = None;
