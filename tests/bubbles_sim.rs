@@ -472,3 +472,94 @@ fn a_set_wall_region_gives_a_mesh_glass_the_same_sites_at_a_finer_spacing() {
     eprintln!("sites: {coarse} at 1.4 mm, {fine} at 0.9 mm (sigma of the difference {sigma:.0})");
     assert!((coarse - fine).abs() < 4.0 * sigma, "{coarse} sites at 1.4 mm, {fine} at 0.9 mm");
 }
+
+/// One bubble of radius `r0` at the middle of the soda's still liquid,
+/// growing by the sphere law with molecular diffusivity `dm` for `t`
+/// seconds: its radius then, and the gas fraction left in the liquid.
+fn grow_one(sets: &[&str], r0: f64, t: f64) -> (froth::sph::Solver, froth::bubbles::system::System, f64) {
+    let mut all: Vec<String> =
+        ["bubbles.nucleation_density=0", "bubbles.growth_law=\"sphere\"", "solver.expected_speed=1"]
+            .map(String::from)
+            .into();
+    all.extend(sets.iter().map(|s| s.to_string()));
+    // The soda's floor, walled in so the liquid stays still.
+    let mut text = SODA.to_string();
+    for (k, (min, max)) in [
+        ("[-0.03, 0.0, -0.03]", "[0.0, 0.1, 0.13]"),
+        ("[0.1, 0.0, -0.03]", "[0.13, 0.1, 0.13]"),
+        ("[0.0, 0.0, -0.03]", "[0.1, 0.1, 0.0]"),
+        ("[0.0, 0.0, 0.1]", "[0.1, 0.1, 0.13]"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        text += &format!("\n[[solid]]\nname = \"wall{k}\"\nmin = {min}\nmax = {max}\n");
+    }
+    let scene = froth::scene::load_str("soda.toml", &text, None, &all).unwrap().scene;
+    let mut s = froth::sph::Solver::new(&scene, false).unwrap();
+    let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
+    sys.bubbles.push(Vector3::new(0.052, 0.028, 0.047), Vector3::zeros(), froth::bubbles::motion::volume(r0));
+    let total = |sys: &froth::bubbles::system::System, s: &froth::sph::Solver| sys.ledger(s).iter().sum::<f64>();
+    let before = total(&sys, &s);
+    s.advance_to(t, 1, |s| {
+        let dt = s.last_dt;
+        sys.step(s, dt);
+    })
+    .unwrap();
+    let after = total(&sys, &s);
+    assert!((after / before - 1.0).abs() < 1e-12, "gas {after} against {before}");
+    let r = froth::bubbles::radius(sys.bubbles.gas[0]);
+    (s, sys, r)
+}
+
+#[test]
+fn a_still_bubble_grows_by_diffusion_to_a_sphere() {
+    // Epstein and Plesset's quasi-steady growth in liquid holding the
+    // gas fraction c: dV/dt = 4 pi r D_m c, so r^2 = r0^2 + 2 D_m c t. The
+    // liquid's own diffusion (eq. 8, D / rho = 1e-3 m^2/s here) refills
+    // the bubble's neighbourhood, so c stays the initial 0.15 around it
+    // to within 0.1%.
+    let (dm, c, r0, t) = (1e-6, 0.15, 1e-3, 1.0);
+    let sets = ["scene.gravity=[0,0,0]", "bubbles.gas_diffusivity=1e-6", "bubbles.gas_diffusion=1.0"];
+    let (_, sys, r) = grow_one(&sets, r0, t);
+    let expect = (r0 * r0 + 2.0 * dm * c * t).sqrt();
+    eprintln!("radius {:.5} mm against {:.5} mm (from {} mm)", r * 1e3, expect * 1e3, r0 * 1e3);
+    assert!(sys.bubbles.v[0].norm() < 1e-6, "the bubble stays still: {}", sys.bubbles.v[0].norm());
+    // The growth itself, r^2 - r0^2, within 1%.
+    let growth = (r * r - r0 * r0) / (expect * expect - r0 * r0);
+    assert!((growth - 1.0).abs() < 0.01, "growth {growth} of the law's");
+}
+
+#[test]
+fn a_rising_bubble_takes_gas_at_the_ranz_marshall_rate_of_its_slip() {
+    // Rising at its terminal speed (0.26 m/s at 0.5 mm by the quadratic
+    // law with the paper's C_d = 0.2: Re about 260, and Sc = 1e-3 / (1000 *
+    // 1e-8) = 100), the bubble's boundary layer thins: Sh = 2 + 0.6 Re^1/2
+    // Sc^1/3 is about 46 against 2 at rest. Its uptake over one step is the
+    // law's at its slip through the liquid.
+    let sets = ["bubbles.gas_diffusivity=1e-8", "bubbles.gas_diffusion=1.0"];
+    let (mut s, mut sys, r) = grow_one(&sets, 0.5e-3, 0.05);
+    let v = sys.bubbles.v[0];
+    eprintln!("at {:?} dry {} v {v:?}", sys.bubbles.x[0], sys.bubbles.dry[0]);
+    assert!(v.y > 0.03, "the bubble rises: {v:?}");
+    let dt = 1e-4;
+    // The liquid's velocity at the bubble (Shepard's interpolation).
+    let (mut vl, mut wsum) = (Vector3::zeros(), 0.0);
+    s.for_each_near_point(&sys.bubbles.x[0], |j, r2| {
+        let w = s.kernel.w2(r2);
+        vl += s.p.v[j] * w;
+        wsum += w;
+    });
+    vl /= wsum;
+    let l = froth::bubbles::motion::LiquidAt { velocity: vl, density: 1000.0, viscosity: 1e-3 };
+    let slip = (v - vl).norm();
+    let expect = froth::bubbles::system::sphere_clearance(r, slip, &l, 1e-8) * 0.15 * dt;
+    let still = froth::bubbles::system::sphere_clearance(r, 0.0, &l, 1e-8) * 0.15 * dt;
+    let g0 = sys.bubbles.gas[0];
+    sys.step(&mut s, dt);
+    let got = sys.bubbles.gas[0] - g0;
+    eprintln!("slip {slip:.4} m/s (liquid {:.2e}):", vl.norm());
+    eprintln!(" took {got:.4e} m^3, the law {expect:.4e}, at rest {still:.4e}");
+    assert!(got > 20.0 * still, "the slip's boundary layer");
+    assert!((got / expect - 1.0).abs() < 0.01, "uptake {got} against {expect}");
+}

@@ -12,7 +12,8 @@
 //! A site or a bubble drinks like an SPH particle of the same size holding
 //! no gas: particle `j` near it loses `G_j (1 - exp(-w dt))` of its gas, with
 //! the weight `w = 2 D dx^3 |F| / rho_j` of eq. 8 (`F = r^2 f(r) / (r^2 +
-//! eta^2)`, `f = W'(r) / r`), never more than it holds.
+//! eta^2)`, `f = W'(r) / r`), never more than it holds. A bubble's
+//! `growth_law` may instead be a sphere's boundary layer (`sphere_clearance`).
 
 use std::time::{Duration, Instant};
 
@@ -22,7 +23,7 @@ use rayon::prelude::*;
 use super::lattice::{Corners, Lattice, CHANNELS, DENSITY, GAS, NONE, PRESENCE, VELOCITY, VISCOSITY};
 use super::motion::{self, LiquidAt};
 use super::{radius, uniform, Bubbles, Liquid, Params, Search};
-use crate::scene::{BubbleSettings, Scene};
+use crate::scene::{BubbleSettings, GrowthLaw, Scene};
 use crate::sph::Solver;
 
 /// Steps between sortings of the bubbles into contact-cell order (they
@@ -110,6 +111,20 @@ pub struct System {
 struct View<'a> {
     s: &'a Solver,
     lattice: &'a Lattice,
+}
+
+/// The m^3 of liquid per second a sphere of radius `r` moving at `slip`
+/// through the liquid clears of a gas of molecular diffusivity `dm` (a
+/// gas-free surface): `pi d Sh dm` (the flux `Sh dm c / d` over the area
+/// `pi d^2`), with the Sherwood number of Ranz and Marshall (1952),
+/// `Sh = 2 + 0.6 Re^1/2 Sc^1/3`. At rest `Sh = 2`, so `dV/dt = 4 pi r dm c`:
+/// the quasi-steady diffusion to a sphere of Epstein and Plesset (1950).
+pub fn sphere_clearance(r: f64, slip: f64, l: &LiquidAt, dm: f64) -> f64 {
+    let d = 2.0 * r;
+    let re = d * slip * l.density / l.viscosity;
+    let sc = l.viscosity / (l.density * dm);
+    let sh = 2.0 + 0.6 * re.sqrt() * sc.cbrt();
+    std::f64::consts::PI * d * sh * dm
 }
 
 /// Signed distance to the nearest solid, its outward normal (central
@@ -405,12 +420,13 @@ impl System {
         s.p.gas = gas;
     }
 
-    /// Growth through the lattice. A wet bubble drinks like a site, at the
-    /// rate `k c` (m^3 of gas per second) with `c` the dissolved gas
-    /// fraction around it and `k = 2 D I dx^3 / rho_0` times the liquid presence,
-    /// `I` the integral of eq. 8's `|F|` over the kernel's support (what a
-    /// gas-free sink gathers from a full neighbourhood of particles holding
-    /// `c`). The bubbles' demands `k` are spread onto the nodes by their
+    /// Growth through the lattice. A wet bubble drinks at the rate `k c`
+    /// (m^3 of gas per second) with `c` the dissolved gas fraction around
+    /// it and `k` the liquid volume per second its growth law clears, times
+    /// the liquid presence: like a site, `2 D I dx^3 / rho_0` with `I` the
+    /// integral of eq. 8's `|F|` over the kernel's support (what a gas-free
+    /// sink gathers from a full neighbourhood of particles holding `c`), or
+    /// a sphere's boundary layer (`sphere_clearance`). The bubbles' demands `k` are spread onto the nodes by their
     /// trilinear weights; node `n`, holding the gas `G_n` of the liquid volume
     /// `V_n` shared onto it, gives up `G_n (1 - exp(-D_n dt / V_n))` to its
     /// bubbles by demand, and each particle loses that same fraction of its
@@ -426,11 +442,17 @@ impl System {
             .par_iter()
             .map(|&i| {
                 let (l, presence) = at[i];
-                if presence > 0.0 {
-                    self.drink_rate / l.density * presence.min(1.0)
-                } else {
-                    0.0
+                if presence <= 0.0 {
+                    return 0.0;
                 }
+                let clears = match self.settings.growth_law {
+                    GrowthLaw::Particle => self.drink_rate / l.density,
+                    GrowthLaw::Sphere => {
+                        let slip = (self.bubbles.v[i] - l.velocity).norm();
+                        sphere_clearance(radius(self.bubbles.gas[i]), slip, &l, self.settings.gas_diffusivity)
+                    }
+                };
+                clears * presence.min(1.0)
             })
             .collect();
         let mut node_demand = vec![0.0; lattice.nodes()];

@@ -243,6 +243,32 @@ impl Interface {
     }
 }
 
+/// How fast a wet bubble takes gas: the m^3 of liquid per second it clears
+/// of its dissolved gas, which times the gas fraction `c` around it is its
+/// uptake in m^3 of gas per second.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum GrowthLaw {
+    /// As a gas-free SPH particle drinking from a full neighbourhood by
+    /// eq. 8's sink, `2 D I dx^3 / rho` (`I` the integral of its guarded
+    /// factor), about `6 D dx / rho`: the same for every bubble, and
+    /// proportional to the spacing.
+    #[default]
+    Particle,
+    /// Mass transfer to a sphere through its boundary layer, `pi d Sh
+    /// D_m` with `D_m` the gas's molecular diffusivity and the Sherwood
+    /// number of Ranz and Marshall (1952), `Sh = 2 + 0.6 Re^1/2 Sc^1/3`
+    /// from the bubble's slip: a still bubble grows as `r dr/dt = D_m c`
+    /// (Epstein and Plesset 1950), at any spacing.
+    Sphere,
+}
+
+impl GrowthLaw {
+    fn is_default(&self) -> bool {
+        *self == GrowthLaw::Particle
+    }
+}
+
 /// `[bubbles]` (Cleary et al. 2007; Table 1's beer values are the defaults).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -270,6 +296,14 @@ pub struct BubbleSettings {
     /// Bubbles take dissolved gas from the liquid around them.
     #[serde(default = "default_true")]
     pub growth: bool,
+    /// How fast a wet bubble takes gas (see [`GrowthLaw`]).
+    #[serde(default, skip_serializing_if = "GrowthLaw::is_default")]
+    pub growth_law: GrowthLaw,
+    /// Molecular diffusivity of the gas in the liquid, m^2/s, of the
+    /// `sphere` growth law (CO2: 1.9e-9 in water at 25 C, about 1.4e-9 in
+    /// beer).
+    #[serde(default = "default_gas_diffusivity", skip_serializing_if = "is_default_gas_diffusivity")]
+    pub gas_diffusivity: f64,
     /// Restitution of a contact, 0 to 1 (Table 1: 0.25; typical 0.2-0.4).
     #[serde(default = "default_restitution")]
     pub collision_coefficient: f64,
@@ -305,6 +339,13 @@ pub struct BubbleSettings {
 
 fn default_gas_diffusion() -> f64 {
     0.05
+}
+fn default_gas_diffusivity() -> f64 {
+    1.4e-9
+}
+// Caches made before the key existed keep their settings hash.
+fn is_default_gas_diffusivity(d: &f64) -> bool {
+    *d == default_gas_diffusivity()
 }
 fn default_nucleation_density() -> f64 {
     5e6
