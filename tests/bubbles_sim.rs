@@ -78,8 +78,18 @@ fn gas_moves_from_the_liquid_into_bubbles_and_none_is_lost() {
 
 #[test]
 fn a_resumed_run_and_two_threads_give_the_same_bytes() {
+    resumed_and_threaded_alike(&[]);
+}
+
+#[test]
+fn with_a_longest_bubble_step_a_resumed_run_and_two_threads_give_the_same_bytes() {
+    // The bubbles step over several liquid steps, and at every frame's end.
+    resumed_and_threaded_alike(&["bubbles.max_step=0.01"]);
+}
+
+fn resumed_and_threaded_alike(sets: &[&str]) {
     let (a, b, c) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let l = soda(&[]);
+    let l = soda(sets);
     common::with_threads(2, || common::sim(&l, &common::opts(a.path(), None)));
     common::with_threads(1, || common::sim(&l, &common::opts(b.path(), None)));
     common::with_threads(2, || {
@@ -503,9 +513,10 @@ fn grow_one(sets: &[&str], r0: f64, t: f64) -> (froth::sph::Solver, froth::bubbl
     let before = total(&sys, &s);
     s.advance_to(t, 1, |s| {
         let dt = s.last_dt;
-        sys.step(s, dt);
+        sys.follow(s, dt);
     })
     .unwrap();
+    sys.catch_up(&mut s);
     let after = total(&sys, &s);
     assert!((after / before - 1.0).abs() < 1e-12, "gas {after} against {before}");
     let r = froth::bubbles::radius(sys.bubbles.gas[0]);
@@ -562,4 +573,26 @@ fn a_rising_bubble_takes_gas_at_the_ranz_marshall_rate_of_its_slip() {
     eprintln!(" took {got:.4e} m^3, the law {expect:.4e}, at rest {still:.4e}");
     assert!(got > 20.0 * still, "the slip's boundary layer");
     assert!((got / expect - 1.0).abs() < 0.01, "uptake {got} against {expect}");
+}
+
+#[test]
+fn bubbles_stepped_over_four_liquid_steps_rise_and_grow_as_at_every_one() {
+    // The rising bubble of the test above, from rest to 0.08 s (1.8 cm
+    // up): stepped with each liquid step (about 4e-4 s here), and at most
+    // once per 1.6e-3 s, about four of them. What differs is the start:
+    // the long steps see the acceleration from rest, and the growth's
+    // slip, more coarsely.
+    let sets = ["bubbles.gas_diffusivity=1e-8", "bubbles.gas_diffusion=1.0"];
+    let (_, a, ra) = grow_one(&sets, 0.5e-3, 0.08);
+    let long = ["bubbles.gas_diffusivity=1e-8", "bubbles.gas_diffusion=1.0", "bubbles.max_step=1.6e-3"];
+    let (_, b, rb) = grow_one(&long, 0.5e-3, 0.08);
+    let (ya, yb) = (a.bubbles.x[0].y - 0.028, b.bubbles.x[0].y - 0.028);
+    let (ga, gb) = (ra * ra - 0.25e-6, rb * rb - 0.25e-6);
+    eprintln!(
+        "{} against {} bubble steps: rose {ya:.5} m against {yb:.5} m; r^2 grew {ga:.4e} against {gb:.4e}",
+        a.steps, b.steps
+    );
+    assert!(a.steps > 3 * b.steps && a.steps > 150, "{} against {} bubble steps", a.steps, b.steps);
+    assert!((yb / ya - 1.0).abs() < 0.01, "rise {yb} against {ya}");
+    assert!((gb / ga - 1.0).abs() < 0.01, "growth {gb} against {ga}");
 }

@@ -518,18 +518,28 @@ impl Bubbles {
         let mut implicit_v: Vec<Vector3<f64>> = set.iter().map(|&i| v[i]).collect();
         search.implicit_iterations += implicit::solve(&rows, &mut implicit_v) as u64;
         search.implicit_rows += set.len() as u64;
-        self.v.par_iter_mut().enumerate().for_each(|(i, vi)| {
-            *vi = match row_of[i] {
-                u32::MAX => motion::relax(*vi, r[i], mass[i], forces[i], &media[i].0, dt),
-                k => implicit_v[k as usize],
-            };
-        });
+        // The new velocities, and the displacements: exact over the step
+        // where the drag relaxes a bubble alone, its new velocity's where
+        // the contacts are implicit (backward Euler).
+        let moved: Vec<Vector3<f64>> = self
+            .v
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, vi)| {
+                let mean;
+                (*vi, mean) = match row_of[i] {
+                    u32::MAX => motion::relax_path(*vi, r[i], mass[i], forces[i], &media[i].0, dt),
+                    k => (implicit_v[k as usize], implicit_v[k as usize]),
+                };
+                mean * dt
+            })
+            .collect();
         // Contacts with solids are the soft spring above, but a centre that
         // ends inside a solid is put back on its surface with its inward
         // speed removed: the paper's spring (0.01 N/m) cannot hold a bubble
         // against the drag of a pour, and no bubble may pass through glass.
-        self.x.par_iter_mut().zip(self.v.par_iter_mut()).for_each(|(xi, vi)| {
-            *xi += *vi * dt;
+        self.x.par_iter_mut().zip(self.v.par_iter_mut()).zip(&moved).for_each(|((xi, vi), dx)| {
+            *xi += dx;
             if let Some((d, nrm, vs)) = liquid.solid(xi, 0.0).filter(|s| s.0 < 0.0) {
                 *xi -= nrm * d;
                 let vn = (*vi - vs).dot(&nrm);

@@ -66,13 +66,32 @@ pub fn drag_beta(r: f64, w: f64, l: &LiquidAt) -> f64 {
 /// New velocity after `dt` under drag, with the other forces `f` (N)
 /// constant over the step.
 pub fn relax(v: Vector3<f64>, r: f64, m_eff: f64, f: Vector3<f64>, l: &LiquidAt, dt: f64) -> Vector3<f64> {
+    relax_path(v, r, m_eff, f, l, dt).0
+}
+
+/// `relax`'s new velocity, and the mean velocity over the step (the
+/// exact displacement over `dt`): `v_inf + (v - v_inf) (1 - e^-x) / x`
+/// with `x = beta dt / m_eff`, so a bubble released at rest covers the
+/// distance of its acceleration at any step, not that of its new speed.
+pub fn relax_path(
+    v: Vector3<f64>,
+    r: f64,
+    m_eff: f64,
+    f: Vector3<f64>,
+    l: &LiquidAt,
+    dt: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
     let w = (v - l.velocity).norm();
     let beta = drag_beta(r, w, l);
     if beta <= 0.0 {
-        return v + f * (dt / m_eff);
+        let a = f * (dt / m_eff);
+        return (v + a, v + a * 0.5);
     }
     let v_inf = l.velocity + f / beta;
-    v_inf + (v - v_inf) * (-beta * dt / m_eff).exp()
+    let x = beta * dt / m_eff;
+    // (1 - e^-x) / x, by its series where x is small.
+    let mean = if x < 1e-4 { 1.0 - 0.5 * x + x * x / 6.0 } else { -(-x).exp_m1() / x };
+    (v_inf + (v - v_inf) * (-x).exp(), v_inf + (v - v_inf) * mean)
 }
 
 /// Terminal rise speed in still liquid under the Stokes law,

@@ -105,6 +105,8 @@ pub struct System {
     drink_rate: f64,
     volume: f64,
     eta2: f64,
+    /// Liquid time since the bubbles' last step (with `max_step`).
+    pending: f64,
 }
 
 /// What the bubbles see of the solver's liquid.
@@ -271,6 +273,7 @@ impl System {
             volume: dx * dx * dx,
             drink_rate,
             eta2,
+            pending: 0.0,
         })
     }
 
@@ -315,6 +318,29 @@ impl System {
             got += take * self.volume;
         }
         got
+    }
+
+    /// Follow a liquid step of `dt`: step the bubbles with it, or with
+    /// `max_step` set, once the next liquid step of about this one's length
+    /// would take them past it.
+    pub fn follow(&mut self, s: &mut Solver, dt: f64) {
+        let Some(max) = self.settings.max_step else {
+            return self.step(s, dt);
+        };
+        self.pending += dt;
+        if self.pending + dt > max {
+            self.catch_up(s);
+        }
+    }
+
+    /// Step the bubbles over the liquid time since their last step (at a
+    /// frame's end, so every frame's bubbles are at its time, and a resumed
+    /// run steps them as an uninterrupted one).
+    pub fn catch_up(&mut self, s: &mut Solver) {
+        let dt = std::mem::take(&mut self.pending);
+        if dt > 0.0 {
+            self.step(s, dt);
+        }
     }
 
     /// One step of `dt` after the solver's (which diffuses the gas, eq. 8, in

@@ -101,6 +101,9 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         if let Some(d) = b.nucleation_depth {
             positive("bubbles.nucleation_depth", d)?;
         }
+        if let Some(d) = b.max_step {
+            positive("bubbles.max_step", d)?;
+        }
         positive("bubbles.gas_diffusivity", b.gas_diffusivity)?;
         nonneg("bubbles.cohesion_stiffness", b.cohesion_stiffness)?;
         nonneg("bubbles.breakage", b.breakage)?;

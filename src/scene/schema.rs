@@ -332,6 +332,14 @@ pub struct BubbleSettings {
     /// gives a bubble out of the liquid its mass and weight.
     #[serde(default = "default_foam_liquid")]
     pub foam_liquid_fraction: f64,
+    /// Longest bubble step, s; absent: the bubbles step with every liquid
+    /// step. Set, they step once over several liquid steps, each bubble
+    /// step as long as fits in `max_step` (and a frame's last one ending
+    /// at the frame), against the liquid as it is then. The drag is exact
+    /// and stiff contacts implicit at any step, so this trades the
+    /// bubbles' time resolution for their cost.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_step: Option<f64>,
     /// Seed of the random draws (sites, radii, foam rules).
     #[serde(default = "default_seed")]
     pub seed: u64,

@@ -88,7 +88,9 @@ fn to_state(s: &Solver, b: Option<&System>, hash: &str, frame: u32) -> State {
     }
 }
 
-fn restore(s: &mut Solver, b: Option<&mut System>, st: State, path: &Path) -> Result<(), StageError> {
+/// Put a state file's liquid and bubbles into a solver and bubble system
+/// built for its scene (`path` names the file in errors).
+pub fn restore(s: &mut Solver, b: Option<&mut System>, st: State, path: &Path) -> Result<(), StageError> {
     let bad = st.x.iter().zip(&st.v).position(|(x, v)| !x.iter().chain(v.iter()).all(|c| c.is_finite()));
     if let Some(i) = bad {
         return Err(StageError::Stale {
@@ -264,7 +266,7 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
             .advance_to(t_end, f, |s| {
                 if let Some(b) = bubbles.as_mut() {
                     let dt = s.last_dt;
-                    b.step(s, dt);
+                    b.follow(s, dt);
                 }
                 if !quiet {
                     progress.tick(|| {
@@ -273,6 +275,9 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
                 }
             })
             .map_err(|e| StageError::sim(&loaded.file, e))?;
+        if let Some(b) = bubbles.as_mut() {
+            b.catch_up(&mut solver);
+        }
         // What the frame reports: printed (unless quiet) and kept in the
         // summary.
         let mut report = |kind: &str, w: String| {
