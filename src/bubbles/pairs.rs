@@ -27,7 +27,7 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use crate::sph::hash::SpatialHash;
+use crate::sph::hash::{NearBuckets, SpatialHash};
 
 /// The skin, in contact reaches: larger lists that last longer.
 pub const SKIN: f64 = 0.3;
@@ -35,6 +35,9 @@ pub const SKIN: f64 = 0.3;
 /// Above this many bubbles added since the build (and a tenth of the
 /// bubbles), a rebuild is cheaper than inserting them one by one.
 const MAX_INSERT: usize = 4096;
+/// Partners a bubble has on average in lists long enough for the fine
+/// hash (see [`Pairs::build`]).
+const DENSE_LISTS: usize = 8;
 
 /// The lists and what they were built for.
 #[derive(Debug, Default, Clone)]
@@ -127,19 +130,36 @@ impl Pairs {
     /// as for the contact hash.
     pub fn build(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) {
         let support = reach * (1.0 + SKIN);
-        self.hash.reshape(support, sparse);
+        // Bubbles whose last lists were long (a head: 31 to 65 partners
+        // each in the ale's pour) are listed through the fine hash, whose
+        // queries read about 2.5 times the ball's volume in candidates
+        // against the sparse hash's 15, without a branch per candidate: the
+        // same lists, since each is sorted. Frame 47 of the ale (217,635
+        // bubbles, 65 partners each) built in 220 ms against 440.
+        let listed: usize = self.near.iter().map(Vec::len).sum();
+        let dense = !sparse || listed >= DENSE_LISTS * self.near.len().max(1);
+        if dense {
+            self.hash.reshape_fine(support);
+        } else {
+            self.hash.reshape(support, true);
+        }
         self.hash.build(x);
         self.reach = reach;
         let hash = &self.hash;
         self.near = (0..x.len())
             .into_par_iter()
-            .map(|i| {
+            .map_init(NearBuckets::default, |near, i| {
                 let mut list = Vec::new();
-                hash.for_each_near(&x[i], |j, _| {
-                    if j != i {
-                        list.push(j as u32);
-                    }
-                });
+                if dense {
+                    hash.append_near(&x[i], near, &mut list);
+                    list.retain(|&j| j as usize != i);
+                } else {
+                    hash.for_each_near(&x[i], |j, _| {
+                        if j != i {
+                            list.push(j as u32);
+                        }
+                    });
+                }
                 list.sort_unstable();
                 list
             })
@@ -266,6 +286,28 @@ mod tests {
                 p.of(i).iter().copied().filter(|&j| (x[i] - x[j as usize]).norm_squared() < reach * reach).collect()
             })
             .collect()
+    }
+
+    /// A head's dense bubbles, listed again after long lists (the fine
+    /// hash) and after short ones (the sparse hash): the same lists, each
+    /// exactly the pairs within the lists' radius, ascending.
+    #[test]
+    fn dense_bubbles_get_the_same_lists_through_the_fine_hash() {
+        let reach = 0.05;
+        // About 60 partners each within `reach (1 + SKIN)`.
+        let x = points(4000, 0.35, 4);
+        let support = reach * (1.0 + SKIN);
+        let expect = brute(&x, support);
+        let mean = expect.iter().map(Vec::len).sum::<usize>() as f64 / x.len() as f64;
+        assert!(mean > 2.0 * DENSE_LISTS as f64, "{mean} partners");
+        let mut p = Pairs::default();
+        p.build(&x, reach, true);
+        let first = p.near.clone();
+        assert!(!p.hash.is_fine(), "no lists yet: the sparse hash");
+        p.build(&x, reach, true);
+        assert!(p.hash.is_fine(), "long lists: the fine hash");
+        assert_eq!(p.near, first);
+        assert_eq!(p.near, expect, "the pairs within the lists' radius");
     }
 
     /// After moves below half the skin, insertions and removals, the lists

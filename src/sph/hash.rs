@@ -222,6 +222,20 @@ impl SpatialHash {
         }
     }
 
+    /// Make it an open-domain fine hash of this support (see
+    /// [`SpatialHash::fine`]), unless it is one already (its buffers are
+    /// then kept).
+    pub fn reshape_fine(&mut self, support: f64) {
+        if self.s != support || !self.fine {
+            *self = Self::new(support).fine();
+        }
+    }
+
+    /// Whether it is a fine hash ([`SpatialHash::fine`]).
+    pub fn is_fine(&self) -> bool {
+        self.fine
+    }
+
     /// Whether it was made by [`SpatialHash::sparse`].
     pub fn is_sparse(&self) -> bool {
         self.sparse
