@@ -31,6 +31,10 @@ use crate::sph::hash::{NearBuckets, SpatialHash};
 
 /// The skin, in contact reaches: larger lists that last longer.
 pub const SKIN: f64 = 0.3;
+/// The skin of lists built again before a whole step was out (a pour's
+/// rising bubbles drift past half of any skin each step): the lists hold
+/// the pairs a step reads and few more.
+pub const TIGHT_SKIN: f64 = 0.1;
 
 /// Above this many bubbles added since the build (and a tenth of the
 /// bubbles), a rebuild is cheaper than inserting them one by one.
@@ -54,6 +58,10 @@ pub struct Pairs {
     hash: SpatialHash,
     /// Builds so far (a diagnostic).
     pub builds: u64,
+    /// The skin of the lists (`SKIN`, or `TIGHT_SKIN`), in reaches.
+    skin: f64,
+    /// Checks ([`Pairs::stale`]) since the build; a step makes two.
+    checks: u32,
 }
 
 impl Pairs {
@@ -110,7 +118,8 @@ impl Pairs {
         if reach != self.reach || listed == 0 || listed > x.len() {
             return true;
         }
-        let half = 0.5 * SKIN * reach;
+        self.checks += 1;
+        let half = 0.5 * self.skin * reach;
         let half2 = half * half;
         let drifted: Vec<u32> = x[..listed]
             .par_iter()
@@ -129,7 +138,12 @@ impl Pairs {
     /// Build the lists for bubbles at `x`; `sparse` picks the hash's kind
     /// as for the contact hash.
     pub fn build(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) {
-        let support = reach * (1.0 + SKIN);
+        // Lists that did not last a step (two checks) gain nothing from a
+        // wide skin but longer lists to read: the next are tight. Which
+        // skin never changes a result (the module text).
+        self.skin = if self.builds > 0 && self.checks <= 2 { TIGHT_SKIN } else { SKIN };
+        self.checks = 0;
+        let support = reach * (1.0 + self.skin);
         // Bubbles whose last lists were long (a head: 31 to 65 partners
         // each in the ale's pour) are listed through the fine hash, whose
         // queries read about 2.5 times the ball's volume in candidates
@@ -175,7 +189,7 @@ impl Pairs {
     /// entering the lists takes every bubble within `reach + 1.5 skin` now,
     /// which holds all within `reach + skin` of where they entered.
     pub fn refresh(&mut self, x: &[Vector3<f64>], now: &SpatialHash) {
-        let radius = self.reach * (1.0 + 1.5 * SKIN);
+        let radius = self.reach * (1.0 + 1.5 * self.skin);
         let listed = self.near.len();
         for i in std::mem::take(&mut self.moved) {
             let i = i as usize;
@@ -304,10 +318,28 @@ mod tests {
         p.build(&x, reach, true);
         let first = p.near.clone();
         assert!(!p.hash.is_fine(), "no lists yet: the sparse hash");
+        // Lists that lasted a step keep the wide skin.
+        for _ in 0..3 {
+            assert!(!p.stale(&x, reach));
+        }
         p.build(&x, reach, true);
         assert!(p.hash.is_fine(), "long lists: the fine hash");
         assert_eq!(p.near, first);
         assert_eq!(p.near, expect, "the pairs within the lists' radius");
+        // Built again at once, they are tight: only the pairs within
+        // `reach (1 + TIGHT_SKIN)`, and after moves below half of that
+        // skin still every pair within the reach.
+        p.build(&x, reach, true);
+        assert_eq!(p.near, brute(&x, reach * (1.0 + TIGHT_SKIN)));
+        let mut y = x.clone();
+        for (k, yi) in y.iter_mut().enumerate() {
+            let u = |q| crate::bubbles::uniform(6, k as u32, 1, q) - 0.5;
+            *yi += Vector3::new(u(1), u(2), u(3)).normalize() * (0.49 * TIGHT_SKIN * reach);
+        }
+        assert!(!p.stale(&y, reach));
+        assert_eq!(within(&p, &y, reach), brute(&y, reach));
+        y[0].x += TIGHT_SKIN * reach;
+        assert!(!p.stale(&y, reach) && p.pending(&y), "one bubble past half the tight skin");
     }
 
     /// After moves below half the skin, insertions and removals, the lists
