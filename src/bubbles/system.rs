@@ -452,9 +452,10 @@ impl System {
     /// the liquid presence: like a site, `2 D I dx^3 / rho_0` with `I` the
     /// integral of eq. 8's `|F|` over the kernel's support (what a gas-free
     /// sink gathers from a full neighbourhood of particles holding `c`), or
-    /// a sphere's boundary layer (`sphere_clearance`). The bubbles' demands `k` are spread onto the nodes by their
-    /// trilinear weights; node `n`, holding the gas `G_n` of the liquid volume
-    /// `V_n` shared onto it, gives up `G_n (1 - exp(-D_n dt / V_n))` to its
+    /// a sphere's boundary layer (`sphere_clearance`). The bubbles' demands
+    /// `k` are spread onto the nodes by their trilinear weights; node `n`,
+    /// holding the gas `G_n` of the liquid volume `V_n` shared onto it,
+    /// gives up `G_n (1 - exp(-D_n dt / V_n))` to its
     /// bubbles by demand, and each particle loses that same fraction of its
     /// share in the node. Every particle therefore gives at most what it
     /// holds, and what the particles give is what the bubbles get, whatever
