@@ -30,11 +30,25 @@ fn main() {
         sys.step(&mut s, dt);
     }
     let per = t.elapsed().as_secs_f64() / steps as f64;
+    // `DUMP=<file>`: the bubbles' ids, radii and positions after the steps
+    // (little-endian u32, f64 and 3 f64 each), to compare two settings.
+    if let Ok(dump) = std::env::var("DUMP") {
+        let b = &sys.bubbles;
+        let mut bytes = Vec::new();
+        for i in 0..b.len() {
+            bytes.extend_from_slice(&b.id[i].to_le_bytes());
+            bytes.extend_from_slice(&froth::bubbles::radius(b.gas[i]).to_le_bytes());
+            for a in 0..3 {
+                bytes.extend_from_slice(&b.x[i][a].to_le_bytes());
+            }
+        }
+        std::fs::write(dump, bytes).expect("dump");
+    }
     let tm = sys.timing;
     let ms = |d: std::time::Duration| 1e3 * d.as_secs_f64() / steps as f64;
-    let (rows, _) = sys.implicit_contacts();
+    let (rows, iterations) = sys.implicit_contacts();
     println!(
-        "frame {frame}: {n} bubbles ({dry} dry), {} particles, dt {dt:.3e}: {:.1} ms a step ({:.2} us a bubble): grid {:.1}, nucleation {:.1}, growth {:.1}, motion {:.1} ms; implicit rows {} a step",
+        "frame {frame}: {n} bubbles ({dry} dry), {} particles, dt {dt:.3e}: {:.1} ms a step ({:.2} us a bubble): grid {:.1}, nucleation {:.1}, growth {:.1}, motion {:.1} ms; implicit rows {} a step, {:.1} iterations",
         s.p.x.len(),
         per * 1e3,
         per * 1e6 / n.max(1) as f64,
@@ -43,5 +57,6 @@ fn main() {
         ms(tm.growth),
         ms(tm.motion),
         rows / (steps as u64 + 1),
+        iterations as f64 / (steps as f64 + 1.0),
     );
 }

@@ -84,6 +84,10 @@ fn impossible_values_are_refused_with_their_source() {
     assert!(e.contains("scene.fps"), "{e}");
     let e = err(BASE, &["fluid.water.eos=\"linear\""]);
     assert!(e.contains("stiffness"), "{e}");
+    let bubbly = format!("{BASE}\n[bubbles]\ncontact_tolerance = 1e-4\n");
+    assert!(load_str("scene.toml", &bubbly, None, &[]).is_ok());
+    let e = err(&bubbly, &["bubbles.contact_tolerance=2.0"]);
+    assert!(e.contains("bubbles.contact_tolerance") && e.contains("between 0 and 1"), "{e}");
 }
 
 #[test]

@@ -34,7 +34,8 @@ use rayon::prelude::*;
 use super::motion::{self, LiquidAt};
 use crate::sph::hash::CHUNK;
 
-/// Relative residual (in the preconditioned norm) the solve stops at.
+/// Relative residual (in the preconditioned norm) the solve stops at by
+/// default (`bubbles.contact_tolerance` sets another).
 pub const TOLERANCE: f64 = 1e-8;
 /// At most this many iterations per step.
 pub const MAX_ITERATIONS: usize = 200;
@@ -69,9 +70,9 @@ pub struct Row {
     pub couplings: Vec<Coupling>,
 }
 
-/// Solve for the rows' new velocities, starting from `v`; returns the
-/// iterations taken.
-pub fn solve(rows: &[Row], v: &mut [Vector3<f64>]) -> usize {
+/// Solve for the rows' new velocities, starting from `v`, to the relative
+/// residual `tolerance`; returns the iterations taken.
+pub fn solve(rows: &[Row], v: &mut [Vector3<f64>], tolerance: f64) -> usize {
     let n = rows.len();
     if n == 0 {
         return 0;
@@ -80,15 +81,27 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>]) -> usize {
         .par_iter()
         .map(|r| r.diagonal.try_inverse().unwrap_or_else(|| Matrix3::identity() / r.diagonal.trace().max(1e-300)))
         .collect();
-    let apply = |p: &[Vector3<f64>], out: &mut [Vector3<f64>]| {
-        out.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, o)| {
-            let row = &rows[i];
-            let mut a = row.diagonal * p[i];
-            for c in &row.couplings {
-                a -= c.n * (c.w * c.n.dot(&p[c.j as usize]));
-            }
-            *o = a;
-        });
+    // `A p` into `out`, and `p . A p` summed in the chunks of `dot`.
+    let apply = |p: &[Vector3<f64>], out: &mut [Vector3<f64>]| -> f64 {
+        let parts: Vec<f64> = out
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let mut sum = 0.0;
+                for (k, o) in chunk.iter_mut().enumerate() {
+                    let i = c * CHUNK + k;
+                    let row = &rows[i];
+                    let mut a = row.diagonal * p[i];
+                    for cp in &row.couplings {
+                        a -= cp.n * (cp.w * cp.n.dot(&p[cp.j as usize]));
+                    }
+                    *o = a;
+                    sum += p[i].dot(&a);
+                }
+                sum
+            })
+            .collect();
+        parts.iter().sum()
     };
     let mut ap = vec![Vector3::zeros(); n];
     apply(v, &mut ap);
@@ -97,19 +110,33 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>]) -> usize {
     let b_norm = chunked_sum(n, |i| (inverse[i] * rows[i].rhs).dot(&rows[i].rhs));
     let mut rz = dot(&r, &z);
     let mut p = z.clone();
-    let goal = TOLERANCE * TOLERANCE * b_norm;
+    let goal = tolerance * tolerance * b_norm;
     let mut k = 0;
     while k < MAX_ITERATIONS && rz > goal && rz > 0.0 {
-        apply(&p, &mut ap);
-        let pap = dot(&p, &ap);
+        let pap = apply(&p, &mut ap);
         if pap.is_nan() || pap <= 0.0 {
             break;
         }
         let alpha = rz / pap;
-        v.par_iter_mut().zip(&p).for_each(|(vi, pi)| *vi += pi * alpha);
-        r.par_iter_mut().zip(&ap).for_each(|(ri, ai)| *ri -= ai * alpha);
-        z.par_iter_mut().zip(&inverse).zip(&r).for_each(|((zi, m), ri)| *zi = m * ri);
-        let rz_new = dot(&r, &z);
+        // One pass for `v += alpha p`, `r -= alpha A p`, `z = M^-1 r` and
+        // `r . z` (summed in the chunks of `dot`).
+        let parts: Vec<f64> = v
+            .par_chunks_mut(CHUNK)
+            .zip(r.par_chunks_mut(CHUNK))
+            .zip(z.par_chunks_mut(CHUNK))
+            .zip(p.par_chunks(CHUNK).zip(ap.par_chunks(CHUNK)).zip(inverse.par_chunks(CHUNK)))
+            .map(|(((vc, rc), zc), ((pc, ac), mc))| {
+                let mut sum = 0.0;
+                for k in 0..vc.len() {
+                    vc[k] += pc[k] * alpha;
+                    rc[k] -= ac[k] * alpha;
+                    zc[k] = mc[k] * rc[k];
+                    sum += rc[k].dot(&zc[k]);
+                }
+                sum
+            })
+            .collect();
+        let rz_new: f64 = parts.iter().sum();
         let beta = rz_new / rz;
         rz = rz_new;
         p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + *pi * beta);
@@ -135,10 +162,8 @@ fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
 mod tests {
     use super::*;
 
-    /// A chain of rows coupled in turn: the solve matches a dense solve.
-    #[test]
-    fn conjugate_gradients_solve_a_coupled_chain() {
-        let n = 40;
+    /// A chain of `n` rows coupled in turn, and its dense solution.
+    fn chain(n: usize) -> (Vec<Row>, nalgebra::DVector<f64>) {
         let mut rows: Vec<Row> = (0..n)
             .map(|i| Row {
                 diagonal: Matrix3::identity() * (1e-8 * (1.0 + i as f64 * 0.1)),
@@ -154,9 +179,6 @@ mod tests {
                 rows[a].couplings.push(Coupling { j: b as u32, n: d * s, w });
             }
         }
-        let mut v = vec![Vector3::zeros(); n];
-        let k = solve(&rows, &mut v);
-        // Dense check.
         let mut a = nalgebra::DMatrix::<f64>::zeros(3 * n, 3 * n);
         let mut b = nalgebra::DVector::<f64>::zeros(3 * n);
         for (i, row) in rows.iter().enumerate() {
@@ -170,6 +192,16 @@ mod tests {
             }
         }
         let exact = a.lu().solve(&b).expect("regular");
+        (rows, exact)
+    }
+
+    /// The solve of a chain matches a dense solve.
+    #[test]
+    fn conjugate_gradients_solve_a_coupled_chain() {
+        let n = 40;
+        let (rows, exact) = chain(n);
+        let mut v = vec![Vector3::zeros(); n];
+        let k = solve(&rows, &mut v, TOLERANCE);
         let scale = exact.amax();
         for i in 0..n {
             for d in 0..3 {
@@ -182,6 +214,27 @@ mod tests {
             }
         }
         assert!(k > 1 && k < MAX_ITERATIONS, "{k} iterations");
+    }
+
+    /// A looser tolerance stops sooner, and its velocities err by about
+    /// the tolerance (times the chain's condition, a few here).
+    #[test]
+    fn a_looser_tolerance_stops_sooner_and_errs_by_about_it() {
+        let n = 40;
+        let (rows, exact) = chain(n);
+        let err = |v: &[Vector3<f64>]| {
+            (0..n)
+                .flat_map(|i| (0..3).map(move |d| (i, d)))
+                .map(|(i, d)| (v[i][d] - exact[3 * i + d]).abs())
+                .fold(0.0, f64::max)
+                / exact.amax()
+        };
+        let (mut tight, mut loose) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
+        let (kt, kl) = (solve(&rows, &mut tight, TOLERANCE), solve(&rows, &mut loose, 1e-3));
+        eprintln!("1e-8: {kt} iterations, error {:.2e}; 1e-3: {kl} iterations, error {:.2e}", err(&tight), err(&loose));
+        assert!(kl < kt, "{kl} against {kt} iterations");
+        assert!(err(&loose) < 1e-2, "error {}", err(&loose));
+        assert!(err(&loose) > err(&tight), "{} against {}", err(&loose), err(&tight));
     }
 
     /// A lone row is the exact drag relaxation.
@@ -198,7 +251,7 @@ mod tests {
             couplings: Vec::new(),
         };
         let mut got = vec![v];
-        solve(&[row], &mut got);
+        solve(&[row], &mut got, TOLERANCE);
         let exact = motion::relax(v, r, m, f, &l, dt);
         assert!((got[0] - exact).norm() < 1e-9 * exact.norm(), "{} against {}", got[0], exact);
     }

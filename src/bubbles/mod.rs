@@ -72,6 +72,8 @@ pub struct Params {
     /// Dry bubbles below this height have fallen out of the scene (over a
     /// glass's rim, off a splash) and burst; `-inf`: never.
     pub floor: f64,
+    /// Relative residual of the implicit contacts' solve.
+    pub tolerance: f64,
     pub seed: u64,
 }
 
@@ -92,6 +94,7 @@ impl Default for Params {
             dry_below: 0.5,
             film: film_density(DEFAULT_FOAM_LIQUID, 1000.0),
             floor: f64::NEG_INFINITY,
+            tolerance: implicit::TOLERANCE,
             seed: 1,
         }
     }
@@ -370,6 +373,33 @@ impl Bubbles {
             }
             k
         };
+        // Whether small bubble `i`'s contacts, with `extra` handed to it,
+        // are too stiff for the step: `stiffness_of`'s sum, stopped once
+        // past the limit. Its terms are not negative and a rounded sum of
+        // such never falls, so the answer is the whole sum's; at a long
+        // step one spring is past it, and a foam bubble reads one or two
+        // of its partners instead of all (65 in the ale's head).
+        let unresolved = |i: usize, extra: f64| {
+            let mut k = 0.0;
+            for &j in pairs.of(i) {
+                let j = j as usize;
+                let d2 = (x[i] - x[j]).norm_squared();
+                if d2 >= reach2 || j == i || d2 == 0.0 {
+                    continue;
+                }
+                let kij = contact::stiffness(r[i] + r[j] - d2.sqrt(), p.stiffness, cohesion(i, Some(j)));
+                if kij > 0.0 {
+                    k += kij;
+                    if !contact::resolves(mass[i], k + extra, dt) {
+                        return true;
+                    }
+                }
+            }
+            if let Some((dist, _, _)) = solids[i] {
+                k += contact::stiffness(r[i] - dist, p.stiffness, cohesion(i, None));
+            }
+            !contact::resolves(mass[i], k + extra, dt)
+        };
         // The bubbles whose springs ring faster than the step resolves: the
         // big bubbles (1%) counted first, then each small one whose list
         // could hold enough springs (a bound from its length, so most
@@ -399,8 +429,7 @@ impl Bubbles {
                         return !contact::resolves(mass[i], own[i], dt);
                     }
                     let bound = (pairs.of(i).len() + 1) as f64 * spring + extra[i];
-                    !contact::resolves(mass[i], bound, dt)
-                        && !contact::resolves(mass[i], stiffness_of(i, &mut Vec::new()) + extra[i], dt)
+                    !contact::resolves(mass[i], bound, dt) && unresolved(i, extra[i])
                 })
                 .collect()
         };
@@ -488,35 +517,39 @@ impl Bubbles {
                 contacts[j as usize].get_or_insert_with(Default::default).couplings.push(cp);
             }
         }
-        let implicit_of = |i: usize| contacts[i].as_deref().filter(|c| !c.couplings.is_empty() || c.solid.is_some());
+        let implicit =
+            |c: &Option<Box<Contacts>>| c.as_deref().is_some_and(|c| !c.couplings.is_empty() || c.solid.is_some());
         // The implicit rows, numbered in bubble order.
-        let set: Vec<usize> = (0..n).filter(|&i| implicit_of(i).is_some()).collect();
+        let set: Vec<usize> = (0..n).filter(|&i| implicit(&contacts[i])).collect();
         let mut row_of = vec![u32::MAX; n];
         for (k, &i) in set.iter().enumerate() {
             row_of[i] = k as u32;
         }
+        // Each row takes its bubble's couplings, renumbered to rows.
+        let own: Vec<Box<Contacts>> =
+            set.iter().map(|&i| contacts[i].take().expect("a bubble of the set has contacts")).collect();
         let rows: Vec<Row> = set
             .par_iter()
-            .map(|&i| {
+            .zip(own.into_par_iter())
+            .map(|(&i, own)| {
                 let medium = &media[i].0;
                 let (mt, beta) = implicit::drag_mass(&v[i], r[i], mass[i], medium, dt);
                 let mut diagonal = Matrix3::identity() * (mt + beta * dt);
                 let mut rhs = v[i] * mt + (forces[i] + medium.velocity * beta) * dt;
-                let own = implicit_of(i).expect("a bubble of the set");
-                let mut row_couplings = Vec::with_capacity(own.couplings.len());
-                for c in &own.couplings {
+                let Contacts { mut couplings, solid, .. } = *own;
+                for c in &mut couplings {
                     diagonal += c.n * c.n.transpose() * c.w;
-                    row_couplings.push(Coupling { j: row_of[c.j as usize], ..*c });
+                    c.j = row_of[c.j as usize];
                 }
-                if let Some((nrm, w, vs)) = own.solid {
+                if let Some((nrm, w, vs)) = solid {
                     diagonal += nrm * nrm.transpose() * w;
                     rhs += nrm * (w * nrm.dot(&vs));
                 }
-                Row { diagonal, rhs, couplings: row_couplings }
+                Row { diagonal, rhs, couplings }
             })
             .collect();
         let mut implicit_v: Vec<Vector3<f64>> = set.iter().map(|&i| v[i]).collect();
-        search.implicit_iterations += implicit::solve(&rows, &mut implicit_v) as u64;
+        search.implicit_iterations += implicit::solve(&rows, &mut implicit_v, p.tolerance) as u64;
         search.implicit_rows += set.len() as u64;
         // The new velocities, and the displacements: exact over the step
         // where the drag relaxes a bubble alone, its new velocity's where

@@ -251,6 +251,7 @@ impl System {
                 }
             }),
             floor: floor_of(s) - FLOOR_SPACINGS * s.spacing,
+            tolerance: b.contact_tolerance.unwrap_or(super::implicit::TOLERANCE),
             ..Params::default()
         };
         let dx = s.spacing;

@@ -104,6 +104,11 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         if let Some(d) = b.max_step {
             positive("bubbles.max_step", d)?;
         }
+        if let Some(t) = b.contact_tolerance {
+            if !(t > 0.0 && t < 1.0) {
+                return Err(err(l, "bubbles.contact_tolerance", format!("must be between 0 and 1, got {t}")));
+            }
+        }
         positive("bubbles.gas_diffusivity", b.gas_diffusivity)?;
         nonneg("bubbles.cohesion_stiffness", b.cohesion_stiffness)?;
         nonneg("bubbles.breakage", b.breakage)?;

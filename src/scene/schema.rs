@@ -340,6 +340,11 @@ pub struct BubbleSettings {
     /// bubbles' time resolution for their cost.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_step: Option<f64>,
+    /// Relative residual the implicit contacts' solve stops at; absent:
+    /// `bubbles::implicit::TOLERANCE` (1e-8). The velocities it leaves
+    /// err by about this fraction of the step's velocity changes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_tolerance: Option<f64>,
     /// Seed of the random draws (sites, radii, foam rules).
     #[serde(default = "default_seed")]
     pub seed: u64,
