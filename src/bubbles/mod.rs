@@ -134,9 +134,17 @@ impl Search {
     /// (rebuilt, or the drifted and added bubbles listed again), and make
     /// the hash of the current positions when they need it or `hash` asks
     /// for it. `sparse(support)` picks a hash's kind for that support.
-    fn update(&mut self, x: &[Vector3<f64>], reach: f64, sparse: impl Fn(f64) -> bool, hash: bool) {
-        if self.pairs.stale(x, reach) {
-            self.pairs.build(x, reach, sparse(reach * (1.0 + pairs::SKIN)));
+    fn update(
+        &mut self,
+        x: &[Vector3<f64>],
+        r: &[f64],
+        gap: f64,
+        reach: f64,
+        sparse: impl Fn(f64) -> bool,
+        hash: bool,
+    ) {
+        if self.pairs.stale(x, r, reach) {
+            self.pairs.build(x, r, gap, reach, sparse(reach * (1.0 + pairs::SKIN)));
         }
         let pending = self.pairs.pending(x);
         if pending || hash {
@@ -144,7 +152,7 @@ impl Search {
             self.hash.build(x);
         }
         if pending {
-            self.pairs.refresh(x, &self.hash);
+            self.pairs.refresh(x, r, &self.hash);
         }
     }
 }
@@ -328,7 +336,7 @@ impl Bubbles {
         let (reach, r_cut) = self.contact_reach(p);
         let rmax = r.iter().cloned().fold(0.0, f64::max);
         let big = |i: usize| r[i] > r_cut;
-        search.update(&self.x, reach, |r| self.sparse(r), (0..n).into_par_iter().any(big));
+        search.update(&self.x, &r, bond, reach, |r| self.sparse(r), (0..n).into_par_iter().any(big));
         let (hash, pairs) = (&search.hash, &search.pairs);
         let reach2 = reach * reach;
         let (x, v, dry) = (&self.x, &self.v, &self.dry);
@@ -589,11 +597,11 @@ impl Bubbles {
     /// in ascending `j`: two bubbles below `r_cut` touch within the reach,
     /// so the lists hold them; a pair with one above is found by that
     /// bubble's ball search.
-    fn touching(&self, search: &mut Search, radii: (&[f64], f64, f64, f64)) -> Vec<Vec<u32>> {
+    fn touching(&self, search: &mut Search, radii: (&[f64], f64, f64, f64), gap: f64) -> Vec<Vec<u32>> {
         let (r, rmax, r_cut, reach) = radii;
         let x = &self.x;
         let big: Vec<usize> = (0..x.len()).filter(|&i| r[i] > r_cut).collect();
-        search.update(x, reach, |r| self.sparse(r), !big.is_empty());
+        search.update(x, r, gap, reach, |r| self.sparse(r), !big.is_empty());
         let pairs = &search.pairs;
         let mut touching: Vec<Vec<u32>> = (0..x.len())
             .into_par_iter()
@@ -627,7 +635,7 @@ impl Bubbles {
         let mut alive = vec![true; n];
         if p.coalescence > 0.0 {
             let prob = 1.0 - (-p.coalescence * dt).exp();
-            let touching = self.touching(search, radii);
+            let touching = self.touching(search, radii, bond_length(p));
             for i in 0..n {
                 if !alive[i] {
                     continue;

@@ -2,12 +2,16 @@
 //! molecular-dynamics skin method).
 //!
 //! Each bubble keeps the bubbles that were within `reach + skin` of it
-//! when the lists were built, in ascending index order. While no bubble has
-//! moved more than half the skin since, every pair closer than `reach`
-//! is in the lists, so a step reads a short list instead of searching the
-//! hash's buckets: in sparse bubbles most lists are empty, in dense foam a
-//! list holds about a third of the candidates of the 27 cells around a
-//! bubble. A bubble that drifts further is listed again on its own (as a
+//! when the lists were built and near enough to touch within the skin
+//! (`d < r_i + r_j + gap + skin`, `gap` the farthest two bubbles act apart:
+//! a dry bond's stretch), in ascending index order. While no bubble has
+//! moved and grown by half the skin since, every pair closer than `reach`
+//! that can act is in the lists, so a step reads a short list instead of
+//! searching the hash's buckets: in sparse bubbles most lists are empty, in
+//! dense foam a list holds the few bubbles around it (the reach is set by
+//! the largest radii, so most pairs within it are too small to touch: in
+//! the ale's head 65 partners a bubble within the reach, about 20 that can
+//! touch). A bubble that drifts further is listed again on its own (as a
 //! bubble a rule moved, below), so a few fast bubbles at a long step cost
 //! their own searches instead of a rebuild of every list (in the stout's
 //! head at DFSPH's 1 ms step, rebuilds were a third of the run).
@@ -48,8 +52,9 @@ const DENSE_LISTS: usize = 8;
 pub struct Pairs {
     /// Per bubble, its partners in ascending index.
     near: Vec<Vec<u32>>,
-    /// Where each bubble was when it entered the lists.
+    /// Where each bubble was when it entered the lists, and its radius.
     x_ref: Vec<Vector3<f64>>,
+    r_ref: Vec<f64>,
     /// Listed bubbles a rule moved, to list again (ascending).
     moved: Vec<u32>,
     /// The contact reach the lists hold (pairs within `reach (1 + SKIN)`).
@@ -83,6 +88,7 @@ impl Pairs {
     pub fn clear(&mut self) {
         self.near.clear();
         self.x_ref.clear();
+        self.r_ref.clear();
         self.moved.clear();
     }
 
@@ -102,30 +108,30 @@ impl Pairs {
         self.near.len() < x.len() || !self.moved.is_empty()
     }
 
-    /// The partners of bubble `i` within `reach (1 + SKIN)` at the build.
+    /// The partners of bubble `i` listed (see the module text).
     pub fn of(&self, i: usize) -> &[u32] {
         &self.near[i]
     }
 
-    /// Bring the lists up to `x` and this `reach`: returns whether they
-    /// must be rebuilt (the reach changed, bubbles went missing, or too many
-    /// were added or moved to insert). Otherwise each listed bubble that
-    /// has drifted more than half the skin from where it entered is marked
-    /// to be listed again ([`Pairs::refresh`]), so one fast bubble costs its
-    /// own search, not a rebuild of every list.
-    pub fn stale(&mut self, x: &[Vector3<f64>], reach: f64) -> bool {
+    /// Bring the lists up to `x`, radii `r` and this `reach`: returns
+    /// whether they must be rebuilt (the reach changed, bubbles went
+    /// missing, or too many were added or moved to insert). Otherwise each
+    /// listed bubble that has drifted and grown by half the skin or more
+    /// since it entered is marked to be listed again ([`Pairs::refresh`]),
+    /// so one fast bubble costs its own search, not a rebuild of every list.
+    pub fn stale(&mut self, x: &[Vector3<f64>], r: &[f64], reach: f64) -> bool {
         let listed = self.near.len();
         if reach != self.reach || listed == 0 || listed > x.len() {
             return true;
         }
         self.checks += 1;
         let half = 0.5 * self.skin * reach;
-        let half2 = half * half;
         let drifted: Vec<u32> = x[..listed]
             .par_iter()
             .zip(self.x_ref.par_iter())
+            .zip(r.par_iter().zip(self.r_ref.par_iter()))
             .enumerate()
-            .filter(|(_, (a, b))| (*a - *b).norm_squared() > half2)
+            .filter(|(_, ((a, b), (ra, rb)))| (*a - *b).norm() + (*ra - *rb).max(0.0) >= half)
             .map(|(i, _)| i as u32)
             .collect();
         for i in drifted {
@@ -135,9 +141,9 @@ impl Pairs {
         added > MAX_INSERT.max(x.len() / 10)
     }
 
-    /// Build the lists for bubbles at `x`; `sparse` picks the hash's kind
-    /// as for the contact hash.
-    pub fn build(&mut self, x: &[Vector3<f64>], reach: f64, sparse: bool) {
+    /// Build the lists for bubbles at `x` of radii `r` acting up to `gap`
+    /// apart; `sparse` picks the hash's kind as for the contact hash.
+    pub fn build(&mut self, x: &[Vector3<f64>], r: &[f64], gap: f64, reach: f64, sparse: bool) {
         // Lists that did not last a step (two checks) gain nothing from a
         // wide skin but longer lists to read: the next are tight. Which
         // skin never changes a result (the module text).
@@ -160,16 +166,19 @@ impl Pairs {
         self.hash.build(x);
         self.reach = reach;
         let hash = &self.hash;
+        let margin = gap + self.skin * reach;
+        // Near enough to touch within the skin.
+        let may_touch = |i: usize, j: usize| (x[i] - x[j]).norm_squared() < (r[i] + r[j] + margin).powi(2);
         self.near = (0..x.len())
             .into_par_iter()
             .map_init(NearBuckets::default, |near, i| {
                 let mut list = Vec::new();
                 if dense {
                     hash.append_near(&x[i], near, &mut list);
-                    list.retain(|&j| j as usize != i);
+                    list.retain(|&j| j as usize != i && may_touch(i, j as usize));
                 } else {
                     hash.for_each_near(&x[i], |j, _| {
-                        if j != i {
+                        if j != i && may_touch(i, j) {
                             list.push(j as u32);
                         }
                     });
@@ -180,15 +189,19 @@ impl Pairs {
             .collect();
         self.x_ref.clear();
         self.x_ref.extend_from_slice(x);
+        self.r_ref.clear();
+        self.r_ref.extend_from_slice(&r[..x.len()]);
         self.moved.clear();
         self.builds += 1;
     }
 
     /// List the moved bubbles again and insert the ones past the listed,
-    /// `now` a hash of the current positions `x` (any support). A bubble
-    /// entering the lists takes every bubble within `reach + 1.5 skin` now,
-    /// which holds all within `reach + skin` of where they entered.
-    pub fn refresh(&mut self, x: &[Vector3<f64>], now: &SpatialHash) {
+    /// `now` a hash of the current positions `x` (any support), `r` the
+    /// radii. A bubble entering the lists takes every bubble within `reach
+    /// + 1.5 skin` now, which holds all within `reach + skin` of where they
+    /// entered (more than the build lists: a list may hold pairs that
+    /// cannot touch, never miss one that can).
+    pub fn refresh(&mut self, x: &[Vector3<f64>], r: &[f64], now: &SpatialHash) {
         let radius = self.reach * (1.0 + 1.5 * self.skin);
         let listed = self.near.len();
         for i in std::mem::take(&mut self.moved) {
@@ -214,6 +227,7 @@ impl Pairs {
             }
             self.near[i] = list;
             self.x_ref[i] = x[i];
+            self.r_ref[i] = r[i];
         }
         for (k, xk) in x.iter().enumerate().skip(listed) {
             let mut list = Vec::new();
@@ -230,6 +244,7 @@ impl Pairs {
             }
             self.near.push(list);
             self.x_ref.push(*xk);
+            self.r_ref.push(r[k]);
         }
     }
 
@@ -266,6 +281,11 @@ impl Pairs {
             i += 1;
             alive[i - 1]
         });
+        let mut i = 0;
+        self.r_ref.retain(|_| {
+            i += 1;
+            alive[i - 1]
+        });
     }
 }
 
@@ -294,6 +314,12 @@ mod tests {
             .collect()
     }
 
+    /// Radii of half the reach: every pair within `reach` may touch, so
+    /// the lists are those of the reach alone.
+    fn even(x: &[Vector3<f64>], reach: f64) -> Vec<f64> {
+        vec![0.5 * reach; x.len()]
+    }
+
     fn within(p: &Pairs, x: &[Vector3<f64>], reach: f64) -> Vec<Vec<u32>> {
         (0..x.len())
             .map(|i| {
@@ -315,31 +341,80 @@ mod tests {
         let mean = expect.iter().map(Vec::len).sum::<usize>() as f64 / x.len() as f64;
         assert!(mean > 2.0 * DENSE_LISTS as f64, "{mean} partners");
         let mut p = Pairs::default();
-        p.build(&x, reach, true);
+        p.build(&x, &even(&x, reach), 0.0, reach, true);
         let first = p.near.clone();
         assert!(!p.hash.is_fine(), "no lists yet: the sparse hash");
         // Lists that lasted a step keep the wide skin.
         for _ in 0..3 {
-            assert!(!p.stale(&x, reach));
+            assert!(!p.stale(&x, &even(&x, reach), reach));
         }
-        p.build(&x, reach, true);
+        p.build(&x, &even(&x, reach), 0.0, reach, true);
         assert!(p.hash.is_fine(), "long lists: the fine hash");
         assert_eq!(p.near, first);
         assert_eq!(p.near, expect, "the pairs within the lists' radius");
         // Built again at once, they are tight: only the pairs within
         // `reach (1 + TIGHT_SKIN)`, and after moves below half of that
         // skin still every pair within the reach.
-        p.build(&x, reach, true);
+        p.build(&x, &even(&x, reach), 0.0, reach, true);
         assert_eq!(p.near, brute(&x, reach * (1.0 + TIGHT_SKIN)));
         let mut y = x.clone();
         for (k, yi) in y.iter_mut().enumerate() {
             let u = |q| crate::bubbles::uniform(6, k as u32, 1, q) - 0.5;
             *yi += Vector3::new(u(1), u(2), u(3)).normalize() * (0.49 * TIGHT_SKIN * reach);
         }
-        assert!(!p.stale(&y, reach));
+        assert!(!p.stale(&y, &even(&y, reach), reach));
         assert_eq!(within(&p, &y, reach), brute(&y, reach));
         y[0].x += TIGHT_SKIN * reach;
-        assert!(!p.stale(&y, reach) && p.pending(&y), "one bubble past half the tight skin");
+        assert!(!p.stale(&y, &even(&y, reach), reach) && p.pending(&y), "one bubble past half the tight skin");
+    }
+
+    /// Every pair that can act (`d < r_i + r_j + gap`) is listed.
+    fn acting_listed(p: &Pairs, x: &[Vector3<f64>], r: &[f64], gap: f64) -> bool {
+        (0..x.len()).all(|i| {
+            (0..x.len()).all(|j| {
+                j == i || (x[i] - x[j]).norm() >= r[i] + r[j] + gap || p.of(i).binary_search(&(j as u32)).is_ok()
+            })
+        })
+    }
+
+    /// Bubbles of mixed radii: a list holds only the partners near enough
+    /// to touch within the skin (fewer than the reach holds), and after
+    /// moves and growth below half the skin every pair that can act is
+    /// still listed; a bubble grown by half the skin is listed again.
+    #[test]
+    fn sized_lists_hold_the_pairs_that_can_touch_through_moves_and_growth() {
+        let (reach, gap) = (0.05, 0.004);
+        let mut x = points(3000, 0.35, 7);
+        let mut r: Vec<f64> =
+            (0..x.len()).map(|k| (reach - gap) * (0.2 + 0.2 * crate::bubbles::uniform(8, k as u32, 0, 1))).collect();
+        let mut p = Pairs::default();
+        p.build(&x, &r, gap, reach, true);
+        let skin = SKIN * reach;
+        let expect: Vec<Vec<u32>> = (0..x.len())
+            .map(|i| {
+                let touch = |j: &usize| *j != i && (x[i] - x[*j]).norm_squared() < (r[i] + r[*j] + gap + skin).powi(2);
+                (0..x.len()).filter(touch).map(|j| j as u32).collect()
+            })
+            .collect();
+        assert_eq!(p.near, expect);
+        let sized: usize = p.near.iter().map(Vec::len).sum();
+        let reached: usize = brute(&x, reach * (1.0 + SKIN)).iter().map(Vec::len).sum();
+        assert!(sized > 0 && 3 * sized < 2 * reached, "{sized} against {reached} listed");
+        // Move each by 0.3 of the skin and grow it by 0.19.
+        for (k, (xi, ri)) in x.iter_mut().zip(r.iter_mut()).enumerate() {
+            let u = |q| crate::bubbles::uniform(5, k as u32, 1, q) - 0.5;
+            *xi += Vector3::new(u(1), u(2), u(3)).normalize() * (0.3 * skin);
+            *ri += 0.19 * skin;
+        }
+        assert!(!p.stale(&x, &r, reach) && !p.pending(&x));
+        assert!(acting_listed(&p, &x, &r, gap));
+        // One grows by half the skin more: listed again.
+        r[17] += 0.5 * skin;
+        assert!(!p.stale(&x, &r, reach) && p.pending(&x));
+        let mut now = SpatialHash::new(reach);
+        now.build(&x);
+        p.refresh(&x, &r, &now);
+        assert!(!p.pending(&x) && acting_listed(&p, &x, &r, gap));
     }
 
     /// After moves below half the skin, insertions and removals, the lists
@@ -350,7 +425,7 @@ mod tests {
         for sparse in [false, true] {
             let mut x = points(600, 0.5, 3);
             let mut p = Pairs::default();
-            p.build(&x, reach, sparse);
+            p.build(&x, &even(&x, reach), 0.0, reach, sparse);
             assert_eq!(within(&p, &x, reach), brute(&x, reach));
             // Move every point by just under half the skin.
             let step = 0.49 * SKIN * reach;
@@ -359,7 +434,7 @@ mod tests {
                 let d = Vector3::new(u(1), u(2), u(3));
                 *xi += d.normalize() * step;
             }
-            assert!(!p.stale(&x, reach));
+            assert!(!p.stale(&x, &even(&x, reach), reach));
             // Add 50 points, some on top of old ones.
             let mut extra = points(50, 0.5, 9);
             extra[0] = x[7] + Vector3::new(0.01, 0.0, 0.0);
@@ -369,10 +444,10 @@ mod tests {
             x[11] = x[10] + Vector3::new(0.0, 0.003, 0.0);
             p.mark_moved(11);
             p.mark_moved(10);
-            assert!(!p.stale(&x, reach) && p.pending(&x));
+            assert!(!p.stale(&x, &even(&x, reach), reach) && p.pending(&x));
             let mut now = SpatialHash::new(reach);
             now.build(&x);
-            p.refresh(&x, &now);
+            p.refresh(&x, &even(&x, reach), &now);
             assert!(!p.pending(&x));
             assert_eq!(within(&p, &x, reach), brute(&x, reach));
             for l in 0..x.len() {
@@ -389,22 +464,22 @@ mod tests {
             assert_eq!(within(&p, &x, reach), brute(&x, reach));
             // A move past half the skin lists that bubble again.
             x[4].x += SKIN * reach;
-            assert!(!p.stale(&x, reach) && p.pending(&x));
+            assert!(!p.stale(&x, &even(&x, reach), reach) && p.pending(&x));
             let mut now = SpatialHash::new(reach);
             now.build(&x);
-            p.refresh(&x, &now);
+            p.refresh(&x, &even(&x, reach), &now);
             assert_eq!(within(&p, &x, reach), brute(&x, reach));
             // Half of them past it: each is listed again, the lists stay
             // complete.
             for xi in x.iter_mut().step_by(2) {
                 xi.y += SKIN * reach;
             }
-            assert!(!p.stale(&x, reach) && p.pending(&x));
+            assert!(!p.stale(&x, &even(&x, reach), reach) && p.pending(&x));
             now.build(&x);
-            p.refresh(&x, &now);
+            p.refresh(&x, &even(&x, reach), &now);
             assert_eq!(within(&p, &x, reach), brute(&x, reach));
             // Another reach rebuilds.
-            assert!(p.stale(&x, 2.0 * reach));
+            assert!(p.stale(&x, &even(&x, reach), 2.0 * reach));
         }
     }
 }
