@@ -197,10 +197,10 @@ impl Pairs {
 
     /// List the moved bubbles again and insert the ones past the listed,
     /// `now` a hash of the current positions `x` (any support), `r` the
-    /// radii. A bubble entering the lists takes every bubble within `reach
-    /// + 1.5 skin` now, which holds all within `reach + skin` of where they
-    /// entered (more than the build lists: a list may hold pairs that
-    /// cannot touch, never miss one that can).
+    /// radii. A bubble entering the lists takes every bubble now within
+    /// the reach and one and a half skins, which holds all within `reach +
+    /// skin` of where they entered (more than a build lists: a list may
+    /// hold pairs that cannot touch, never miss one that can).
     pub fn refresh(&mut self, x: &[Vector3<f64>], r: &[f64], now: &SpatialHash) {
         let radius = self.reach * (1.0 + 1.5 * self.skin);
         let listed = self.near.len();
