@@ -361,32 +361,36 @@ impl Bubbles {
         };
         let solids: Vec<Option<SolidAt>> =
             (0..n).into_par_iter().map(|i| liquid.solid(&x[i], r[i] + if dry[i] { bond } else { 0.0 })).collect();
-        // The stiffness of bubble `i`'s contacts acting now; a big bubble
-        // notes the share of each it hands to a partner.
-        let stiffness_of = |i: usize, handed: &mut Vec<(u32, f64)>| {
+        // The stiffness of the pair `(i, j)` at distance `d` now, and of
+        // `i`'s contact with a solid (zero without one).
+        let pair_k =
+            |i: usize, j: usize, d: f64| contact::stiffness(r[i] + r[j] - d, p.stiffness, cohesion(i, Some(j)));
+        let solid_k = |i: usize| {
+            solids[i].map_or(0.0, |(dist, _, _)| contact::stiffness(r[i] - dist, p.stiffness, cohesion(i, None)))
+        };
+        // The stiffness of big bubble `i`'s contacts; it notes the share of
+        // each it hands to a partner.
+        let big_stiffness = |i: usize, handed: &mut Vec<(u32, f64)>| {
             let mut k = 0.0;
             partners(i, &mut |j, d2| {
                 if j == i || d2 == 0.0 {
                     return;
                 }
                 let d = d2.sqrt();
-                let kij = contact::stiffness(r[i] + r[j] - d, p.stiffness, cohesion(i, Some(j)));
+                let kij = pair_k(i, j, d);
                 k += kij;
-                if big(i) && !big(j) && d >= reach && kij > 0.0 {
+                if !big(j) && d >= reach && kij > 0.0 {
                     handed.push((j as u32, kij));
                 }
             });
-            if let Some((dist, _, _)) = solids[i] {
-                k += contact::stiffness(r[i] - dist, p.stiffness, cohesion(i, None));
-            }
-            k
+            k + solid_k(i)
         };
         // Whether small bubble `i`'s contacts, with `extra` handed to it,
-        // are too stiff for the step: `stiffness_of`'s sum, stopped once
-        // past the limit. Its terms are not negative and a rounded sum of
-        // such never falls, so the answer is the whole sum's; at a long
-        // step one spring is past it, and a foam bubble reads one or two
-        // of its partners instead of all (65 in the ale's head).
+        // are too stiff for the step: their sum, stopped once past the
+        // limit. Its terms are not negative and a rounded sum of such never
+        // falls, so the answer is the whole sum's; at a long step one
+        // spring is past it, and a foam bubble reads one or two of its
+        // partners instead of all.
         let unresolved = |i: usize, extra: f64| {
             let mut k = 0.0;
             for &j in pairs.of(i) {
@@ -395,7 +399,7 @@ impl Bubbles {
                 if d2 >= reach2 || j == i || d2 == 0.0 {
                     continue;
                 }
-                let kij = contact::stiffness(r[i] + r[j] - d2.sqrt(), p.stiffness, cohesion(i, Some(j)));
+                let kij = pair_k(i, j, d2.sqrt());
                 if kij > 0.0 {
                     k += kij;
                     if !contact::resolves(mass[i], k + extra, dt) {
@@ -403,10 +407,7 @@ impl Bubbles {
                     }
                 }
             }
-            if let Some((dist, _, _)) = solids[i] {
-                k += contact::stiffness(r[i] - dist, p.stiffness, cohesion(i, None));
-            }
-            !contact::resolves(mass[i], k + extra, dt)
+            !contact::resolves(mass[i], k + solid_k(i) + extra, dt)
         };
         // The bubbles whose springs ring faster than the step resolves: the
         // big bubbles (1%) counted first, then each small one whose list
@@ -418,7 +419,7 @@ impl Bubbles {
                 .par_iter()
                 .map(|&i| {
                     let mut handed = Vec::new();
-                    (stiffness_of(i, &mut handed), handed)
+                    (big_stiffness(i, &mut handed), handed)
                 })
                 .collect();
             let mut own = vec![0.0; n];

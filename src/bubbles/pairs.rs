@@ -57,7 +57,8 @@ pub struct Pairs {
     r_ref: Vec<f64>,
     /// Listed bubbles a rule moved, to list again (ascending).
     moved: Vec<u32>,
-    /// The contact reach the lists hold (pairs within `reach (1 + SKIN)`).
+    /// The contact reach the lists were built for (they hold the pairs
+    /// within `reach (1 + skin)` that can touch within the skin).
     reach: f64,
     /// The hash the lists are built with (support `reach (1 + SKIN)`).
     hash: SpatialHash,
