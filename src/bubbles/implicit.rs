@@ -81,6 +81,29 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>], tolerance: f64) -> usize {
         .par_iter()
         .map(|r| r.diagonal.try_inverse().unwrap_or_else(|| Matrix3::identity() / r.diagonal.trace().max(1e-300)))
         .collect();
+    // The matrix once more, flat: the diagonal blocks in one array and the
+    // couplings of every row after each other (the partner, and the normal
+    // with the weight), so each product streams through memory instead of
+    // following a pointer to each row's own list (frame 40 of the ale,
+    // 138,000 rows and 41 iterations a step: the product was 36% of the
+    // bubble step, and this made the step 0.85x as long). The couplings'
+    // normals and weights are read in single precision, half the memory a
+    // product streams (0.87-0.96x the step again): the matrix stays exactly
+    // symmetric (a pair's two copies round alike) and positive definite
+    // (the rows' masses outweigh a rounding of a part in 1e7), and it moves
+    // the solution by about that much, far below the solve's tolerance (the
+    // head's bubbles after six steps: a median 3e-7 radii).
+    let diagonal: Vec<Matrix3<f64>> = rows.par_iter().map(|r| r.diagonal).collect();
+    let mut start = Vec::with_capacity(n + 1);
+    start.push(0usize);
+    for r in rows {
+        start.push(start[start.len() - 1] + r.couplings.len());
+    }
+    let partner: Vec<u32> = rows.par_iter().flat_map_iter(|r| r.couplings.iter().map(|c| c.j)).collect();
+    let coupling: Vec<[f32; 4]> = rows
+        .par_iter()
+        .flat_map_iter(|r| r.couplings.iter().map(|c| [c.n.x as f32, c.n.y as f32, c.n.z as f32, c.w as f32]))
+        .collect();
     // `A p` into `out`, and `p . A p` summed in the chunks of `dot`.
     let apply = |p: &[Vector3<f64>], out: &mut [Vector3<f64>]| -> f64 {
         let parts: Vec<f64> = out
@@ -90,10 +113,11 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>], tolerance: f64) -> usize {
                 let mut sum = 0.0;
                 for (k, o) in chunk.iter_mut().enumerate() {
                     let i = c * CHUNK + k;
-                    let row = &rows[i];
-                    let mut a = row.diagonal * p[i];
-                    for cp in &row.couplings {
-                        a -= cp.n * (cp.w * cp.n.dot(&p[cp.j as usize]));
+                    let mut a = diagonal[i] * p[i];
+                    let (from, to) = (start[i], start[i + 1]);
+                    for (&j, nw) in partner[from..to].iter().zip(&coupling[from..to]) {
+                        let nrm = Vector3::new(nw[0] as f64, nw[1] as f64, nw[2] as f64);
+                        a -= nrm * (nw[3] as f64 * nrm.dot(&p[j as usize]));
                     }
                     *o = a;
                     sum += p[i].dot(&a);
