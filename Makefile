@@ -21,7 +21,7 @@ deps:
 	fi
 
 build:
-	$(CARGO) build --release
+	$(CARGO) build --profile dist
 
 demo: deps build
 	$(MAKE) -C pipeline dambreak RENDER_FRAMES=25-25
@@ -39,7 +39,7 @@ bench: deps
 	$(CARGO) bench --bench step
 
 validate: deps build
-	target/release/froth validate --report out/validate
+	target/dist/froth validate --report out/validate
 
 clean:
 	$(CARGO) clean

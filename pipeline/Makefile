@@ -9,7 +9,7 @@
 #   make -C pipeline dambreak THREADS=2 FRAMES=1-12
 #   make -C pipeline beer_ale VARIANT=demo RENDER_FRAMES=15-15   # render one frame
 
-FROTH ?= ../target/release/froth
+FROTH ?= ../target/dist/froth
 OUT ?= ../out
 # Scenes with bubbles also run `froth instance`; scenes of several liquids
 # also run `froth volume`.
@@ -34,7 +34,7 @@ RENDER_RUN := $(if $(THREADS),--threads $(THREADS)) $(if $(RENDER_FRAMES),--fram
 all: $(SCENES)
 
 $(FROTH):
-	cd .. && cargo build --release
+	cd .. && cargo build --profile dist
 
 # The command-line settings, rewritten only when they change, so a new
 # VARIANT or SET redoes the stages like an edited scene file does.
