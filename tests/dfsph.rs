@@ -133,8 +133,9 @@ fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
     // The ale's stream poured into a glass holding 4 cm of liquid, at 2.5 mm
     // and DFSPH's long step: the stream moves past half the skin every step
     // and new layers are emitted, the liquid below settles, so steps
-    // refresh the lists in part. After every step's update the lists
-    // must hold every fluid and wall pair within the support.
+    // refresh the lists in part, or rebuild them tight while many
+    // particles move that far. After every step's update the lists must
+    // hold every fluid and wall pair within the support.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline/beer_ale/scene.toml");
     let sets = ["solver.spacing=0.0025".to_string()];
     let mut scene = froth::scene::load(&path, None, &sets).unwrap().scene;
@@ -152,9 +153,19 @@ fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
         })
         .unwrap();
     }
-    eprintln!("{} particles, {} full and {} partial rebuilds", s.p.len(), s.rebuilds, s.partial_rebuilds);
+    eprintln!(
+        "{} particles, {} full ({} tight) and {} partial rebuilds",
+        s.p.len(),
+        s.rebuilds,
+        s.tight_rebuilds,
+        s.partial_rebuilds
+    );
     assert_eq!(missing, None, "(particle, partner, is a wall) missed at a step");
-    assert!(s.partial_rebuilds >= 20, "the partial path ran {} times", s.partial_rebuilds);
+    // Both ways the lists follow a pour ran: in part (17 times here) while
+    // the stream is a small share of the particles, tight (most steps)
+    // while it is not.
+    assert!(s.partial_rebuilds >= 15, "the partial path ran {} times", s.partial_rebuilds);
+    assert!(s.tight_rebuilds >= 100, "the tight path ran {} times", s.tight_rebuilds);
 }
 
 #[test]

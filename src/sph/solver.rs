@@ -248,6 +248,8 @@ pub struct Solver {
     bpress: Vec<f64>,
     acc: Vec<Vector3<f64>>,
     grid: SpatialHash,
+    /// The fluid hash of the support alone, for tight lists.
+    tight_grid: SpatialHash,
     bgrid: SpatialHash,
     /// Verlet skin: lists hold pairs within `s + skin` and are reused until
     /// some particle has moved [`Solver::drift_limit`] since its anchor.
@@ -258,6 +260,10 @@ pub struct Solver {
     /// keeps its particle's anchor ([`Solver::refresh_lists`]).
     anchor: Vec<Vector3<f64>>,
     lists_valid: bool,
+    /// The fluid lists hold only the pairs within the support, no skin
+    /// (DFSPH, see [`Solver::update_lists`]): valid only at the positions
+    /// they were built at.
+    tight: bool,
     /// DFSPH's cache of the pairs within the support is at the current
     /// positions: set by the step's divergence solve, cleared by the force
     /// pass that reads it (nothing moves a particle between the two).
@@ -266,6 +272,8 @@ pub struct Solver {
     /// benchmarks).
     pub rebuilds: u64,
     pub partial_rebuilds: u64,
+    /// Of the rebuilds, the tight ones ([`Solver::update_lists`]).
+    pub tight_rebuilds: u64,
     /// Wall time spent in each phase of the step.
     pub timing: PhaseTimes,
     /// LLSPH mixing, when the scene mixes.
@@ -533,6 +541,12 @@ fn mixture(fluids: &[FluidParams], c: &[f64], own: &FluidParams) -> (Eos, f64) {
 /// `benches/README.md`: the lists are then rebuilt every few steps).
 pub const SKIN: f64 = 0.15;
 
+/// The search radius of tight lists, in supports: a part in a million
+/// past the support, so a pair the kernel still weighs where its `q =
+/// r / h` rounds below the support while `r^2` does not is listed as in a
+/// skinned list.
+const TIGHT: f64 = 1.0 + 1e-6;
+
 /// Interleave the low 21 bits of three integers (Morton code).
 fn morton(c: [u64; 3]) -> u64 {
     fn spread(mut v: u64) -> u64 {
@@ -656,12 +670,15 @@ impl Solver {
             bpress: Vec::new(),
             acc: Vec::new(),
             grid: hash(),
+            tight_grid: SpatialHash::with_domain(kernel.s * TIGHT, domain).fine(),
             skin,
             anchor: Vec::new(),
             lists_valid: false,
+            tight: false,
             pairs_fresh: false,
             rebuilds: 0,
             partial_rebuilds: 0,
+            tight_rebuilds: 0,
             timing: PhaseTimes::default(),
             mix,
             tension,
@@ -774,6 +791,17 @@ impl Solver {
 
     /// Rebuild the neighbour lists if they are invalid or a particle moved
     /// past the drift limit since its anchor.
+    ///
+    /// With DFSPH, fluid lists that did not last (a refresh found a whole
+    /// rebuild due) are built again tight, without the skin, for as long
+    /// as many particles keep moving past the drift limit in a step: a
+    /// pour's stream does, and lists a skin wide then cost 1.15^3 = 1.5
+    /// times the pairs to find, sort and read, only to be rebuilt at the
+    /// next step. A tight list is the skinned list without the pairs
+    /// beyond the support (the same ascending order), which every sum
+    /// skips, so the results are the same. Each frame starts with
+    /// invalid lists (the particles are reordered), so a resumed run makes
+    /// the same choices.
     pub fn update_lists(&mut self) {
         // DFSPH's step moves the stream past the drift limit every step, so
         // its lists are refreshed in part, in ascending index; WCSPH's ten
@@ -781,16 +809,44 @@ impl Solver {
         // keep the order (and the outputs) they always had.
         let partial = self.dfsph.is_some();
         let t0 = Instant::now();
-        if !(self.lists_valid && self.anchor.len() <= self.p.len() && self.refresh_lists(partial)) {
-            self.grid.build(&self.p.x);
-            self.nbr.build(&self.grid, &self.p.x);
+        let valid = self.lists_valid && self.anchor.len() <= self.p.len();
+        let keep = valid && if self.tight { self.unmoved() } else { self.refresh_lists(partial) };
+        if !keep {
+            let tight = partial && valid && (!self.tight || self.many_fast());
+            if tight {
+                self.tight_grid.build(&self.p.x);
+                self.nbr.build(&self.tight_grid, &self.p.x);
+            } else {
+                self.grid.build(&self.p.x);
+                self.nbr.build(&self.grid, &self.p.x);
+            }
             self.bnbr.build(&self.bgrid, &self.p.x);
             self.build_reverse_boundary_lists();
             self.anchor.clone_from(&self.p.x);
             self.lists_valid = true;
+            self.tight = tight;
             self.rebuilds += 1;
+            self.tight_rebuilds += tight as u64;
         }
         self.timing.lists += t0.elapsed();
+    }
+
+    /// Tight lists are valid: no particle came or moved since they were
+    /// built.
+    fn unmoved(&self) -> bool {
+        let (x, anchor) = (&self.p.x, &self.anchor);
+        anchor.len() == x.len() && (0..x.len()).into_par_iter().all(|i| x[i] == anchor[i])
+    }
+
+    /// More particles moved past the drift limit since the last build, or
+    /// came, than a refresh in part takes (an eighth, as in
+    /// [`Solver::refresh_lists`]).
+    fn many_fast(&self) -> bool {
+        let (n, d, dom) = (self.p.len(), self.drift_limit(), self.forces.domain);
+        let (x, anchor) = (&self.p.x, &self.anchor);
+        let fast =
+            (0..anchor.len()).into_par_iter().filter(|&i| dom.delta(&x[i], &anchor[i]).norm_squared() > d * d).count();
+        (fast + n - anchor.len()) * 8 > n
     }
 
     /// A fluid or wall pair within the support that the lists miss, found
@@ -1522,12 +1578,14 @@ impl Solver {
 
     /// Visit the fluid particles within the kernel support of any point `p`
     /// (from the hash of the last neighbour-list build, whose cells are a
-    /// skin larger than the support), in a fixed order: `visit(j, r^2)`.
+    /// skin larger than the support, or of the support alone at the current
+    /// positions for tight lists), in a fixed order: `visit(j, r^2)`.
     pub fn for_each_near_point(&self, p: &Vector3<f64>, mut visit: impl FnMut(usize, f64)) {
         let s2 = self.kernel.s * self.kernel.s;
         let x = &self.p.x;
         let dom = self.forces.domain;
-        self.grid.for_each_near(p, |j, _| {
+        let grid = if self.tight { &self.tight_grid } else { &self.grid };
+        grid.for_each_near(p, |j, _| {
             let r2 = dom.delta(p, &x[j]).norm_squared();
             if r2 < s2 {
                 visit(j, r2);
