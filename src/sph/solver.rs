@@ -838,15 +838,25 @@ impl Solver {
         anchor.len() == x.len() && (0..x.len()).into_par_iter().all(|i| x[i] == anchor[i])
     }
 
-    /// More particles moved past the drift limit since the last build, or
-    /// came, than a refresh in part takes (an eighth, as in
-    /// [`Solver::refresh_lists`]).
+    /// Whether listed particle `i` has moved past the drift limit since
+    /// its anchor (it is fast, [`Solver::refresh_lists`]).
+    #[inline]
+    fn drifted(&self, i: usize) -> bool {
+        let d = self.drift_limit();
+        self.forces.domain.delta(&self.p.x[i], &self.anchor[i]).norm_squared() > d * d
+    }
+
+    /// Too many fast particles (moved past the drift limit, or new) out of
+    /// `n` for a refresh in part: more than an eighth.
+    fn too_many_fast(fast: usize, n: usize) -> bool {
+        fast * 8 > n
+    }
+
+    /// More particles are fast than a refresh in part takes.
     fn many_fast(&self) -> bool {
-        let (n, d, dom) = (self.p.len(), self.drift_limit(), self.forces.domain);
-        let (x, anchor) = (&self.p.x, &self.anchor);
-        let fast =
-            (0..anchor.len()).into_par_iter().filter(|&i| dom.delta(&x[i], &anchor[i]).norm_squared() > d * d).count();
-        (fast + n - anchor.len()) * 8 > n
+        let (n, listed) = (self.p.len(), self.anchor.len());
+        let fast = (0..listed).into_par_iter().filter(|&i| self.drifted(i)).count();
+        Self::too_many_fast(fast + n - listed, n)
     }
 
     /// A fluid or wall pair within the support that the lists miss, found
@@ -909,17 +919,15 @@ impl Solver {
         let listed = self.anchor.len();
         let d = self.drift_limit();
         let dom = self.forces.domain;
-        let (x, anchor) = (&self.p.x, &self.anchor);
-        let moved = |i: usize| dom.delta(&x[i], &anchor[i]).norm_squared() > d * d;
         if !partial {
-            return listed == n && !(0..listed).into_par_iter().any(moved);
+            return listed == n && !(0..listed).into_par_iter().any(|i| self.drifted(i));
         }
-        let mut fast: Vec<usize> = (0..listed).into_par_iter().filter(|&i| moved(i)).collect();
+        let mut fast: Vec<usize> = (0..listed).into_par_iter().filter(|&i| self.drifted(i)).collect();
         fast.extend(listed..n);
         if fast.is_empty() {
             return true;
         }
-        if dom.periodic || fast.len() * 8 > n {
+        if dom.periodic || Self::too_many_fast(fast.len(), n) {
             return false;
         }
         self.grid.build(&self.p.x);
