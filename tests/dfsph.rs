@@ -130,7 +130,7 @@ fn dfsph_column_comes_to_rest() {
 
 #[test]
 fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
-    // The ale's stream poured into a glass holding 4 cm of liquid, at 2.5 mm
+    // The ale's stream poured into a glass holding 6 cm of liquid, at 2.5 mm
     // and DFSPH's long step: the stream moves past half the skin every step
     // and new layers are emitted, the liquid below settles, so steps
     // refresh the lists in part, or rebuild them tight while many
@@ -139,7 +139,7 @@ fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline/beer_ale/scene.toml");
     let sets = ["solver.spacing=0.0025".to_string()];
     let mut scene = froth::scene::load(&path, None, &sets).unwrap().scene;
-    scene.fluids[0].boxes.push(toml::from_str("min = [-0.03, 0.0, -0.03]\nmax = [0.03, 0.04, 0.03]").unwrap());
+    scene.fluids[0].boxes.push(toml::from_str("min = [-0.03, 0.0, -0.03]\nmax = [0.03, 0.06, 0.03]").unwrap());
     let mut s = froth::sph::Solver::new(&scene, false).unwrap();
     let keep: Vec<bool> = s.p.x.iter().map(|x| (x.x * x.x + x.z * x.z).sqrt() < 0.03 - 0.5 * s.spacing).collect();
     s.p.retain(&keep);
@@ -161,10 +161,11 @@ fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
         s.partial_rebuilds
     );
     assert_eq!(missing, None, "(particle, partner, is a wall) missed at a step");
-    // Both ways the lists follow a pour ran: in part (17 times here) while
-    // the stream is a small share of the particles, tight (most steps)
-    // while it is not.
-    assert!(s.partial_rebuilds >= 15, "the partial path ran {} times", s.partial_rebuilds);
+    // Both ways the lists follow a pour ran: in part (30 times here) while
+    // the stream is a small share of the particles, tight (284 times)
+    // while it is not. (With 4 cm of liquid the stream kept the lists
+    // tight in all but 17 steps.)
+    assert!(s.partial_rebuilds >= 20, "the partial path ran {} times", s.partial_rebuilds);
     assert!(s.tight_rebuilds >= 100, "the tight path ran {} times", s.tight_rebuilds);
 }
 
