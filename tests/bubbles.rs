@@ -157,6 +157,53 @@ fn dry_foam_bursts_with_its_half_life() {
     }
 }
 
+/// Whether each group of `size` bubbles (pushed one group after another)
+/// is still whole: none of its bubbles merged.
+fn whole_groups(b: &Bubbles, groups: usize, size: u32) -> usize {
+    let mut left = vec![0u32; groups];
+    for &id in &b.id {
+        left[(id / size) as usize] += 1;
+    }
+    left.iter().filter(|&&n| n == size).count()
+}
+
+#[test]
+fn every_touching_pair_merges_at_the_coalescence_rate() {
+    // Far-apart groups at rest in still water, no weight and no contact
+    // forces: pairs (two touching bubbles) and stars (one bubble touching
+    // six that do not touch each other). Each film ruptures at `c` per
+    // second on its own, so a pair stays whole with probability
+    // `exp(-c t)` and a star with `exp(-6 c t)`.
+    let dt = 1e-3;
+    let steps = 20;
+    let t = steps as f64 * dt;
+    let c = 1.0 / (6.0 * t);
+    let p = Params { coalescence: c, gravity: Vector3::zeros(), stiffness: 0.0, cohesion: 0.0, ..Params::default() };
+    let r = 2e-4;
+    let d = 1.95 * r;
+    let arms = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+    let n = 3000;
+    let at = |k: usize| Vector3::new((k % 60) as f64 * 3e-3, (k / 60 % 60) as f64 * 3e-3, (k / 3600) as f64 * 3e-3);
+    for (size, expected) in [(2u32, (-c * t).exp()), (7, (-6.0 * c * t).exp())] {
+        let mut b = Bubbles::default();
+        for k in 0..n {
+            let o = at(k);
+            b.push(o, Vector3::zeros(), sphere_gas(r));
+            for a in &arms[..size as usize - 1] {
+                b.push(o + Vector3::new(a[0], a[1], a[2]) * d, Vector3::zeros(), sphere_gas(r));
+            }
+        }
+        let mut search = Search::default();
+        for s in 0..steps {
+            b.step(&WATER, &p, dt, s, &mut search);
+        }
+        let whole = whole_groups(&b, n, size) as f64 / n as f64;
+        let sigma = (expected * (1.0 - expected) / n as f64).sqrt();
+        eprintln!("groups of {size}: {whole:.4} whole after {t} s, expected {expected:.4} (sigma {sigma:.4})");
+        assert!((whole - expected).abs() < 4.0 * sigma, "groups of {size}: {whole} whole, expected {expected}");
+    }
+}
+
 /// A cloud of touching bubbles, rising in water under a ceiling.
 fn cloud() -> Bubbles {
     let mut b = Bubbles::default();

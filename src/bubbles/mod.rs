@@ -641,21 +641,24 @@ impl Bubbles {
                 if !alive[i] {
                     continue;
                 }
-                let partner = touching[i].iter().map(|&j| j as usize).find(|&j| alive[j]);
+                // Every touching pair draws on its own (a film between two
+                // bubbles ruptures at the rate, however many films a bubble
+                // has); `i` merges with the first pair that does, at most
+                // once a step.
+                let id = &self.id;
+                let merges = |&j: &usize| alive[j] && uniform(p.seed, id[i] ^ id[j].rotate_left(16), step, MERGE) < prob;
+                let partner = touching[i].iter().map(|&j| j as usize).find(merges);
                 if let Some(j) = partner {
-                    let pair = self.id[i] ^ self.id[j].rotate_left(16);
-                    if uniform(p.seed, pair, step, MERGE) < prob {
-                        let (gi, gj) = (self.gas[i], self.gas[j]);
-                        let g = gi + gj;
-                        let (wi, wj) = (gi / g, gj / g);
-                        self.x[i] = self.x[i] * wi + self.x[j] * wj;
-                        self.v[i] = self.v[i] * wi + self.v[j] * wj;
-                        self.gas[i] = g;
-                        self.gas[j] = 0.0;
-                        alive[j] = false;
-                        search.pairs.mark_moved(i);
-                        self.merges += 1;
-                    }
+                    let (gi, gj) = (self.gas[i], self.gas[j]);
+                    let g = gi + gj;
+                    let (wi, wj) = (gi / g, gj / g);
+                    self.x[i] = self.x[i] * wi + self.x[j] * wj;
+                    self.v[i] = self.v[i] * wi + self.v[j] * wj;
+                    self.gas[i] = g;
+                    self.gas[j] = 0.0;
+                    alive[j] = false;
+                    search.pairs.mark_moved(i);
+                    self.merges += 1;
                 }
             }
         }
