@@ -181,7 +181,8 @@ fn every_touching_pair_merges_at_the_coalescence_rate() {
     let p = Params { coalescence: c, gravity: Vector3::zeros(), stiffness: 0.0, cohesion: 0.0, ..Params::default() };
     let r = 2e-4;
     let d = 1.95 * r;
-    let arms = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+    let arms =
+        [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
     let n = 3000;
     let at = |k: usize| Vector3::new((k % 60) as f64 * 3e-3, (k / 60 % 60) as f64 * 3e-3, (k / 3600) as f64 * 3e-3);
     for (size, expected) in [(2u32, (-c * t).exp()), (7, (-6.0 * c * t).exp())] {

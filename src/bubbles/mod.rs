@@ -646,7 +646,8 @@ impl Bubbles {
                 // has); `i` merges with the first pair that does, at most
                 // once a step.
                 let id = &self.id;
-                let merges = |&j: &usize| alive[j] && uniform(p.seed, id[i] ^ id[j].rotate_left(16), step, MERGE) < prob;
+                let merges =
+                    |&j: &usize| alive[j] && uniform(p.seed, id[i] ^ id[j].rotate_left(16), step, MERGE) < prob;
                 let partner = touching[i].iter().map(|&j| j as usize).find(merges);
                 if let Some(j) = partner {
                     let (gi, gj) = (self.gas[i], self.gas[j]);
