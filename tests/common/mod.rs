@@ -1,4 +1,5 @@
 #![allow(dead_code)]
+pub mod tools;
 use froth::scene::Loaded;
 use froth::stages::simulate::{simulate, SimulateOptions, SimulateSummary};
 use std::path::{Path, PathBuf};
