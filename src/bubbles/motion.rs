@@ -6,7 +6,7 @@
 //!   `Re = 2 rho_l |w| r / mu`: Stokes `F_d = -6 pi mu r w` for `Re < 1`,
 //!   else `F_d = -0.5 C_d rho_l pi r^2 |w| w` with `C_d = 0.2` (the liquid's
 //!   density: with the gas density the paper prints, terminal speeds come
-//!   out in metres per second; PHYSICS.md §6);
+//!   out in metres per second; docs/method.md#bubble-motion);
 //! - `m_eff = rho_g V + C_a rho_l V`: the gas's own mass and the added mass
 //!   of the liquid it pushes aside (`C_a = 1/2` for a sphere). Without the
 //!   added mass a 25 um bubble's drag relaxation time is 1e-7 s, a thousand

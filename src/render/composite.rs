@@ -1,9 +1,10 @@
 //! Compositing the POV-Ray layer renders back into one frame, and the
 //! pictures that let a person check it: pure image operations, no files.
 //!
-//! The scene renders each frame several times (POVRAY.md): the beauty pass
-//! with everything, one pass per layer (liquid, bubbles, glass) in which the
-//! other layers' objects are `no_image`, and an id mask in which every object
+//! The scene renders each frame several times
+//! (docs/rendering.md#compositing): the beauty pass with everything, one
+//! pass per layer (liquid, bubbles, glass) in which the other layers'
+//! objects are `no_image`, and an id mask in which every object
 //! is a flat emissive colour, pure red for the liquid, green for the bubbles
 //! and blue for the glass, without antialiasing. A `no_image` object still
 //! casts shadows and is seen in reflections, but POV-Ray also hides it from

@@ -3,7 +3,7 @@
 //! Every struct denies unknown fields, so a typo is an error; `load.rs` turns
 //! serde's message into one that names the file, the line and the nearest
 //! valid key. Defaults live here, next to the fields they belong to, and the
-//! README's scene reference documents each key.
+//! docs/scene-reference.md documents each key.
 
 use serde::{Deserialize, Serialize};
 

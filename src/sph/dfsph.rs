@@ -53,7 +53,7 @@
 //! out at 15 m/s). Compression already present is taken out over
 //! `relax_time` (`10 h / c`), not in one step.
 //!
-//! Measured limits (`tests/dfsph.rs`, README "The implicit solver"): a step
+//! Measured limits (`tests/dfsph.rs`, docs/design/dfsph.md): a step
 //! over `0.1 sqrt(h / g)` lets a column at rest bounce (the solver adds that
 //! limit), a full warm start of the density solve makes it boil, and a still tank
 //! keeps sloshing at about 0.07 m/s (an ignored test).
@@ -182,7 +182,7 @@ struct Block {
 /// step with the factors. Positions do not change during the two solves, so
 /// every iteration reads a gradient instead of a square root and the
 /// kernel, and skips the Verlet skin's pairs (a third of the lists): the
-/// solve takes half the time (README, "The implicit solver"). A pair keeps
+/// solve takes half the time (docs/design/dfsph.md). A pair keeps
 /// the scalar factor of its gradient and the iteration takes the direction
 /// from the positions again, which it reads from cache (neighbours lie
 /// close in memory): 12 bytes a pair instead of 28, for a solve bound by
@@ -246,7 +246,7 @@ pub struct WallWeights {
 /// / a_ii) + (omega - 1) (last change))`, for a spectrum of the diagonally
 /// scaled operator taken in `[LOW, HIGH]`.
 ///
-/// Measured (README, "The implicit solver"): the plain signed Jacobi
+/// Measured (docs/design/dfsph.md): the plain signed Jacobi
 /// iteration diverges (the spectrum reaches past 2), the interval
 /// `[0.05, 2.5]` blew the settled ale up and `[0.05, 3]` did not, so
 /// `HIGH = 4` leaves a third of margin; `LOW` is the smooth, hydrostatic
@@ -290,9 +290,9 @@ impl Chebyshev {
     /// expansion of particles under pressure from the first round, so the
     /// semi-iteration takes back a push that is too hard; without that
     /// (stopping on compression alone in the plain rounds) every particle's
-    /// full pressure boiled the ale. Measured (README, "The Chebyshev
-    /// density solve"): the still column in 5.3 iterations a step against
-    /// 10.3 with half on the compressing particles, and calmer; the full
+    /// full pressure boiled the ale. Measured (docs/design/dfsph.md): the
+    /// still column in 5.3 iterations a step against 10.3 with half on the
+    /// compressing particles, and calmer; the full
     /// ale's frame 40 in 432 density iterations (0.9: 448, 1.0: 532 and
     /// expanding) against 659, frames 48-49 in 885 against 1,579.
     const WARM: f64 = 0.8;
@@ -692,8 +692,8 @@ impl Dfsph {
         // made it boil (density 2.3% off, six times the kinetic energy); half
         // of it settles better than no warm start, in half the iterations, a
         // quarter needs more. The column's frame-mean pressure profile is as
-        // close to the weight above as from a cold start (README, "The
-        // implicit solver"). Within a frame only, like the divergence solve's.
+        // close to the weight above as from a cold start
+        // (docs/design/dfsph.md). Within a frame only, like the divergence solve's.
         //
         // The Chebyshev solve takes pressure off as well as adding it, and
         // its stop counts the expansion of particles under pressure from
@@ -861,7 +861,7 @@ impl Dfsph {
     /// solve stops at its tolerance, so a short step (a frame ends on two
     /// of them) can end with little pressure. The settled full-resolution
     /// ale's last density solve of a frame read 0.47 of the hydrostatic
-    /// gradient (README, "The implicit solver").
+    /// gradient (docs/design/dfsph.md).
     pub fn pressure(&self, i: usize, rho: f64, mass: f64) -> f64 {
         let delta = rho / mass;
         match (self.impulse.get(i), self.born.get(i)) {

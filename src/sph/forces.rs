@@ -11,7 +11,7 @@
 //! - `laminar_viscosity`: Morris et al. (1997),
 //!   `a_i = sum_j m_j (mu_i + mu_j) / (rho_i rho_j) (r_ij . grad W) / (r^2 + 0.01 h^2) v_ij`;
 //!   the `paper` family uses Müller's `f = mu sum_j m_j (u_j - u_i) / rho_j lap W_visc`
-//!   with the physical sign (PHYSICS.md §1).
+//!   with the physical sign (docs/method.md#viscosity).
 //!
 //! Fluid-boundary: a boundary particle of volume `V_b` (Akinci et al. 2012)
 //! acts as fluid of the neighbour's density in the density sum and of the

@@ -179,7 +179,7 @@ impl SpatialHash {
     /// neighbouring buckets, and the next particle in Morton order mostly
     /// the same ones, instead of 27 buckets scattered through memory: each
     /// of those was a cache miss, and they were most of the lists' cost
-    /// (`benches/README.md`). It changes the order in which points are
+    /// (docs/design/neighbour-lists.md). It changes the order in which points are
     /// visited, so only solvers that sort their lists use it (DFSPH), and
     /// a caller that sums over [`SpatialHash::for_each_near`] of the
     /// solver's hash sorts the points first (the order differs between
@@ -285,7 +285,8 @@ impl SpatialHash {
     /// finds nothing, so the lists are the same. Written for the walls:
     /// every liquid particle queries the glass's hash, most of them far
     /// from it, and those 27 empty buckets a particle were a fifth of a
-    /// full rebuild of the ale's lists (87 of 440 ms, README "Speed").
+    /// full rebuild of the ale's lists (87 of 440 ms,
+    /// docs/design/neighbour-lists.md).
     /// Not for sparse hashes.
     pub fn mark_reach(&mut self) {
         if self.sparse || self.pos.is_empty() {

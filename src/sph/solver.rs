@@ -538,7 +538,8 @@ fn mixture(fluids: &[FluidParams], c: &[f64], own: &FluidParams) -> (Eos, f64) {
 }
 
 /// Verlet skin as a fraction of the support radius (measured in
-/// `benches/README.md`: the lists are then rebuilt every few steps).
+/// docs/design/neighbour-lists.md: the lists are then rebuilt every few
+/// steps).
 pub const SKIN: f64 = 0.15;
 
 /// The search radius of tight lists, in supports: a part in a million

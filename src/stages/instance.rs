@@ -1,7 +1,7 @@
 //! `froth instance`: `<out>/bubbles/bubbles.<f>.ply` -> per frame
 //! `<out>/instance/bubbles.<f>.inc`, the bubbles as POV-Ray spheres in
-//! POV-Ray's left-handed frame (z negated, POVRAY.md), wet and dry foam as
-//! separate declared objects (`Bubbles_Wet`, `Bubbles_Dry`, with
+//! POV-Ray's left-handed frame (z negated, docs/rendering.md#handedness),
+//! wet and dry foam as separate declared objects (`Bubbles_Wet`, `Bubbles_Dry`, with
 //! `Bubbles_Wet_Count` and `Bubbles_Dry_Count`; an object is declared only
 //! when it has a bubble, as POV-Ray has no empty object), and with
 //! `[instance] obj = true` `bubbles.<f>.obj`: icospheres, objects
