@@ -137,6 +137,9 @@ fn literal(cell: &str) -> Option<&str> {
     (!inner.contains('`')).then_some(inner)
 }
 
+/// The columns of a key table; `rows` and the tests read them by place.
+const COLUMNS: [&str; 5] = ["key", "type", "default", "allowed", "meaning"];
+
 /// The rows of every key table, or the lines that break the convention.
 fn rows(text: &str) -> (Vec<Row>, Vec<String>) {
     let (mut rows, mut bad) = (Vec::new(), Vec::new());
@@ -159,6 +162,9 @@ fn rows(text: &str) -> (Vec<Row>, Vec<String>) {
         }
         let c = cells(line);
         let Some(h) = &header else {
+            if c[0] == "key" && c != COLUMNS {
+                bad.push(format!("line {n}: a key table's columns are {COLUMNS:?}, not {c:?}"));
+            }
             header = Some(c);
             continue;
         };
