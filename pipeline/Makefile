@@ -1,7 +1,9 @@
 # Drives froth's stages per scene with real file dependencies: a stage's
-# stamp depends on the scene file and on the froth binary, so touching a
-# scene redoes only what depends on it (and froth itself skips frames whose
-# cache already matches the scene's settings).
+# stamp depends on the scene file, the command-line settings and the stage
+# before, so touching a scene redoes only what depends on it (and froth
+# itself skips frames whose files already match the scene's settings). The
+# froth binary is built first but is not a dependency: a rebuilt froth
+# redoes nothing by itself (delete the stamps, or pass --force to froth).
 #
 #   make -C pipeline dambreak                    # every stage of one scene
 #   make -C pipeline dambreak VARIANT=preview    # a variant of the scene
@@ -42,7 +44,8 @@ $(OUT)/%/settings: FORCE
 	@mkdir -p $(@D)
 	@echo '$(ARGS)' | cmp -s - $@ || echo '$(ARGS)' > $@
 
-# simulate: <out>/<scene>/particles/fluid.<f>.ply and state/state.<f>.bin
+# simulate: <out>/<scene>/particles/fluid.<f>.ply, state/state.<f>.bin and,
+# with bubbles, bubbles/bubbles.<f>.ply
 $(OUT)/%/simulate.stamp: %/scene.toml $(OUT)/%/settings | $(FROTH)
 	$(FROTH) check $< $(ARGS) > $(OUT)/$*/check.txt || { cat $(OUT)/$*/check.txt; exit 1; }
 	$(FROTH) simulate $< $(ARGS) $(RUN) --out $(OUT)/$* --restart-stale
@@ -89,9 +92,10 @@ $(SCENES): %: $(OUT)/%/composite.stamp
 $(SCENES): %: $(OUT)/%/surface.stamp
 	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)$(if $(filter $@,$(VOLUME_SCENES)), volume/), povray/, render/); pictures in $(OUT)/$@/composite/; resolved settings in $(OUT)/$@/check.txt"
 
-# The README's pictures: one composited frame of each seed scene, from its
-# preview (the beers from their first 0.6 s, the `demo` variant), copied to
-# docs/pictures/<scene>.png.
+# The pictures of README.md and docs/: one composited frame of six shipped
+# scenes, from their preview (the beers from their first 0.6 s, the `demo`
+# variant), copied with its contact sheet to docs/pictures/<scene>.png and
+# <scene>.sheet.png (docs/rendering.md#pictures).
 PICTURES := ink:preview:20 three_fluids:preview:20 oil_spill:preview:20 bubble_tank:preview:26 beer_ale:demo:15 beer_stout:demo:15
 .PHONY: pictures
 pictures:
