@@ -1,8 +1,13 @@
 //! One solver step (neighbour search, density, forces, integration) on a
-//! water block settling in a tank, at about 10k and 100k particles; and the
-//! step's parts on their own at 10k.
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+//! water block settling in a tank, at about 10k and 100k particles; the
+//! step's parts on their own at 10k; and pairs of benchmarks whose ratio
+//! measures one feature (mixing, tension, bubbles, list hashes, pressure
+//! solvers). `make bench` writes the ratios into docs/performance.md
+//! (benches/ratios.py); compare ratios within one run, since the shared
+//! machine's speed varies between runs.
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
 use froth::sph::Solver;
+use std::time::Duration;
 
 fn tank(n_side: [u32; 3]) -> froth::scene::Scene {
     let dx = 0.01;
@@ -119,7 +124,7 @@ fn bench(c: &mut Criterion) {
     // and the lists, sorted as DFSPH keeps them), the work a step of a pour
     // repeats for every particle that moved.
     let mut g = c.benchmark_group("lists");
-    g.sample_size(20);
+    g.sample_size(10);
     let mut s = Solver::new(&tank([50, 40, 50]), false).unwrap();
     s.reorder();
     let reach = s.kernel.s * (1.0 + froth::sph::solver::SKIN);
@@ -140,11 +145,14 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     // Pressure solvers: the 10 mm dam break (1000 particles) advanced by
-    // 0.05 s from T = 2 (the surge running along the floor), WCSPH's many
-    // explicit steps against DFSPH's few implicit ones. The front error of
-    // each is in `froth validate dambreak dambreak-dfsph`.
+    // 0.05 s from t = 0.1 s (T = 1.4, the surge running along the floor),
+    // WCSPH's many explicit steps against DFSPH's few implicit ones. The
+    // front error of each is in `froth validate dambreak dambreak-dfsph`.
     let mut g = c.benchmark_group("pressure");
     g.sample_size(10);
+    // Each iteration is a run of 0.05-0.1 s of simulated time after a fresh
+    // start: one iteration a sample.
+    g.sampling_mode(SamplingMode::Flat);
     for (name, sets) in
         [("wcsph_dambreak_50ms", vec![]), ("dfsph_dambreak_50ms", vec!["solver.method=dfsph".to_string()])]
     {
@@ -207,5 +215,14 @@ fn step_bench(g: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime
     });
 }
 
-criterion_group!(benches, bench);
+// Ten samples after one second of warm-up, three seconds of measurement:
+// `make bench` runs every benchmark in a few minutes on 2 cores.
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3));
+    targets = bench
+}
 criterion_main!(benches);

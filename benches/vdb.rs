@@ -7,10 +7,21 @@
 //! `pyopenvdb.createLevelSetSphere` and written by `pyopenvdb.write`
 //! (OpenVDB 10's default compression), both timed to a file in the same run.
 //! Each time is the fastest of 5 writes; MB/s is file bytes per second.
+//! The Python is found as the tests find it (tests/common/tools.rs:
+//! `FROTH_PYTHON`, default Debian's). The times also go to
+//! `target/bench/vdb.json`, from which `make bench` writes the ratios into
+//! docs/performance.md.
+
+#[allow(dead_code)]
+#[path = "../tests/common/tools.rs"]
+mod tools;
 
 use froth::formats::vdb::{self, AnyGrid, Grid, GridClass, WriteOptions};
 use std::process::Command;
 use std::time::{Duration, Instant};
+
+/// Where the times go for benches/ratios.py.
+const RESULTS: &str = "target/bench/vdb.json";
 
 const N: i32 = 256;
 const RADIUS: f64 = 120.0;
@@ -62,7 +73,7 @@ fn main() {
         let t = best(|| vdb::write_file(&path, &grids, &opts).expect("write"));
         let bytes = std::fs::metadata(&path).expect("written").len();
         report(name, t, bytes, voxels);
-        ours.push(t);
+        ours.push((t.as_secs_f64(), bytes));
     }
     // The baseline: OpenVDB itself, timed inside Python around the write
     // only (the sphere is made before the clock starts).
@@ -87,23 +98,47 @@ print(best, g.activeVoxelCount())
         repeat = REPEAT,
         path = path.display()
     );
-    match Command::new("/usr/bin/python3").args(["-c", &script]).output() {
-        Ok(out) if out.status.success() => {
-            let text = String::from_utf8_lossy(&out.stdout);
-            let mut w = text.split_whitespace();
-            let secs: f64 = w.next().and_then(|s| s.parse().ok()).unwrap_or(f64::NAN);
-            let theirs: u64 = w.next().and_then(|s| s.parse().ok()).unwrap_or(0);
-            let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-            let t = Duration::from_secs_f64(secs);
-            report("OpenVDB 10 (pyopenvdb.write)", t, bytes, theirs);
+    let baseline = tools::python_with(&["pyopenvdb"], "make deps installs python3-openvdb").and_then(|py| {
+        let out = Command::new(py).args(["-c", &script]).output().ok().filter(|o| o.status.success())?;
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let mut w = text.split_whitespace();
+        let secs: f64 = w.next()?.parse().ok()?;
+        let theirs: u64 = w.next()?.parse().ok()?;
+        Some((secs, theirs, std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0)))
+    });
+    match baseline {
+        Some((secs, theirs, bytes)) => {
+            report("OpenVDB 10 (pyopenvdb.write)", Duration::from_secs_f64(secs), bytes, theirs);
             println!();
             println!(
                 "froth zip / OpenVDB time: {:.2}; uncompressed: {:.2} (OpenVDB's sphere has {theirs} voxels)",
-                ours[0].as_secs_f64() / secs,
-                ours[1].as_secs_f64() / secs
+                ours[0].0 / secs,
+                ours[1].0 / secs
             );
+            write_results(voxels, &ours, Some((secs, bytes, theirs)));
         }
-        _ => println!("(pyopenvdb missing: `make deps` installs python3-openvdb; no baseline)"),
+        None => {
+            println!("(no OpenVDB baseline: pyopenvdb did not run)");
+            write_results(voxels, &ours, None);
+        }
+    }
+}
+
+/// The times as JSON for benches/ratios.py: seconds and bytes per writer.
+fn write_results(voxels: u64, ours: &[(f64, u64)], openvdb: Option<(f64, u64, u64)>) {
+    let entry = |name: &str, secs: f64, bytes: u64, n: u64| {
+        format!("    \"{name}\": {{\"seconds\": {secs:e}, \"bytes\": {bytes}, \"voxels\": {n}}}")
+    };
+    let mut entries = vec![entry("froth_zip", ours[0].0, ours[0].1, voxels), entry("froth_raw", ours[1].0, ours[1].1, voxels)];
+    if let Some((secs, bytes, n)) = openvdb {
+        entries.push(entry("openvdb", secs, bytes, n));
+    }
+    let json = format!("{{\n{}\n}}\n", entries.join(",\n"));
+    let path = std::path::Path::new(RESULTS);
+    let written = std::fs::create_dir_all(path.parent().expect("a folder")).and_then(|()| std::fs::write(path, json));
+    match written {
+        Ok(()) => println!("times written to {RESULTS}"),
+        Err(e) => println!("cannot write {RESULTS}: {e}"),
     }
 }
 
