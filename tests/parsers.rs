@@ -108,6 +108,9 @@ impl Rng {
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         z ^ (z >> 31)
     }
+    fn coin(&mut self) -> bool {
+        self.next() >> 63 == 1
+    }
     fn below(&mut self, n: usize) -> usize {
         (self.next() % n.max(1) as u64) as usize
     }
@@ -127,7 +130,7 @@ const SIGNIFICANT: &[u8] = b"0123456789-+.eE[]{}=\"',#\n \tnaxyz_";
 fn mutant(rng: &mut Rng, b: &[u8]) -> (String, Vec<u8>) {
     let mut m = b.to_vec();
     let head = header_len(b);
-    let at = |rng: &mut Rng, len: usize| if rng.next() % 2 == 0 { rng.below(head) } else { rng.below(len) };
+    let at = |rng: &mut Rng, len: usize| if rng.coin() { rng.below(head) } else { rng.below(len) };
     let kind = rng.below(6);
     let what = match kind {
         0 => {
@@ -158,7 +161,7 @@ fn mutant(rng: &mut Rng, b: &[u8]) -> (String, Vec<u8>) {
         _ => {
             // Eight bytes of 0xff or 0x7f: huge counts, lengths, offsets.
             let i = at(rng, m.len().saturating_sub(8).max(1)).min(m.len().saturating_sub(8));
-            let v = if rng.next() % 2 == 0 { 0xff } else { 0x7f };
+            let v = if rng.coin() { 0xff } else { 0x7f };
             for c in m.iter_mut().skip(i).take(8) {
                 *c = v;
             }
