@@ -11,7 +11,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// Every cut from 0 bytes up to this length is tried.
+/// Every cut from 0 bytes up to this length is read.
 const EVERY_CUT: usize = 400;
 /// Cut points spread evenly over the rest of a longer file.
 const SPREAD_CUTS: usize = 64;

@@ -28,7 +28,7 @@ fn shipped() -> Vec<(String, PathBuf)> {
     out
 }
 
-/// The spacing a scene is tried at: twice its preview's (or its own,
+/// The spacing a scene runs at here: twice its preview's (or its own,
 /// without a preview), finer for a pour so the narrowest stream is three
 /// particles across, never finer than the preview's.
 fn coarse(file: &Path) -> f64 {

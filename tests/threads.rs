@@ -160,22 +160,17 @@ fn every_stage_writes_the_same_bytes_at_any_thread_count() {
     let scene = root.path().join("threads.toml");
     std::fs::write(&scene, SCENE).unwrap();
     let outs: Vec<PathBuf> = THREADS.iter().map(|n| root.path().join(format!("t{n}"))).collect();
-    // Two runs at a time: the runs are independent, the machine has cores
-    // to spare while one runs at a single thread.
-    std::thread::scope(|s| {
-        for pair in THREADS.iter().zip(&outs).collect::<Vec<_>>().chunks(2) {
-            let runs: Vec<_> = pair
-                .iter()
-                .map(|&(&n, out)| {
-                    s.spawn({
-                        let scene = &scene;
-                        move || pipeline(n, scene, out)
-                    })
-                })
-                .collect();
-            runs.into_iter().for_each(|r| r.join().unwrap());
-        }
-    });
+    // Two runs at a time: they are independent, and a run at one thread
+    // leaves the second core idle.
+    let scene = &scene;
+    let runs: Vec<(usize, &PathBuf)> = THREADS.iter().copied().zip(&outs).collect();
+    for pair in runs.chunks(2) {
+        std::thread::scope(|s| {
+            for &(n, out) in pair {
+                s.spawn(move || pipeline(n, scene, out));
+            }
+        });
+    }
     assert_the_scene_mixes_and_bubbles(&outs[0]);
     let reference = files(&outs[0]);
     for kind in ["particles", "state", "bubbles", "surface", "volume", "instance", "povray", "composite"] {
