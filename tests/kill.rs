@@ -17,6 +17,8 @@
 //! size is set with Linux's `F_SETPIPE_SZ`.
 #![cfg(target_os = "linux")]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
@@ -368,25 +370,9 @@ fn assert_same_files(a: &Path, b: &Path, sub: &str) -> usize {
     fa.len()
 }
 
-/// This test process's own folder under cargo's scratch folder,
-/// `<name>-<pid>`, so runs at the same time (the whole suite and one file,
-/// say) never share files; folders of earlier runs untouched for an hour
-/// are removed.
-fn own_folder(name: &str) -> PathBuf {
-    let base = Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let hour = std::time::Duration::from_secs(3600);
-    for e in std::fs::read_dir(base).into_iter().flatten().flatten() {
-        let stale = e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t.elapsed().is_ok_and(|a| a > hour));
-        if stale && e.file_name().to_string_lossy().starts_with(&format!("{name}-")) {
-            let _ = std::fs::remove_dir_all(e.path());
-        }
-    }
-    base.join(format!("{name}-{}", std::process::id()))
-}
-
 fn root() -> PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| own_folder("kill")).clone()
+    DIR.get_or_init(|| common::scratch("kill")).clone()
 }
 
 /// The uninterrupted simulation, once.

@@ -5,6 +5,8 @@
 //! and seeded mutants of it. A read returns a value or an error that names
 //! the file; it never panics.
 
+mod common;
+
 use froth::formats::{bubbles, mesh, obj_mesh, particles, state, vdb};
 use froth::stages::{cache, simulate, surface, volume};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -72,28 +74,12 @@ fn loaded() -> froth::scene::Loaded {
     froth::scene::load_str("damaged.toml", SCENE, None, &[]).unwrap()
 }
 
-/// This test process's own folder under cargo's scratch folder,
-/// `<name>-<pid>`, so runs at the same time (the whole suite and one file,
-/// say) never share files; folders of earlier runs untouched for an hour
-/// are removed.
-fn own_folder(name: &str) -> PathBuf {
-    let base = Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let hour = std::time::Duration::from_secs(3600);
-    for e in std::fs::read_dir(base).into_iter().flatten().flatten() {
-        let stale = e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t.elapsed().is_ok_and(|a| a > hour));
-        if stale && e.file_name().to_string_lossy().starts_with(&format!("{name}-")) {
-            let _ = std::fs::remove_dir_all(e.path());
-        }
-    }
-    base.join(format!("{name}-{}", std::process::id()))
-}
-
 /// The valid files, written once by froth's own stages: frames 1-2 of
 /// [`SCENE`] simulated, surfaced and turned into volumes.
 fn fixture() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let dir = own_folder("parsers");
+        let dir = common::scratch("parsers");
         let _ = std::fs::remove_dir_all(&dir);
         let l = loaded();
         let o = simulate::SimulateOptions {

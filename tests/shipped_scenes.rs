@@ -158,27 +158,11 @@ fn check(l: &Loaded, out: &Path) {
 /// The bubble scene whose layers are rendered.
 const RENDERED: &str = "pipeline/bubble_tank/scene.toml";
 
-/// This test process's own folder under cargo's scratch folder,
-/// `<name>-<pid>`, so runs at the same time (the whole suite and one file,
-/// say) never share files; folders of earlier runs untouched for an hour
-/// are removed.
-fn own_folder(name: &str) -> PathBuf {
-    let base = Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let hour = std::time::Duration::from_secs(3600);
-    for e in std::fs::read_dir(base).into_iter().flatten().flatten() {
-        let stale = e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t.elapsed().is_ok_and(|a| a > hour));
-        if stale && e.file_name().to_string_lossy().starts_with(&format!("{name}-")) {
-            let _ = std::fs::remove_dir_all(e.path());
-        }
-    }
-    base.join(format!("{name}-{}", std::process::id()))
-}
-
 /// The coarse run of [`RENDERED`], made once for both tests.
 fn rendered_run() -> &'static Path {
     static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     DIR.get_or_init(|| {
-        let dir = own_folder("shipped_scenes");
+        let dir = common::scratch("shipped_scenes");
         let _ = std::fs::remove_dir_all(&dir);
         let file = Path::new(RENDERED);
         run(&load(file, None, coarse(file)), &dir);

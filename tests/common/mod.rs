@@ -75,3 +75,18 @@ pub fn assert_sets_name_their_keys(file: &str, text: &str, cases: &[(&str, &str)
         assert!(e.contains(key), "{set}: {e}");
     }
 }
+
+/// A scratch folder of this test process under cargo's target tmp folder,
+/// `<name>-<pid>`, kept after the run for a look; folders of the same name
+/// older than an hour are removed.
+pub fn scratch(name: &str) -> PathBuf {
+    let base = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let hour = std::time::Duration::from_secs(3600);
+    for e in std::fs::read_dir(base).into_iter().flatten().flatten() {
+        let stale = e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t.elapsed().is_ok_and(|a| a > hour));
+        if stale && e.file_name().to_string_lossy().starts_with(&format!("{name}-")) {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+    base.join(format!("{name}-{}", std::process::id()))
+}
