@@ -129,7 +129,8 @@ fn write_results(voxels: u64, ours: &[(f64, u64)], openvdb: Option<(f64, u64, u6
     let entry = |name: &str, secs: f64, bytes: u64, n: u64| {
         format!("    \"{name}\": {{\"seconds\": {secs:e}, \"bytes\": {bytes}, \"voxels\": {n}}}")
     };
-    let mut entries = vec![entry("froth_zip", ours[0].0, ours[0].1, voxels), entry("froth_raw", ours[1].0, ours[1].1, voxels)];
+    let mut entries =
+        vec![entry("froth_zip", ours[0].0, ours[0].1, voxels), entry("froth_raw", ours[1].0, ours[1].1, voxels)];
     if let Some((secs, bytes, n)) = openvdb {
         entries.push(entry("openvdb", secs, bytes, n));
     }
