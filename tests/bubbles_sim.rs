@@ -187,9 +187,9 @@ fn instance_writes_povray_spheres_and_icospheres_for_every_frame() {
     assert_eq!(max_index, 42 * bf.x.len(), "indices run over the whole file");
 }
 
-/// Render `object { Bubbles_Wet }` from a frame's include with POV-Ray
+/// Render `object { Bubbles_Wet }` from a frame's include with `povray`
 /// (`make deps` installs it); the number of pixels the bubbles cover.
-fn povray_pixels(out: &Path, frame: u32) -> usize {
+fn povray_pixels(povray: &Path, out: &Path, frame: u32) -> usize {
     let dir = out.join("render");
     std::fs::create_dir_all(&dir).unwrap();
     let pov = dir.join("bubbles.pov");
@@ -205,14 +205,21 @@ fn povray_pixels(out: &Path, frame: u32) -> usize {
     )
     .unwrap();
     let png = dir.join(format!("bubbles.{frame:04}.png"));
-    let o = std::process::Command::new("povray")
+    let o = std::process::Command::new(povray)
         .args([format!("+I{}", pov.display()), format!("+O{}", png.display())])
         .args(["+W64", "+H48", "+UA", "+FN", "-D", "-GA"])
         .output()
-        .expect("povray runs (make deps installs it)");
+        .unwrap();
     assert!(o.status.success(), "povray failed: {}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&png).unwrap().to_rgba8();
     img.pixels().filter(|p| p[3] > 0).count()
+}
+
+/// The count a bubble include declares for its wet bubbles.
+fn wet_count(out: &Path, frame: u32) -> usize {
+    let inc = std::fs::read_to_string(out.join(format!("instance/bubbles.{frame:04}.inc"))).unwrap();
+    let line = inc.lines().find_map(|l| l.strip_prefix("#declare Bubbles_Wet_Count = ")).expect("a wet count");
+    line.trim_end_matches(';').parse().unwrap()
 }
 
 #[test]
@@ -223,11 +230,18 @@ fn povray_renders_the_bubble_includes() {
     let l = soda(&["scene.frames=2"]);
     common::sim(&l, &common::opts(out, None));
     instance(&l, &InstanceOptions { out: out.to_path_buf(), frames: None, force: false, quiet: true }).unwrap();
-    // Frame 1 has no bubbles: the include declares a count of 0 and the
-    // picture is empty (alpha 0 everywhere); frame 2's bubbles show.
-    assert_eq!(povray_pixels(out, 1), 0);
-    let n = povray_pixels(out, 2);
-    assert!(n > 20, "{n} pixels of bubbles");
+    // Frame 1 has no bubbles: the include declares a count of 0; frame 2's
+    // sites have released some.
+    assert_eq!(wet_count(out, 1), 0);
+    assert!(wet_count(out, 2) > 0);
+    // POV-Ray parses both: frame 1's picture is empty (alpha 0 everywhere),
+    // frame 2's bubbles show, over 20 of the 3,072 pixels.
+    if let Some(povray) = common::tools::povray() {
+        assert_eq!(povray_pixels(&povray, out, 1), 0);
+        let n = povray_pixels(&povray, out, 2);
+        eprintln!("frame 2: {n} pixels of {} wet bubbles", wet_count(out, 2));
+        assert!(n > 20, "{n} pixels of bubbles");
+    }
 }
 
 /// What one bubble at `at` drinks in one step of `dt`, by the lattice and
@@ -270,7 +284,6 @@ fn a_bubble_drinks_through_the_lattice_what_the_pairwise_sink_gives() {
     let scene = soda(&["bubbles.nucleation_density=0", "scene.gravity=[0,0,0]", "solver.expected_speed=1"]).scene;
     let mut s = froth::sph::Solver::new(&scene, false).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
-    let mut worst: f64 = 0.0;
     let mut ratios = Vec::new();
     for k in 0..12u32 {
         let u = |p: u64| froth::bubbles::uniform(5, k, 0, p);
@@ -279,11 +292,13 @@ fn a_bubble_drinks_through_the_lattice_what_the_pairwise_sink_gives() {
         assert!(pairwise > 0.0);
         let ratio = lattice / pairwise;
         ratios.push(ratio);
-        worst = worst.max((ratio - 1.0).abs());
     }
+    let worst = common::tools::finite_max(ratios.iter().map(|r| (r - 1.0).abs()));
     eprintln!("lattice / pairwise uptake: {ratios:.4?}");
     // Both sit within 2.1% of each other here (the pairwise sum itself
-    // varies with where the bubble sits among the particles).
+    // varies with where the bubble sits among the particles). No reference
+    // sets this: the lattice stands in for the pairwise sink, and the bound
+    // is the measured spread with a margin.
     assert!(worst < 0.025, "worst {worst}");
 }
 
@@ -338,8 +353,8 @@ fn drain(half_life: f64, t1: f64, t2: f64) -> [(usize, usize, f64); 2] {
             sys.step(s, dt);
         })
         .unwrap();
-        let top = s.p.x.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max);
-        let low = sys.bubbles.x.iter().map(|x| x.y).fold(f64::INFINITY, f64::min);
+        let top = common::tools::finite_max(s.p.x.iter().map(|x| x.y));
+        let low = common::tools::finite_min(sys.bubbles.x.iter().map(|x| x.y));
         out[k] = (sys.bubbles.len(), sys.bubbles.dry.iter().filter(|d| **d).count(), top - low);
     }
     out
@@ -536,7 +551,8 @@ fn a_still_bubble_grows_by_diffusion_to_a_sphere() {
     let expect = (r0 * r0 + 2.0 * dm * c * t).sqrt();
     eprintln!("radius {:.5} mm against {:.5} mm (from {} mm)", r * 1e3, expect * 1e3, r0 * 1e3);
     assert!(sys.bubbles.v[0].norm() < 1e-6, "the bubble stays still: {}", sys.bubbles.v[0].norm());
-    // The growth itself, r^2 - r0^2, within 1%.
+    // The growth itself, r^2 - r0^2, within 1% of the law (the bound asked
+    // of a bubble's terminal speed against its law).
     let growth = (r * r - r0 * r0) / (expect * expect - r0 * r0);
     assert!((growth - 1.0).abs() < 0.01, "growth {growth} of the law's");
 }
@@ -571,6 +587,8 @@ fn a_rising_bubble_takes_gas_at_the_ranz_marshall_rate_of_its_slip() {
     let got = sys.bubbles.gas[0] - g0;
     eprintln!("slip {slip:.4} m/s (liquid {:.2e}):", vl.norm());
     eprintln!(" took {got:.4e} m^3, the law {expect:.4e}, at rest {still:.4e}");
+    // Sh 46 against 2 at rest: over twenty times the still uptake, and
+    // the law's own uptake within 1% (as the growth above).
     assert!(got > 20.0 * still, "the slip's boundary layer");
     assert!((got / expect - 1.0).abs() < 0.01, "uptake {got} against {expect}");
 }
@@ -593,6 +611,8 @@ fn bubbles_stepped_over_four_liquid_steps_rise_and_grow_as_at_every_one() {
         a.steps, b.steps
     );
     assert!(a.steps > 3 * b.steps && a.steps > 150, "{} against {} bubble steps", a.steps, b.steps);
+    // The longer step changes the rise and the growth by under 1%, the
+    // bound asked of the rise against its law.
     assert!((yb / ya - 1.0).abs() < 0.01, "rise {yb} against {ya}");
     assert!((gb / ga - 1.0).abs() < 0.01, "growth {gb} against {ga}");
 }

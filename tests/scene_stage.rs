@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::tools;
 use froth::scene::Loaded;
 use froth::stages::composite::{composite, composite_path, CompositeOptions};
 use froth::stages::scene::{scene, SceneOptions};
@@ -106,23 +107,41 @@ fn load_png(p: &Path) -> image::RgbaImage {
 
 #[test]
 fn povray_renders_every_layer_of_a_generated_frame_and_they_composite() {
-    if Command::new("povray").arg("--version").output().is_err() {
-        eprintln!("povray missing (make deps installs it): skipped");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let l = scene_with(&[]);
     prepare(dir.path(), &l);
     scene(&l, &SceneOptions { out: dir.path().to_path_buf(), frames: Some((2, 2)), quiet: true }).unwrap();
-    let run =
-        Command::new("make").arg("-C").arg(dir.path()).args(["-f", "povray/render.mk", "-j2", "all"]).output().unwrap();
+    // Without POV-Ray: the make rules render frame 2's four layers through
+    // `$(POVRAY)`, each from the frame's scene file.
+    let mk = std::fs::read_to_string(dir.path().join("povray/render.mk")).unwrap();
+    assert!(mk.contains("POVRAY ?= povray"), "{mk}");
+    for layer in ["beauty", "liquid", "glass", "id"] {
+        assert!(mk.contains(&format!("render/{layer}/render.0002.png:")), "no rule for {layer}: {mk}");
+    }
+    assert!(dir.path().join("povray/render.0002.pov").exists());
+    let make = tools::program("make", "Debian's make");
+    if let (Some(make), Some(povray)) = (make, tools::povray()) {
+        render_and_composite(&make, &povray, dir.path(), &l);
+    }
+}
+
+/// Frame 2 rendered by `make` with `povray` through the written rules,
+/// each layer checked against the id mask, then composited.
+fn render_and_composite(make: &Path, povray: &Path, dir: &Path, l: &Loaded) {
+    let run = Command::new(make)
+        .arg("-C")
+        .arg(dir)
+        .args(["-f", "povray/render.mk", "-j2", "all"])
+        .arg(format!("POVRAY={}", povray.display()))
+        .output()
+        .unwrap();
     assert!(
         run.status.success(),
         "make: {}\n{}",
         String::from_utf8_lossy(&run.stdout),
         String::from_utf8_lossy(&run.stderr)
     );
-    let png = |layer: &str| load_png(&dir.path().join(format!("render/{layer}/render.0002.png")));
+    let png = |layer: &str| load_png(&dir.join(format!("render/{layer}/render.0002.png")));
     let (beauty, liquid, glass, id) = (png("beauty"), png("liquid"), png("glass"), png("id"));
     assert_eq!(beauty.dimensions(), (96, 64));
     // Nothing above the horizon of this camera but sky: alpha 0.
@@ -145,18 +164,23 @@ fn povray_renders_every_layer_of_a_generated_frame_and_they_composite() {
             assert_eq!(liquid.get_pixel(x, y).0[3], 0, "liquid where the id is empty {x},{y}");
         }
     }
+    eprintln!("id pixels: {red} liquid, {blue} tank of {}", 96 * 64);
+    // The liquid and the tank each fill over a thousand of the 6,144
+    // pixels from this camera (1,049 and 1,060); 200 says both are in view.
     assert!(red > 200 && blue > 200, "id pixels: {red} liquid, {blue} tank");
     let s = composite(
-        &l,
+        l,
         &["liquid", "glass"],
-        &CompositeOptions { out: dir.path().to_path_buf(), frames: Some((2, 2)), force: false, quiet: true },
+        &CompositeOptions { out: dir.to_path_buf(), frames: Some((2, 2)), force: false, quiet: true },
     )
     .unwrap();
-    assert!(composite_path(dir.path(), "render", 2).exists());
+    assert!(composite_path(dir, "render", 2).exists());
     let d = s.worst.unwrap().difference;
     eprintln!("generated frame, composite vs beauty: {d:?}");
     // Measured: mean 2.47 levels, 2.9% of pixels off by more than 32. What
     // differs is the liquid seen through the other liquid and the tank's
-    // glass, unrefracted in the composite, and the id mask's edges.
+    // glass, unrefracted in the composite, and the id mask's edges. No
+    // outside reference exists; the bounds are the measured figures with
+    // room for another POV-Ray build (under 1.5 and 1.7 times them).
     assert!(d.mean < 3.5 && d.above < 0.05, "{d:?}");
 }

@@ -130,31 +130,36 @@ fn restart_stale_replaces_a_cache_from_other_settings() {
 }
 
 /// An independent reader: meshio (Debian's python3-meshio, installed by
-/// `make deps`; it loads only in /usr/bin/python3) reads every property.
-/// Without meshio the test says so and passes, except on CI, where it fails.
+/// `make deps`; it loads in the Python of `tools::python_with`) reads every
+/// property.
 #[test]
 fn meshio_reads_the_particle_cache() {
-    let probe = std::process::Command::new("/usr/bin/python3").args(["-c", "import meshio"]).output();
-    if !probe.map(|o| o.status.success()).unwrap_or(false) {
-        assert!(std::env::var("CI").is_err(), "CI must have meshio: run `make deps`");
-        eprintln!("meshio is not installed (make deps installs python3-meshio); skipped");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let l = dambreak(&[]);
     sim(&l, &opts(dir.path(), Some((1, 2))));
     let ply = frame_files(dir.path(), 2)[0].clone();
-    let script = format!(
-        "import meshio\nm = meshio.read({:?})\nprint(len(m.points))\nprint(' '.join(sorted(m.point_data)))\nprint(float(m.point_data['c_water'].min()), int(m.point_data['polarity'].max()))",
-        ply.to_str().unwrap()
-    );
-    let o = std::process::Command::new("/usr/bin/python3").args(["-c", &script]).output().unwrap();
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "meshio failed: {}", String::from_utf8_lossy(&o.stderr));
-    let lines: Vec<&str> = out.lines().collect();
-    assert_eq!(lines[0], "1000");
-    for prop in ["vx", "vy", "vz", "density", "pressure", "id", "fluid", "c_water", "polarity"] {
-        assert!(lines[1].split(' ').any(|p| p == prop), "meshio lacks {prop}: {}", lines[1]);
+    // froth's own reader: the figures meshio must find too.
+    let pf = read_particle_ply(&ply).unwrap();
+    assert_eq!(pf.len(), 1000);
+    let c_water = pf.extra.iter().find(|(n, _)| n == "c_water").expect("a c_water property");
+    let c_min = tools::finite_min(c_water.1.iter().map(|&c| c as f64));
+    let polarity = pf.extra_i8.iter().find(|(n, _)| n == "polarity").expect("a polarity property");
+    let p_max = polarity.1.iter().copied().max().unwrap();
+    // One fluid: all of every particle is water, and water is polar.
+    assert_eq!((c_min, p_max), (1.0, 1));
+    if let Some(py) = tools::python_with(&["meshio"], "make deps installs python3-meshio") {
+        let script = format!(
+            "import meshio\nm = meshio.read({:?})\nprint(len(m.points))\nprint(' '.join(sorted(m.point_data)))\nprint(float(m.point_data['c_water'].min()), int(m.point_data['polarity'].max()))",
+            ply.to_str().unwrap()
+        );
+        let o = std::process::Command::new(py).args(["-c", &script]).output().unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "meshio failed: {}", String::from_utf8_lossy(&o.stderr));
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines[0], pf.len().to_string());
+        for prop in ["vx", "vy", "vz", "density", "pressure", "id", "fluid", "c_water", "polarity"] {
+            assert!(lines[1].split(' ').any(|p| p == prop), "meshio lacks {prop}: {}", lines[1]);
+        }
+        assert_eq!(lines[2], format!("{c_min:?} {p_max}"));
     }
-    assert_eq!(lines[2], "1.0 1");
 }

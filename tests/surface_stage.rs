@@ -3,6 +3,7 @@
 
 mod common;
 
+use common::tools;
 use froth::formats::mesh::{read_mesh_header, read_mesh_ply};
 use froth::scene::Loaded;
 use froth::stages::surface::{surface, SurfaceOptions};
@@ -83,7 +84,9 @@ fn every_frame_gets_closed_meshes_with_attributes_that_real_readers_load() {
                 assert!(rep.is_closed_manifold(), "frame {f} {name}: {rep}");
                 assert!(mesh::volume(&m.pos, &m.tris) > 0.0, "outward orientation");
             }
-            // Fractions follow the group: water's mesh is water.
+            // Fractions follow the group: water's mesh is water (immiscible:
+            // only vertices near the other group blend, under 1% of the
+            // mean).
             let own = if name == "nonpolar" { &m.fractions[1].1 } else { &m.fractions[0].1 };
             if name != "interface" && !m.pos.is_empty() {
                 let mean = own.iter().sum::<f32>() / own.len() as f32;
@@ -96,23 +99,26 @@ fn every_frame_gets_closed_meshes_with_attributes_that_real_readers_load() {
     // The oil falls 2.5 cm onto the water: no interface in frame 1, one in frame 3.
     assert!(read_mesh_ply(&mesh_file(out, "interface", 1, "ply")).unwrap().1.tris.is_empty());
     assert!(!read_mesh_ply(&mesh_file(out, "interface", 3, "ply")).unwrap().1.tris.is_empty());
+    assert!(files.iter().all(|f| f.exists()), "every OBJ and PLY is written");
     // meshio (Debian python3-meshio, `make deps`) reads every file; its own
     // edge count agrees that the group meshes are closed.
-    let o = Command::new("/usr/bin/python3")
-        .arg("tests/tools/meshio_check.py")
-        .arg("water,oil")
-        .args(&files)
-        .output()
-        .expect("/usr/bin/python3 runs (make deps installs python3-meshio)");
+    if let Some(py) = tools::python_with(&["meshio", "numpy"], "make deps installs python3-meshio") {
+        meshio_reads(&py, out, &files);
+    }
+}
+
+/// `tests/tools/meshio_check.py` under `py` passes every one of `files` and
+/// fails an open mesh written into `out`.
+fn meshio_reads(py: &Path, out: &Path, files: &[std::path::PathBuf]) {
+    let o = Command::new(py).arg("tests/tools/meshio_check.py").arg("water,oil").args(files).output().unwrap();
     let text = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "meshio check failed (make deps installs python3-meshio):\n{text}");
+    assert!(o.status.success(), "meshio check failed:\n{text}");
     assert_eq!(text.lines().filter(|l| l.ends_with(", ok")).count(), files.len(), "{text}");
     // The checker itself rejects an open mesh.
     let open = out.join("open.0001.obj");
     std::fs::write(&open, "o open\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n")
         .unwrap();
-    let o =
-        Command::new("/usr/bin/python3").arg("tests/tools/meshio_check.py").arg("water").arg(&open).output().unwrap();
+    let o = Command::new(py).arg("tests/tools/meshio_check.py").arg("water").arg(&open).output().unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stdout).contains("edges not used twice"));
 }
 
@@ -240,10 +246,10 @@ fn inc_block(text: &str, key: &str) -> (usize, Vec<[f64; 3]>) {
     (count.trim().parse().unwrap(), vecs)
 }
 
-/// Render `object { <name> }` from `inc` with POV-Ray, the camera in front
+/// Render `object { <name> }` from `inc` with `povray`, the camera in front
 /// of `target` (POV-Ray coordinates) looking at it from `dist` away, 60
-/// degrees wide; the picture, or None if `povray` is not installed.
-fn render_inc(dir: &Path, inc: &Path, name: &str, target: [f64; 3], dist: f64) -> Option<image::RgbaImage> {
+/// degrees wide.
+fn render_inc(povray: &Path, dir: &Path, inc: &Path, name: &str, target: [f64; 3], dist: f64) -> image::RgbaImage {
     let pov = dir.join(format!("{name}.pov"));
     let png = dir.join(format!("{name}.png"));
     let [x, y, z] = target;
@@ -262,19 +268,35 @@ fn render_inc(dir: &Path, inc: &Path, name: &str, target: [f64; 3], dist: f64) -
         ),
     )
     .unwrap();
-    let o = match Command::new("povray")
+    let o = Command::new(povray)
         .args([format!("+I{}", pov.display()), format!("+O{}", png.display())])
         .args(["+W64", "+H48", "-D", "-GA", "+UA", "+FN"])
         .output()
-    {
-        Ok(o) => o,
-        Err(e) => {
-            eprintln!("skipping the POV-Ray render: cannot run `povray` ({e}); `make deps` installs it");
-            return None;
-        }
-    };
+        .unwrap();
     assert!(o.status.success(), "povray failed on {}:\n{}", inc.display(), String::from_utf8_lossy(&o.stderr));
-    Some(image::open(&png).unwrap().to_rgba8())
+    image::open(&png).unwrap().to_rgba8()
+}
+
+/// POV-Ray renders frame 3's water (`polar`) from the front of `target`,
+/// opaque in the middle and empty in the corners, and frame 1's empty
+/// interface (`empty`) as nothing.
+fn povray_renders(povray: &Path, out: &Path, polar: &Path, empty: &Path, target: [f64; 3]) {
+    let img = render_inc(povray, out, polar, "Surface_polar", target, 0.3);
+    let opaque = img.pixels().filter(|p| p[3] > 0).count();
+    assert_eq!(img.get_pixel(32, 24)[3], 255, "the water fills the middle of the picture");
+    for (x, y) in [(0, 0), (63, 0), (0, 47), (63, 47)] {
+        assert_eq!(img.get_pixel(x, y)[3], 0, "corner ({x}, {y}) shows nothing");
+    }
+    // The 0.2 m block at 0.3 m spans about 0.2 / (2 * 0.3 * tan 30) = 58 %
+    // of the width: its share of the picture lies well inside 10-90%.
+    assert!(opaque > 64 * 48 / 10 && opaque < 64 * 48 * 9 / 10, "{opaque} opaque pixels");
+    // Lit from the front and above: most of the water's pixels are bright
+    // in blue (above 40 of 255).
+    let lit = img.pixels().filter(|p| p[3] > 0 && p[2] > 40).count();
+    assert!(lit > opaque / 2, "lit by the light: {lit} of {opaque}");
+    // Frame 1 has no interface: its include still parses and renders nothing.
+    let img = render_inc(povray, out, empty, "Surface_interface", target, 0.3);
+    assert!(img.pixels().all(|p| p[3] == 0), "the empty mesh renders nothing");
 }
 
 #[test]
@@ -310,6 +332,7 @@ fn povray_parses_and_renders_the_mesh2_includes() {
             }
             let (n, nv) = inc_block(&text, "normal_vectors");
             assert_eq!(n, m.pos.len());
+            // Normals: 6 decimals of the renormalised f32 normal, 1e-6.
             for (a, b) in m.normal.iter().zip(&nv) {
                 assert!((a[0] as f64 - b[0]).abs() < 1e-5 && (a[2] as f64 + b[2]).abs() < 1e-5, "{a:?} {b:?}");
             }
@@ -329,20 +352,9 @@ fn povray_parses_and_renders_the_mesh2_includes() {
         }
     }
     let target = [c[0], c[1], -c[2]];
-    let Some(img) = render_inc(out, &inc("polar", 3), "Surface_polar", target, 0.3) else { return };
-    let opaque = img.pixels().filter(|p| p[3] > 0).count();
-    assert_eq!(img.get_pixel(32, 24)[3], 255, "the water fills the middle of the picture");
-    for (x, y) in [(0, 0), (63, 0), (0, 47), (63, 47)] {
-        assert_eq!(img.get_pixel(x, y)[3], 0, "corner ({x}, {y}) shows nothing");
+    if let Some(povray) = tools::povray() {
+        povray_renders(&povray, out, &inc("polar", 3), &inc("interface", 1), target);
     }
-    // The 0.2 m block at 0.3 m spans about 0.2 / (2 * 0.3 * tan 30) = 58 %
-    // of the width.
-    assert!(opaque > 64 * 48 / 10 && opaque < 64 * 48 * 9 / 10, "{opaque} opaque pixels");
-    let lit = img.pixels().filter(|p| p[3] > 0 && p[2] > 40).count();
-    assert!(lit > opaque / 2, "lit by the light: {lit} of {opaque}");
-    // Frame 1 has no interface: its include still parses and renders nothing.
-    let img = render_inc(out, &inc("interface", 1), "Surface_interface", target, 0.3).unwrap();
-    assert!(img.pixels().all(|p| p[3] == 0), "the empty mesh renders nothing");
     // A missing include has its frame redone.
     std::fs::remove_file(inc("nonpolar", 2)).unwrap();
     let s = surface(&l, &opts(out, false)).unwrap();
@@ -414,8 +426,11 @@ fn with_walls_the_surface_meets_the_glass_without_a_gap() {
         plain.0, plain.1, plain.2, walls.0, walls.1, walls.2
     );
     // Measured: plain -0.38 to +0.19 spacings (median -0.015); with walls
-    // -0.087 to +0.95 (median +0.37): the worst gap is a quarter of what it
-    // was, left where the marching's diagonal edges cut the round wall.
+    // -0.087 to +0.95 (median +0.37): the worst gap a quarter of the plain
+    // one, left where the marching's diagonal edges cut the round wall. The
+    // requirement: with walls no gap wider than a tenth of a spacing, and
+    // into the glass by less than a cube (hidden in its wall); the plain
+    // field's gap of over 0.3 spacings is the control.
     assert!(plain.0 < -0.3, "the plain field falls well short of the wall somewhere: {plain:?}");
     assert!(walls.0 > -0.1, "with walls the surface reaches the wall: {walls:?}");
     assert!(walls.1 > 0.0 && walls.2 < 1.0, "into the glass, by less than a cube: {walls:?}");

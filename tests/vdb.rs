@@ -1,10 +1,13 @@
 //! The `.vdb` writer checked against our own reader (randomized round trips),
 //! vdb-rs 0.6 (float grids) and OpenVDB 10 itself (`vdb_print`, and
-//! `pyopenvdb` under /usr/bin/python3, which `make deps` installs), plus
+//! `pyopenvdb` in the tests' Python, which `make deps` installs), plus
 //! truncated and foreign files and byte-for-byte determinism.
 
+mod common;
+
+use common::tools;
 use std::io::{Cursor, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use froth::formats::vdb::{self, f16_to_f32, f32_to_f16, AnyGrid, Grid, GridClass, Value, VdbError, WriteOptions};
@@ -351,8 +354,6 @@ fn vdb_rs_reads_every_float_grid() {
 
 // ---------------------------------------------------------------- OpenVDB
 
-const PYTHON: &str = "/usr/bin/python3";
-
 /// Prints each grid's header, compares every level set with OpenVDB's own
 /// signedFloodFill of a copy (so our sign fill must be OpenVDB's), then
 /// answers `name i j k` probes from stdin with `active value...`.
@@ -386,13 +387,34 @@ for line in sys.stdin:
     print("probe", name, i, j, k, int(on), *[repr(float(x)) for x in vs])
 "#;
 
-fn openvdb_available() -> bool {
-    let ok = Path::new("/usr/bin/vdb_print").exists()
-        && Command::new(PYTHON).args(["-c", "import pyopenvdb"]).output().is_ok_and(|o| o.status.success());
-    if !ok {
-        eprintln!("SKIPPED: OpenVDB tools missing (vdb_print, pyopenvdb for {PYTHON}); `make deps` installs them");
-    }
-    ok
+/// OpenVDB's own tools: `vdb_print` and a Python that imports `pyopenvdb`.
+struct OpenVdb {
+    print: PathBuf,
+    python: PathBuf,
+}
+
+/// Both tools, or `None` after reporting each one missing.
+fn openvdb() -> Option<OpenVdb> {
+    let print = tools::program("vdb_print", "make deps installs libopenvdb-tools");
+    let python = tools::python_with(&["pyopenvdb"], "make deps installs python3-openvdb");
+    Some(OpenVdb { print: print?, python: python? })
+}
+
+/// The file at `path` reads back through froth's reader as `grids`, with
+/// every value and the non-fog backgrounds rounded to half in a half file.
+fn reads_back(path: &Path, grids: &[AnyGrid], opts: WriteOptions) {
+    let want: Vec<AnyGrid> = if opts.half {
+        grids
+            .iter()
+            .map(|g| match g {
+                AnyGrid::Float(g) => halved(g).into(),
+                AnyGrid::Vec3(g) => halved(g).into(),
+            })
+            .collect()
+    } else {
+        grids.to_vec()
+    };
+    assert!(vdb::read_file(path).unwrap() == want, "{} read back differs ({opts:?})", path.display());
 }
 
 /// A probe: grid name, voxel, expected active flag and value components.
@@ -403,8 +425,8 @@ struct Probe {
     value: Vec<f32>,
 }
 
-fn run_probe(path: &Path, probes: &[Probe]) -> Vec<String> {
-    let mut child = Command::new(PYTHON)
+fn run_probe(python: &Path, path: &Path, probes: &[Probe]) -> Vec<String> {
+    let mut child = Command::new(python)
         .args(["-c", PROBE])
         .arg(path)
         .stdin(Stdio::piped())
@@ -425,8 +447,8 @@ fn run_probe(path: &Path, probes: &[Probe]) -> Vec<String> {
 }
 
 /// Check pyopenvdb's output: headers, flood-fill agreement, probe values.
-fn check_openvdb(path: &Path, grids: &[AnyGrid], probes: &[Probe]) -> Vec<String> {
-    let lines = run_probe(path, probes);
+fn check_openvdb(python: &Path, path: &Path, grids: &[AnyGrid], probes: &[Probe]) -> Vec<String> {
+    let lines = run_probe(python, path, probes);
     assert_eq!(lines[0], format!("creator froth {}", env!("CARGO_PKG_VERSION")));
     for g in grids {
         let head = lines.iter().find(|l| l.starts_with(&format!("grid {} ", g.name()))).unwrap();
@@ -464,8 +486,8 @@ fn check_openvdb(path: &Path, grids: &[AnyGrid], probes: &[Probe]) -> Vec<String
     lines
 }
 
-fn vdb_print(path: &Path) -> String {
-    let out = Command::new("/usr/bin/vdb_print").args(["-l", "-m"]).arg(path).output().unwrap();
+fn vdb_print(program: &Path, path: &Path) -> String {
+    let out = Command::new(program).args(["-l", "-m"]).arg(path).output().unwrap();
     assert!(out.status.success(), "vdb_print: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout).unwrap()
 }
@@ -598,32 +620,40 @@ fn inactive<T: Value>(g: &Grid<T>, p: [i32; 3]) -> T {
 
 #[test]
 fn openvdb_reads_the_sample_file() {
-    if !openvdb_available() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let grids = sample_grids();
     let mut rng = Rng(5);
+    let ov = openvdb();
     for opts in ALL_OPTIONS {
         let path = dir.path().join(format!("sample_{}_{}.vdb", opts.zip, opts.half));
         vdb::write_file(&path, &grids, &opts).unwrap();
-        let print = vdb_print(&path);
-        check_vdb_print(&print, &grids);
-        let mut probes = probes(&grids, opts, &mut rng);
-        // The level set's centre is inside: −bg after the sign fill.
-        let bg = if opts.half { f16_to_f32(f32_to_f16(0.3)) } else { 0.3 };
-        probes.push(Probe { grid: "surface".into(), p: [0, 0, 0], active: false, value: vec![-bg] });
-        probes.push(Probe { grid: "surface".into(), p: [0, 0, 100], active: false, value: vec![bg] });
-        let far_bg = if opts.half { f16_to_f32(f32_to_f16(0.15)) } else { 0.15 };
-        for p in [[1_000_000, -1_000_000, 4000], [i32::MAX - 20, i32::MIN + 20, 0]] {
-            probes.push(Probe { grid: "far".into(), p, active: false, value: vec![-far_bg] });
+        reads_back(&path, &grids, opts);
+        if let Some(ov) = &ov {
+            openvdb_checks_the_sample(ov, &path, &grids, opts, &mut rng);
         }
-        let lines = check_openvdb(&path, &grids, &probes);
-        if opts == WriteOptions::default() {
-            eprintln!("{}\n{}", section(&print, "surface"), section(&print, "vel"));
-            eprintln!("{}", lines.iter().filter(|l| !l.starts_with("probe")).cloned().collect::<Vec<_>>().join("\n"));
-            eprintln!("{} probes matched; file {} bytes", probes.len(), std::fs::metadata(&path).unwrap().len());
-        }
+    }
+}
+
+/// `vdb_print` and pyopenvdb on the sample file at `path`, written with
+/// `opts`: headers, OpenVDB's sign fill, probes of active and inactive
+/// voxels.
+fn openvdb_checks_the_sample(ov: &OpenVdb, path: &Path, grids: &[AnyGrid], opts: WriteOptions, rng: &mut Rng) {
+    let print = vdb_print(&ov.print, path);
+    check_vdb_print(&print, grids);
+    let mut probes = probes(grids, opts, rng);
+    // The level set's centre is inside: −bg after the sign fill.
+    let bg = if opts.half { f16_to_f32(f32_to_f16(0.3)) } else { 0.3 };
+    probes.push(Probe { grid: "surface".into(), p: [0, 0, 0], active: false, value: vec![-bg] });
+    probes.push(Probe { grid: "surface".into(), p: [0, 0, 100], active: false, value: vec![bg] });
+    let far_bg = if opts.half { f16_to_f32(f32_to_f16(0.15)) } else { 0.15 };
+    for p in [[1_000_000, -1_000_000, 4000], [i32::MAX - 20, i32::MIN + 20, 0]] {
+        probes.push(Probe { grid: "far".into(), p, active: false, value: vec![-far_bg] });
+    }
+    let lines = check_openvdb(&ov.python, path, grids, &probes);
+    if opts == WriteOptions::default() {
+        eprintln!("{}\n{}", section(&print, "surface"), section(&print, "vel"));
+        eprintln!("{}", lines.iter().filter(|l| !l.starts_with("probe")).cloned().collect::<Vec<_>>().join("\n"));
+        eprintln!("{} probes matched; file {} bytes", probes.len(), std::fs::metadata(path).unwrap().len());
     }
 }
 
@@ -632,10 +662,8 @@ fn openvdb_reads_the_sample_file() {
 /// every active voxel and its own flood fill changes nothing.
 #[test]
 fn openvdb_reads_random_grids() {
-    if !openvdb_available() {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
+    let ov = openvdb();
     for seed in 0..4 {
         let mut grids = random_grids(100 + seed);
         // Root tiles: two inside node5s on one z line with a gap.
@@ -645,15 +673,19 @@ fn openvdb_reads_random_grids() {
         let opts = ALL_OPTIONS[seed as usize];
         let path = dir.path().join(format!("random_{seed}.vdb"));
         vdb::write_file(&path, &grids, &opts).unwrap();
-        check_vdb_print(&vdb_print(&path), &grids);
-        let mut rng = Rng(seed);
-        // Inactive probes of random level sets have no analytic sign: only
-        // active probes here; the flood-fill comparison covers the rest.
-        let probes: Vec<Probe> =
-            probes(&grids, opts, &mut rng).into_iter().filter(|q| q.active || q.grid != "surface").collect();
-        let lines = check_openvdb(&path, &grids, &probes);
-        // The root holds the three −bg tiles between the two node5s.
-        let fill = lines.iter().find(|l| l.starts_with("fill surface ")).unwrap();
-        assert!(fill.split(' ').nth(4).unwrap().parse::<u32>().unwrap() >= 3, "{fill}");
+        reads_back(&path, &grids, opts);
+        if let Some(ov) = &ov {
+            check_vdb_print(&vdb_print(&ov.print, &path), &grids);
+            let mut rng = Rng(seed);
+            // Inactive probes of random level sets have no analytic sign:
+            // only active probes here; the flood-fill comparison covers the
+            // rest.
+            let probes: Vec<Probe> =
+                probes(&grids, opts, &mut rng).into_iter().filter(|q| q.active || q.grid != "surface").collect();
+            let lines = check_openvdb(&ov.python, &path, &grids, &probes);
+            // The root holds the three −bg tiles between the two node5s.
+            let fill = lines.iter().find(|l| l.starts_with("fill surface ")).unwrap();
+            assert!(fill.split(' ').nth(4).unwrap().parse::<u32>().unwrap() >= 3, "{fill}");
+        }
     }
 }

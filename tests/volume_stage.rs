@@ -4,11 +4,12 @@
 
 mod common;
 
+use common::tools;
 use froth::formats::vdb::{self, AnyGrid, GridClass};
 use froth::scene::Loaded;
 use froth::stages::surface::{surface, SurfaceOptions};
 use froth::stages::volume::{volume, volume_path, VolumeOptions};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Water beside a block of ink (miscible, polar) and an oil blob above
@@ -73,15 +74,19 @@ fn opts(out: &Path, force: bool) -> VolumeOptions {
     VolumeOptions { out: out.to_path_buf(), frames: None, force, quiet: true }
 }
 
-const PY: &str = "/usr/bin/python3";
+/// OpenVDB's `vdb_print` and a Python that imports `pyopenvdb`, or `None`
+/// after reporting each one missing.
+fn openvdb() -> Option<(PathBuf, PathBuf)> {
+    let print = tools::program("vdb_print", "make deps installs libopenvdb-tools");
+    let python = tools::python_with(&["pyopenvdb"], "make deps installs python3-openvdb");
+    Some((print?, python?))
+}
 
-fn have_openvdb() -> bool {
-    let ok = Command::new(PY).args(["-c", "import pyopenvdb"]).status().is_ok_and(|s| s.success())
-        && Command::new("vdb_print").arg("-version").output().is_ok();
-    if !ok {
-        eprintln!("OpenVDB tools missing (make deps installs libopenvdb-tools and python3-openvdb): skipped");
+fn float<'a>(grids: &'a [AnyGrid], n: &str) -> &'a vdb::Grid<f32> {
+    match grids.iter().find(|g| g.name() == n) {
+        Some(AnyGrid::Float(g)) => g,
+        _ => panic!("no float grid {n}"),
     }
-    ok
 }
 
 #[test]
@@ -97,35 +102,45 @@ fn volume_writes_grids_openvdb_reads_with_froths_values() {
     let names: Vec<&str> = grids.iter().map(|g| g.name()).collect();
     assert_eq!(names, ["density_water", "density_ink", "density_oil", "velocity", "surface_polar", "surface_nonpolar"]);
     // Densities in 0..1, summing to the presence: 1 deep inside the water.
-    let float = |n: &str| match grids.iter().find(|g| g.name() == n) {
-        Some(AnyGrid::Float(g)) => g,
-        _ => panic!("no float grid {n}"),
-    };
-    let voxel = float("density_water").voxel_size();
+    let voxel = float(&grids, "density_water").voxel_size();
     let ijk = |p: [f64; 3]| p.map(|c| (c / voxel).round() as i32);
     let deep = ijk([0.03, 0.03, 0.06]);
     let sum: f32 =
-        ["density_water", "density_ink", "density_oil"].iter().map(|n| float(n).get(deep).unwrap_or(0.0)).sum();
+        ["density_water", "density_ink", "density_oil"].iter().map(|n| float(&grids, n).get(deep).unwrap_or(0.0)).sum();
+    // The presence there is the kernel sum of the settling liquid's
+    // particles: 1 within a few percent, the spread of their density about
+    // the rest density; 5% bounds it.
     assert!((sum - 1.0).abs() < 0.05, "presence deep in the water: {sum}");
-    let ink = float("density_ink").get(ijk([0.13, 0.03, 0.06])).unwrap();
+    // Deep in the ink, 5 cm from the water, beyond the diffusion length
+    // sqrt(2 (D / rho) t) = 1.1 cm at frame 2: ink alone, at the presence
+    // (within the 5% above, and a margin for the diffusion's tail).
+    let ink = float(&grids, "density_ink").get(ijk([0.13, 0.03, 0.06])).unwrap();
     assert!(ink > 0.9, "inside the ink: {ink}");
-    let mixed = float("density_ink").get(ijk([0.08, 0.03, 0.06])).unwrap();
+    // On the plane where two equal blocks meet, half and half by symmetry;
+    // 0.2 for the particles' settling motion in two frames.
+    let mixed = float(&grids, "density_ink").get(ijk([0.08, 0.03, 0.06])).unwrap();
     assert!((mixed - 0.5).abs() < 0.2, "where water and ink meet: {mixed}");
     for n in ["density_water", "density_ink", "density_oil"] {
-        assert!(float(n).active().all(|(_, v)| v > 0.0 && v <= 1.0), "{n} out of 0..1");
+        assert!(float(&grids, n).active().all(|(_, v)| v > 0.0 && v <= 1.0), "{n} out of 0..1");
     }
-    let polar = float("surface_polar");
+    let polar = float(&grids, "surface_polar");
     assert_eq!(polar.class(), GridClass::LevelSet);
+    // The level sets' background is the band, 3 voxels (f32 round-off).
     let bg = polar.background();
     assert!((bg as f64 - 3.0 * voxel).abs() < 1e-6);
-    if !have_openvdb() {
-        return;
+    if let Some((print, python)) = openvdb() {
+        openvdb_agrees(&print, &python, &path, &grids, deep);
     }
-    // vdb_print lists every grid with its class and voxel count.
-    let out = Command::new("vdb_print").args(["-l", "-m"]).arg(&path).output().unwrap();
+}
+
+/// `vdb_print` lists every grid of the file at `path` with its class and
+/// voxel count; pyopenvdb reads froth's values at every active voxel of two
+/// grids and at points deep inside (`deep`) and far outside the water.
+fn openvdb_agrees(print: &Path, python: &Path, path: &Path, grids: &[AnyGrid], deep: [i32; 3]) {
+    let out = Command::new(print).args(["-l", "-m"]).arg(path).output().unwrap();
     assert!(out.status.success(), "vdb_print: {}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
-    for g in &grids {
+    for g in grids {
         let class = match g.class() {
             GridClass::FogVolume => "fog volume",
             GridClass::LevelSet => "level set",
@@ -140,8 +155,6 @@ fn volume_writes_grids_openvdb_reads_with_froths_values() {
             g.name()
         );
     }
-    // pyopenvdb reads the values at every active voxel of two grids and at
-    // points deep inside and outside.
     let probe = format!(
         r#"
 import pyopenvdb as vdb, sys
@@ -164,7 +177,7 @@ print("vel", grids["velocity"].activeVoxelCount())
         d1 = deep[1],
         d2 = deep[2]
     );
-    let out = Command::new(PY).args(["-c", &probe]).output().unwrap();
+    let out = Command::new(python).args(["-c", &probe]).output().unwrap();
     assert!(out.status.success(), "pyopenvdb: {}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     eprintln!("pyopenvdb:\n{text}");
@@ -173,15 +186,17 @@ print("vel", grids["velocity"].activeVoxelCount())
         let mut w = line.split_whitespace().skip(1);
         let n: u64 = w.next().unwrap().parse().unwrap();
         let sum: f64 = w.next().unwrap().parse().unwrap();
-        let g = float(name);
+        let g = float(grids, name);
         let ours: f64 = g.active().map(|(_, v)| v as f64).sum();
         assert_eq!(n, g.active_voxels(), "{name}: active voxels");
+        // The same f32 values summed in f64 in another order: round-off.
         assert!((sum - ours).abs() <= 1e-9 * ours.abs().max(1.0), "{name}: sum {sum} against {ours}");
     }
     let value =
         |key: &str| -> f64 { text.lines().find(|l| l.starts_with(key)).unwrap()[key.len()..].trim().parse().unwrap() };
-    assert_eq!(value("deep"), -(bg as f64), "inside the water, beyond the band: -background");
-    assert_eq!(value("far"), bg as f64, "far outside: +background");
+    let bg = float(grids, "surface_polar").background() as f64;
+    assert_eq!(value("deep"), -bg, "inside the water, beyond the band: -background");
+    assert_eq!(value("far"), bg, "far outside: +background");
     let vel = grids.iter().find(|g| g.name() == "velocity").unwrap();
     assert_eq!(value("vel") as u64, vel.active_voxels());
 }
@@ -199,23 +214,69 @@ fn group_digits(n: u64) -> String {
     out
 }
 
+/// The level set `g` at world point `p`, trilinear between the voxel
+/// centres around it; `None` where a corner is outside the narrow band.
+fn trilinear(g: &vdb::Grid<f32>, p: [f64; 3]) -> Option<f64> {
+    let h = g.voxel_size();
+    let t = g.translation();
+    let x: [f64; 3] = std::array::from_fn(|a| (p[a] - t[a]) / h);
+    let i = x.map(|c| c.floor() as i32);
+    let f: [f64; 3] = std::array::from_fn(|a| x[a] - i[a] as f64);
+    let mut v = 0.0;
+    for c in 0..8 {
+        let o = [c & 1, (c >> 1) & 1, (c >> 2) & 1];
+        let w: f64 = (0..3).map(|a| if o[a] == 1 { f[a] } else { 1.0 - f[a] }).product();
+        v += w * g.get([i[0] + o[0], i[1] + o[1], i[2] + o[2]])? as f64;
+    }
+    Some(v)
+}
+
+/// The level set's zero crossing against `froth surface`'s mesh: each
+/// vertex, where the grid is interpolated trilinearly, reads within half a
+/// voxel of zero (the requirement: a renderer given both sees them agree
+/// to below the volume's resolution).
 #[test]
 fn level_set_zero_crossing_lies_on_the_surface_mesh() {
-    // Each vertex of `froth surface`'s mesh, where OpenVDB interpolates
-    // the level set trilinearly, reads within half a voxel of zero.
     let dir = tempfile::tempdir().unwrap();
     let l = scene(&[]);
     common::sim(&l, &common::opts(dir.path(), None));
     volume(&l, &opts(dir.path(), false)).unwrap();
     surface(&l, &SurfaceOptions { out: dir.path().to_path_buf(), frames: None, force: false, quiet: true }).unwrap();
-    if !have_openvdb() {
-        return;
-    }
+    let vdbf = volume_path(dir.path(), &l.scene, 2);
+    let grids = vdb::read_file(&vdbf).unwrap();
+    let ov = openvdb();
     for group in ["polar", "nonpolar"] {
         let obj = dir.path().join(format!("surface/{group}.0002.obj"));
-        let vdbf = volume_path(dir.path(), &l.scene, 2);
-        let script = format!(
-            r#"
+        // froth's own reader first.
+        let g = float(&grids, &format!("surface_{group}"));
+        let h = g.voxel_size();
+        let text = std::fs::read_to_string(&obj).unwrap();
+        let vertices: Vec<[f64; 3]> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("v "))
+            .map(|l| {
+                let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                [c[0], c[1], c[2]]
+            })
+            .collect();
+        let values: Vec<f64> = vertices.iter().map(|p| trilinear(g, *p).expect("a mesh vertex in the band")).collect();
+        let worst = tools::finite_max(values.iter().map(|v| v.abs() / h));
+        eprintln!("{group}: {} mesh vertices, level set at most {worst:.3} voxels from zero", vertices.len());
+        assert!(vertices.len() > 100, "{group}: {} vertices", vertices.len());
+        assert!(worst < 0.5, "{group}: {worst} voxels");
+        if let Some((_, python)) = &ov {
+            let (n, worst) = openvdb_zero_crossing(python, &vdbf, &obj, group);
+            assert_eq!(n, vertices.len(), "{group}: vertices read by the script");
+            assert!(worst < 0.5, "{group}: {worst} voxels by pyopenvdb");
+        }
+    }
+}
+
+/// pyopenvdb's reading of the level set `surface_<group>` in `vdbf` at the
+/// vertices of `obj`: their count and the largest |value| in voxels.
+fn openvdb_zero_crossing(python: &Path, vdbf: &Path, obj: &Path, group: &str) -> (usize, f64) {
+    let script = format!(
+        r#"
 import pyopenvdb as vdb, math
 g = vdb.read("{vdbf}", "surface_{group}")
 acc = g.getConstAccessor()
@@ -235,19 +296,17 @@ for line in open("{obj}"):
     worst = max(worst, abs(v) / h); n += 1
 print(n, worst)
 "#,
-            vdbf = vdbf.display(),
-            obj = obj.display()
-        );
-        let out = Command::new(PY).args(["-c", &script]).output().unwrap();
-        assert!(out.status.success(), "pyopenvdb: {}", String::from_utf8_lossy(&out.stderr));
-        let text = String::from_utf8_lossy(&out.stdout);
-        let mut w = text.split_whitespace();
-        let n: usize = w.next().unwrap().parse().unwrap();
-        let worst: f64 = w.next().unwrap().parse().unwrap();
-        eprintln!("{group}: {n} mesh vertices, level set at most {worst:.3} voxels from zero");
-        assert!(n > 100, "{group}: {n} vertices");
-        assert!(worst < 0.5, "{group}: {worst} voxels");
-    }
+        vdbf = vdbf.display(),
+        obj = obj.display()
+    );
+    let out = Command::new(python).args(["-c", &script]).output().unwrap();
+    assert!(out.status.success(), "pyopenvdb: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut w = text.split_whitespace();
+    let n: usize = w.next().unwrap().parse().unwrap();
+    let worst: f64 = w.next().unwrap().parse().unwrap();
+    assert!(worst.is_finite(), "{group}: pyopenvdb read {worst}");
+    (n, worst)
 }
 
 #[test]
@@ -368,6 +427,8 @@ fn two_drops_a_kilometre_apart_make_a_small_file() {
     // Most of it is the eight 4096^3 top nodes the drop at the origin
     // straddles (two 4 KB masks each); a dense grid would be 10^15 voxels.
     eprintln!("two drops 1 km apart: {} bytes", bytes.len());
+    // Measured 300,937 bytes: what two drops cost, where a grid spanning
+    // the kilometre would not fit on any disk.
     assert!(bytes.len() < 400_000, "{} bytes", bytes.len());
     assert_eq!(vdb::read(&bytes).unwrap().len(), grids.len());
 }

@@ -1,6 +1,6 @@
 """Read froth's mesh files with meshio (an independent reader) and check them.
 
-usage: /usr/bin/python3 meshio_check.py FLUID[,FLUID...] FILE...
+usage: python3 meshio_check.py FLUID[,FLUID...] FILE...
 
 For every OBJ and PLY: meshio reads it, it holds triangles only, the PLY
 carries normals, velocity and c_<fluid> for every fluid; for every mesh
