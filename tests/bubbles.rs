@@ -1,14 +1,16 @@
-//! Bubbles against known answers: terminal speeds (VALIDATION.md), contact
-//! restitution and equilibrium, the bursting half-life, the gas balance.
+//! Bubbles against known answers: terminal speeds (Stokes' law and the
+//! quadratic drag law), contact restitution and equilibrium, the bursting
+//! half-life, the gas balance.
 
 mod common;
 
+use common::tools;
 use froth::bubbles::motion::{self, LiquidAt};
 use froth::bubbles::Search;
 use froth::bubbles::{radius, Bubbles, Liquid, Params};
 use nalgebra::Vector3;
 
-/// Still water (VALIDATION.md: 998.2 kg/m^3, 1.002e-3 Pa s) below `level`,
+/// Still water (20 C: 998.2 kg/m^3, 1.002e-3 Pa s) below `level`,
 /// air above, an optional flat ceiling (a solid above `ceiling`).
 struct Still {
     level: f64,
@@ -49,12 +51,15 @@ fn rise(r: f64, dt: f64, t: f64, p: &Params) -> f64 {
 fn a_bubble_reaches_the_stokes_and_the_quadratic_terminal_speed() {
     let p = Params::default();
     let l = LiquidAt { velocity: Vector3::zeros(), density: WATER.density, viscosity: WATER.viscosity };
-    // Stokes regime, VALIDATION.md's table: 25 um 1.356 mm/s, 50 um 5.42 mm/s
-    // (2/9 (rho_l - rho_g) g r^2 / mu), at the liquid's step of 1e-4 s,
-    // a thousand times the 25 um bubble's bare drag relaxation time.
+    // Stokes regime, the published figures: 25 um 1.356 mm/s, 50 um
+    // 5.42 mm/s (2/9 (rho_l - rho_g) g r^2 / mu), at the liquid's step of
+    // 1e-4 s, a thousand times the 25 um bubble's bare drag relaxation
+    // time. The requirement: within 1% of the law that applies.
     for (r, table) in [(25e-6, 1.356e-3), (50e-6, 5.42e-3)] {
         let v = rise(r, 1e-4, 0.05, &p);
         let exact = motion::stokes_speed(r, 9.81, p.gas_density, &l);
+        // The table leaves out the gas density and rounds to 4 and 3
+        // digits: 0.1% apart, under 0.3%.
         assert!((exact / table - 1.0).abs() < 0.003, "table {table} vs formula {exact}");
         eprintln!("Stokes r = {r:e}: {v:.6e} m/s against {exact:.6e} ({:+.2e})", v / exact - 1.0);
         assert!((v / exact - 1.0).abs() < 0.01, "r = {r}: {v} against {exact}");
@@ -72,7 +77,8 @@ fn a_bubble_reaches_the_stokes_and_the_quadratic_terminal_speed() {
 
 #[test]
 fn the_integrator_is_stable_at_any_step() {
-    // A 25 um bubble at dt = 1e-2 s (10^5 relaxation times): no overshoot.
+    // A 25 um bubble at dt = 1e-2 s (10^5 relaxation times): no overshoot,
+    // and Stokes' speed to the 1% asked of the terminal speeds.
     let p = Params::default();
     let v = rise(25e-6, 1e-2, 1.0, &p);
     assert!(v.is_finite() && (v / 1.356e-3 - 1.0).abs() < 0.01, "{v}");
@@ -105,6 +111,8 @@ fn a_collision_rebounds_with_the_collision_coefficient() {
     for e in [0.25, 0.5, 0.9] {
         let got = rebound(e, 0.5e-3, 0.01);
         eprintln!("restitution {e}: measured {got:.5}");
+        // 1%: the terminal speeds' bound; the contact is resolved in 400
+        // steps, whose discretisation is far below it.
         assert!((got / e - 1.0).abs() < 0.01, "restitution {e}: measured {got}");
     }
 }
@@ -124,6 +132,8 @@ fn a_bubble_under_a_ceiling_settles_at_the_spring_equilibrium() {
     let overlap = r - (0.0 - b.x[0].y);
     let fb = motion::volume(r) * (998.2 - p.gas_density) * 9.81;
     eprintln!("ceiling overlap {overlap:.6e} m against F_b / k = {:.6e}", fb / p.stiffness);
+    // 1% of the spring's equilibrium, the terminal speeds' bound; at rest
+    // to a micron per second after 2 s.
     assert!((overlap / (fb / p.stiffness) - 1.0).abs() < 0.01, "overlap {overlap}, expected {}", fb / p.stiffness);
     assert!(b.v[0].norm() < 1e-6);
 }
@@ -151,8 +161,10 @@ fn dry_foam_bursts_with_its_half_life() {
         let expected = n as f64 * 0.5f64.powi(k);
         let sigma = (n as f64 * 0.5f64.powi(k) * (1.0 - 0.5f64.powi(k))).sqrt();
         let got = b.len() as f64;
+        // A binomial draw: within 4 sigma, a false alarm once in 16,000 runs.
         eprintln!("after {k} half-lives: {got} of {n} (expected {expected}, sigma {sigma:.0})");
         assert!((got - expected).abs() < 4.0 * sigma, "after {k} half-lives: {got} bubbles, expected {expected}");
+        // Gas only moves from bubbles to the burst count: round-off.
         assert!(((b.gas_total() + b.burst) / g0 - 1.0).abs() < 1e-12, "burst gas is counted");
     }
 }
@@ -199,6 +211,7 @@ fn every_touching_pair_merges_at_the_coalescence_rate() {
             b.step(&WATER, &p, dt, s, &mut search);
         }
         let whole = whole_groups(&b, n, size) as f64 / n as f64;
+        // A binomial draw over the groups: within 4 sigma.
         let sigma = (expected * (1.0 - expected) / n as f64).sqrt();
         eprintln!("groups of {size}: {whole:.4} whole after {t} s, expected {expected:.4} (sigma {sigma:.4})");
         assert!((whole - expected).abs() < 4.0 * sigma, "groups of {size}: {whole} whole, expected {expected}");
@@ -237,6 +250,7 @@ fn gas_is_conserved_through_coalescence_splitting_and_bursting() {
     }
     assert!(b.merges > 0 && b.splits > 0 && b.bursts > 0, "{} {} {}", b.merges, b.splits, b.bursts);
     let total = b.gas_total() + b.burst;
+    // The gas balance holds to round-off, as required.
     assert!((total / g0 - 1.0).abs() < 1e-12, "gas {total} against {g0}");
     assert!(b.gas.iter().all(|&g| g > 0.0 && radius(g).is_finite()));
 }
@@ -276,6 +290,8 @@ fn contact_lists_kept_or_rebuilt_every_step_give_the_same_bubbles() {
     };
     let (kept, builds) = run(false);
     let (fresh, fresh_builds) = run(true);
+    // Kept lists must save work: rebuilt in under half of the steps that a
+    // fresh start rebuilds in (every one).
     assert!(builds < fresh_builds / 2, "the kept lists were rebuilt {builds} times in 500 steps");
     assert!(kept.merges > 0 && kept.splits > 0 && kept.bursts > 0);
     assert!(kept == fresh, "kept and fresh lists differ");
@@ -316,7 +332,7 @@ fn raft(p: &Params, r: f64, pitch: f64, layer: f64, dt: f64, steps: u64) -> (Bub
     let mut fastest = 0.0f64;
     for s in 0..steps {
         b.step(&Pool, p, dt, s, &mut search);
-        fastest = fastest.max(b.v.iter().map(|v| v.norm()).fold(0.0, f64::max));
+        fastest = fastest.max(tools::finite_max(b.v.iter().map(|v| v.norm())));
     }
     (b, fastest, rise)
 }
@@ -331,11 +347,15 @@ fn a_foam_layer_on_the_surface_does_not_kick() {
     // bond reaching far past the bubble ties it to a hundred others. No
     // bubble may move faster than a wet one rises at its terminal speed.
     let (b, fastest, rise) = raft(&Params::default(), 0.4e-3, 0.8e-3, 0.75e-3, 1e-4, 3000);
-    let (lo, hi) = b.x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| (a.0.min(x.y), a.1.max(x.y)));
+    let (lo, hi) = (tools::finite_min(b.x.iter().map(|x| x.y)), tools::finite_max(b.x.iter().map(|x| x.y)));
     let dry = b.dry.iter().filter(|d| **d).count();
     eprintln!("foam raft: fastest {fastest:.3} m/s (terminal rise {rise:.3}), y in [{lo:.2e}, {hi:.2e}], {dry} dry");
+    // A dry layer forms on the surface (measured: all 432 float up into
+    // it; over 100, most of a layer of 144, says it formed).
     assert!(dry > 100, "a layer stays dry: {dry}");
     assert!(fastest < rise, "a bubble reached {fastest} m/s");
+    // The raft starts over y in [-0.75, 0.75] mm: it stays within a few
+    // bubble diameters of the surface.
     assert!(lo > -2e-3 && hi < 3e-3, "the raft spread over y in [{lo}, {hi}]");
 }
 
@@ -350,6 +370,7 @@ fn a_fine_foam_stays_calm_at_an_implicit_solvers_step() {
     let (b, fastest, rise) = raft(&p, 0.25e-3, 0.5e-3, 0.45e-3, 1e-3, 300);
     let dry = b.dry.iter().filter(|d| **d).count();
     eprintln!("fine foam at 1 ms: fastest {fastest:.3} m/s (terminal rise {rise:.3}), {dry} dry");
+    // A dry layer forms (measured: all 432; over 50 says it formed).
     assert!(dry > 50, "a layer stays dry: {dry}");
     assert!(fastest < rise, "a bubble reached {fastest} m/s");
 }
@@ -374,6 +395,7 @@ fn a_dry_bubble_that_falls_out_of_the_scene_bursts() {
         steps += 1;
     }
     assert!(b.is_empty(), "still falling after {steps} steps");
+    // All the gas is counted as burst, to round-off.
     assert!((b.burst / g0 - 1.0).abs() < 1e-12);
 }
 
@@ -428,6 +450,7 @@ fn a_moving_wall_bats_a_bubble_away_at_one_plus_e_times_its_speed() {
     }
     let got = -b.v[0].y / u;
     eprintln!("moving wall: bubble leaves at {got:.5} U (1 + e = {})", 1.0 + e);
+    // 1%, the restitution's bound between two bubbles.
     assert!((got / (1.0 + e) - 1.0).abs() < 0.01, "{got}");
 }
 
@@ -456,6 +479,8 @@ fn a_big_bubble_and_a_small_one_push_each_other_equally() {
     };
     let (fb, fs) = (force(3e-3, b.v[0].x), force(0.3e-3, b.v[1].x));
     assert!(fs > 0.0 && fb < 0.0, "they push apart: {fb} {fs}");
+    // Equal and opposite: what is left is the recovery of the force from
+    // the relaxation's exponential at dt = 1e-7 s, under 1e-9 of it.
     assert!((fb + fs).abs() < 1e-9 * fs.abs(), "forces {fb} + {fs}");
 }
 
@@ -479,11 +504,13 @@ fn a_pour_cannot_push_a_bubble_through_a_wall() {
     let mut b = Bubbles::default();
     b.push(Vector3::new(-0.01, 0.0, 0.0), Vector3::zeros(), sphere_gas(0.5e-3));
     let mut hash = Search::default();
-    let mut deepest: f64 = f64::NEG_INFINITY;
+    let mut deepest = b.x[0].x;
     for s in 0..20_000 {
         b.step(&Stream, &p, 1e-5, s, &mut hash);
-        deepest = deepest.max(b.x[0].x);
+        deepest = tools::finite_max([deepest, b.x[0].x]);
     }
+    // The wall at x = 0: the centre never crosses it (1e-12 m of round-off).
     assert!(deepest <= 1e-12, "the centre went {deepest} m into the wall");
+    // And it is pressed on: overlapping the wall (centre within a radius).
     assert!(b.x[0].x > -0.5e-3, "it is pressed against the wall: {}", b.x[0].x);
 }

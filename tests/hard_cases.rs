@@ -38,6 +38,8 @@ fn a_lone_particle_falls_freely() {
     s.advance_to(0.2, 2, |_| {}).unwrap();
     let fall = y0 - s.p.x[0].y;
     let exact = 0.5 * 9.81 * 0.2 * 0.2;
+    // The step's first-order error in position, about g t dt / 2, is far
+    // under 1%; the velocity under constant gravity is exact to round-off.
     assert!((fall - exact).abs() < 0.01 * exact, "fell {fall} m, free fall {exact} m");
     assert!((s.p.v[0].y + 9.81 * 0.2).abs() < 1e-9);
 }
@@ -63,6 +65,8 @@ fn a_particle_thrown_far_away_is_carried_on() {
     s.p.x[5] = Vector3::new(3.0e7, -1.0e6, 42.0);
     s.p.v[5] = Vector3::new(30.0, 0.0, 0.0);
     s.advance_to(0.04, 2, |_| {}).unwrap();
+    // Carried at 30 m/s: exact to the round-off of 3e7 m in f64 (4e-9 m
+    // per step).
     assert!((s.p.x[5].x - (3.0e7 + 30.0 * 0.04)).abs() < 1e-6);
     assert!(s.p.x.iter().all(|v| v.iter().all(|c| c.is_finite())));
 }
@@ -73,6 +77,10 @@ fn a_stiff_equation_of_state_is_stepped_stably() {
     let scene = blob(5, &["fluid.water.speed_of_sound=1500.0", "scene.fps=100"]);
     let mut s = Solver::new(&scene, false).unwrap();
     let rep = s.advance_to(0.01, 2, |_| {}).unwrap();
+    // The CFL limit 0.4 h / c (h = 0.01 m) is 2.7e-6 s: over 3,000
+    // steps for 0.01 s, none longer than the limit (to its last digits),
+    // and the blob at rest stays slow (an unstable step throws particles
+    // at the speed of sound).
     assert!(rep.steps > 3000, "{} steps", rep.steps);
     assert!(rep.max_dt <= 0.4 * 0.01 / 1500.0 * 1.0001);
     assert!(s.p.v.iter().all(|v| v.norm() < 1.0));
@@ -146,7 +154,7 @@ fn particles_leaving_the_bounds_are_removed_and_counted() {
 #[test]
 fn a_scene_that_starts_empty_and_only_pours_runs() {
     // Only an emitter starting at t = 0: its first layer is due just after
-    // 0, which once left the empty-scene loop waiting for ever.
+    // 0, where an empty scene's loop must not wait for ever.
     let text = r#"
 [scene]
 name = "pour"
@@ -171,5 +179,7 @@ max = [0.1, 0.0, 0.1]
     let dir = tempfile::tempdir().unwrap();
     let s = common::sim(&l, &common::opts(dir.path(), None));
     assert_eq!(s.frames_written, 3);
+    // Several layers of the 2 cm disk (about a dozen particles each) by
+    // 0.08 s.
     assert!(s.particles > 50, "{} particles", s.particles);
 }

@@ -54,15 +54,20 @@ fn a_mesh_glass_holds_water_like_the_analytic_glass() {
     let analytic = scene("shape = \"glass\"\ncenter = [0.0, 0.0, 0.0]\nradius = 0.04\nheight = 0.1\nthickness = 0.01");
     let (xm, bm) = settle(&mesh, 0.15);
     let (xa, ba) = settle(&analytic, 0.15);
-    // The same wall, sampled from a 96-gon against the circle.
+    // The same wall, sampled from a 96-gon against the circle: the
+    // perimeters differ by 2e-4, and the two samplings round the wall's
+    // lattice differently; 2% says the shells are the same shell.
     let rel = (bm as f64 - ba as f64).abs() / ba as f64;
     assert!(rel < 0.02, "boundary particles {bm} against {ba}");
-    // Nothing leaks: every particle inside the glass's inner wall.
+    // Nothing leaks: every particle inside the glass's inner wall, to half
+    // a spacing (2.5 mm).
     for x in &xm {
         let r = (x.x * x.x + x.z * x.z).sqrt();
         assert!(r < 0.04 + 0.0025 && x.y > -0.0025, "a particle left the mesh glass at {x:?}");
     }
-    // And the water spreads over the floor as in the analytic glass.
+    // And the water spreads over the floor as in the analytic glass: its
+    // mean height the same within 2% (and 0.1 mm, a fiftieth of the
+    // spacing).
     let mean = |x: &[nalgebra::Vector3<f64>]| x.iter().map(|p| p.y).sum::<f64>() / x.len() as f64;
     assert!((mean(&xm) - mean(&xa)).abs() < 0.02 * mean(&xa) + 1e-4, "{} against {}", mean(&xm), mean(&xa));
 }

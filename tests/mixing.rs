@@ -3,24 +3,30 @@ mod common;
 
 use froth::scene::load_str;
 use froth::sph::Solver;
-use froth::validate::diffusion;
+use froth::validate::{diffusion, CONSERVATION, DIFFUSION_DEFF, DIFFUSION_L2, SLAB_FLUX};
 
 #[test]
 fn periodic_sine_decays_at_the_exact_rate() {
     for dx in [0.01, 0.005] {
         let r = diffusion::run(dx, "cubic").unwrap();
-        assert!(r.l2_error < 0.02, "dx {dx}: L2 error {:.3}", r.l2_error);
-        assert!((r.d_eff_ratio - 1.0).abs() < 0.02, "dx {dx}: D_eff / D = {:.4}", r.d_eff_ratio);
-        assert!(r.conservation < 1e-12, "dx {dx}: sum m C drifted {:.2e}", r.conservation);
+        eprintln!("dx {dx}: L2 {:.4}, D_eff / D {:.4}", r.l2_error, r.d_eff_ratio);
+        // The requirement: the field within 2% (L2) of the exact decay, the
+        // rate within 2%, sum m C to round-off, C within [0, 1].
+        assert!(r.l2_error < DIFFUSION_L2, "dx {dx}: L2 error {:.3}", r.l2_error);
+        assert!((r.d_eff_ratio - 1.0).abs() < DIFFUSION_DEFF, "dx {dx}: D_eff / D = {:.4}", r.d_eff_ratio);
+        assert!(r.conservation < CONSERVATION, "dx {dx}: sum m C drifted {:.2e}", r.conservation);
         assert!(r.c_min >= 0.0 && r.c_max <= 1.0, "dx {dx}: C in [{}, {}]", r.c_min, r.c_max);
     }
 }
 
 #[test]
 fn the_paper_kernels_diffuse_about_five_percent_slow() {
-    // PHYSICS.md §2: with the spiky gradient D_eff / D is about 0.95 at h/dx = 2.
+    // The operator's known effective diffusivity with the spiky gradient:
+    // D_eff / D about 0.95 at h/dx = 2 (measured on a periodic box, as
+    // here); within 0.02, the bound of the exact-rate test above.
     let r = diffusion::run(0.005, "paper").unwrap();
-    assert!((r.d_eff_ratio - 0.95).abs() < 0.02, "D_eff / D = {:.4}", r.d_eff_ratio);
+    eprintln!("paper kernels: D_eff / D = {:.4}", r.d_eff_ratio);
+    assert!((r.d_eff_ratio - 0.95).abs() < DIFFUSION_DEFF, "D_eff / D = {:.4}", r.d_eff_ratio);
 }
 
 const TWO: &str = r#"
@@ -67,8 +73,10 @@ fn miscible_fluids_mix_and_immiscible_ones_never_do() {
     let m0 = diffusion::fraction_mass(&s);
     s.advance_to(0.1, 2, |_| {}).unwrap();
     let m1 = diffusion::fraction_mass(&s);
+    // Each fluid's mass is conserved to round-off; fractions stay in
+    // [0, 1] to round-off and sum to 1.
     for k in 0..3 {
-        assert!((m1[k] - m0[k]).abs() <= 1e-12 * m0[k], "fluid {k}: {} -> {}", m0[k], m1[k]);
+        assert!((m1[k] - m0[k]).abs() <= CONSERVATION * m0[k], "fluid {k}: {} -> {}", m0[k], m1[k]);
     }
     let mut mixed = 0;
     for (i, c) in s.p.c.chunks(nf).enumerate() {
@@ -83,6 +91,8 @@ fn miscible_fluids_mix_and_immiscible_ones_never_do() {
             }
         }
     }
+    // The interface's two layers hold 200 particles; over a tenth of them
+    // mixed says diffusion crossed it.
     assert!(mixed > 20, "ink and water mixed across their interface ({mixed} particles)");
 }
 
@@ -116,8 +126,10 @@ fn a_fixed_step_past_the_diffusion_limit_is_substepped_or_refused() {
 #[test]
 fn a_gaussian_spreads_at_the_exact_rate() {
     let g = diffusion::run_gaussian(0.006).unwrap();
-    assert!((g.d_eff_ratio - 1.0).abs() < 0.02, "Gaussian D_eff / D = {:.4}", g.d_eff_ratio);
-    assert!(g.l2_error < 0.02, "Gaussian field L2 error {:.4}", g.l2_error);
+    eprintln!("Gaussian: D_eff / D {:.4}, L2 {:.4}", g.d_eff_ratio, g.l2_error);
+    // The sine's bounds: rate and field within 2% of the exact spread.
+    assert!((g.d_eff_ratio - 1.0).abs() < DIFFUSION_DEFF, "Gaussian D_eff / D = {:.4}", g.d_eff_ratio);
+    assert!(g.l2_error < DIFFUSION_L2, "Gaussian field L2 error {:.4}", g.l2_error);
 }
 
 #[test]
@@ -173,10 +185,11 @@ fn an_emitter_pours_into_a_glass_conserving_every_fraction() {
     let mut ids = s.p.id.clone();
     ids.sort();
     assert_eq!(ids, (0..s.p.len() as u32).collect::<Vec<_>>());
+    // Each fraction's mass is its particles' to round-off.
     let m = diffusion::fraction_mass(&s);
     let mass = s.fluids[0].mass;
-    assert!((m[0] - mass * n0 as f64).abs() <= 1e-12 * m[0]);
-    assert!((m[1] - mass * (9 * disk) as f64).abs() <= 1e-12 * m[1]);
+    assert!((m[0] - mass * n0 as f64).abs() <= CONSERVATION * m[0]);
+    assert!((m[1] - mass * (9 * disk) as f64).abs() <= CONSERVATION * m[1]);
     // Nothing leaks into the glass deeper than half a spacing (its walls
     // are a support radius, 2 cm, thick).
     for x in &s.p.x {
@@ -257,19 +270,24 @@ fn a_resting_oil_layer_stays_apart_with_small_spurious_currents() {
     let (mut late, mut peak) = (0.0f64, 0.0f64);
     for k in 1..=20 {
         s.advance_to(0.05 * k as f64, k + 1, |_| {}).unwrap();
-        let vmax = s.p.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let vmax = common::tools::finite_max(s.p.v.iter().map(|v| v.norm()));
         peak = peak.max(vmax);
         if k > 15 {
             late = late.max(vmax);
         }
     }
-    // Measured 2026-12-13 at 1 cm: the fastest particle peaks near 0.2 m/s
-    // at 0.3 s and is back to 0.09-0.115 m/s by 0.8-1.0 s (sqrt(g H) = 1.2 m/s).
+    // Measured at 1 cm: the fastest particle peaks near 0.2 m/s at 0.3 s
+    // and is back to 0.09-0.115 m/s by 0.8-1.0 s. No reference gives the
+    // spurious currents of this interface; the bound is an eighth of the
+    // flow's own speed scale sqrt(g H) = 1.2 m/s, and they must decay to
+    // under three quarters of their peak.
     assert!(late < 0.15, "spurious currents {late} m/s after 0.75 s");
     assert!(late < 0.75 * peak, "the currents must decay: {late} of a peak {peak}");
-    // Oil stays on top.
-    let top_water = (0..s.p.len()).filter(|&i| s.p.fluid[i] == 0).map(|i| s.p.x[i].y).fold(0.0, f64::max);
-    let low_oil = (0..s.p.len()).filter(|&i| s.p.fluid[i] == 1).map(|i| s.p.x[i].y).fold(1.0, f64::min);
+    // Oil stays on top: none more than two spacings below the highest
+    // water particle (the interface's own roughness at rest).
+    let (fluid, x) = (&s.p.fluid, &s.p.x);
+    let y_of = |f: u8| (0..x.len()).filter(move |&i| fluid[i] == f).map(move |i| x[i].y);
+    let (top_water, low_oil) = (common::tools::finite_max(y_of(0)), common::tools::finite_min(y_of(1)));
     assert!(low_oil > top_water - 0.02, "oil sank: lowest oil {low_oil}, highest water {top_water}");
     for (i, c) in s.p.c.chunks(2).enumerate() {
         let own = s.p.fluid[i] as usize;
@@ -293,17 +311,21 @@ fn flux_is_continuous_across_a_tenfold_and_hundredfold_jump_in_diffusivity() {
     for ratio in [10.0, 100.0] {
         let r = run(ratio, 400, Mean::Harmonic);
         eprintln!("{r:?}");
-        assert!(r.flux_error.abs() < 0.02, "ratio {ratio}: carried matter off by {:+.2}%", r.flux_error * 100.0);
+        // Against the exact solution of two bodies in contact: the matter
+        // carried across and the interface value C* within the diffusion
+        // cases' 2%; the profile within 1%, half of it, for the particles
+        // are fixed and only the operator acts.
+        assert!(r.flux_error.abs() < SLAB_FLUX, "ratio {ratio}: carried matter off by {:+.2}%", r.flux_error * 100.0);
         assert!(r.l2_error < 0.01, "ratio {ratio}: profile L2 {:.3}%", r.l2_error * 100.0);
         assert!(
-            (r.c_star / r.c_star_expected - 1.0).abs() < 0.03,
+            (r.c_star / r.c_star_expected - 1.0).abs() < SLAB_FLUX,
             "ratio {ratio}: C* {} vs {}",
             r.c_star,
             r.c_star_expected
         );
     }
-    // The control: an arithmetic-mean coefficient overshoots the flux, and
-    // the same test catches it.
+    // The control: an arithmetic-mean coefficient overshoots the flux (by
+    // 21%), and the same test catches it: beyond five times the bound.
     let r = run(100.0, 400, Mean::Arithmetic);
-    assert!(r.flux_error > 0.1, "{r:?}");
+    assert!(r.flux_error > 5.0 * SLAB_FLUX, "{r:?}");
 }

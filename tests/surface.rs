@@ -75,7 +75,8 @@ fn sphere_errors(m: &Mesh, n: usize) -> (f64, f64) {
 
 #[test]
 fn a_lattice_sphere_keeps_its_volume_and_area_at_the_defaults() {
-    // VALIDATION.md: 33,377 particles; R = 20 DX here gives 33,401.
+    // splashsurf's reference sphere: 33,377 particles; R = 20 DX here gives
+    // 33,401.
     let parts = lattice(21, |p| (r(p) <= 20.0 * DX).then_some(0));
     let p = defaults();
     let s = surface::reconstruct(&input(&parts, &["polar"]), &p);
@@ -83,6 +84,10 @@ fn a_lattice_sphere_keeps_its_volume_and_area_at_the_defaults() {
     assert_closed("sphere", m, &p);
     let (ev, ea) = sphere_errors(m, parts.len());
     eprintln!("lattice sphere, defaults {p:?}: volume {:+.3}%, area {:+.3}%", 100.0 * ev, 100.0 * ea);
+    // A peer's figures on this sphere: splashsurf 0.14.1 at threshold 0.6
+    // gives volume +0.5 to +0.9% and area +3.6 to +5.6% over cube sizes of
+    // 0.35 to 1 r; froth stays within its best volume and under its best
+    // area.
     assert!(ev.abs() < 0.005, "volume error {ev}");
     assert!(ea.abs() < 0.03, "area error {ea}");
     // Unsmoothed, the same bounds hold at half the cube size.
@@ -138,6 +143,7 @@ fn smoothing_flattens_particle_bumps_and_keeps_the_volume() {
         assert_closed(case, &b.meshes[0].1, &p);
         let (r0, r1) = (roughness(&a.meshes[0].1, n, 8.0 * DX), roughness(&b.meshes[0].1, n, 8.0 * DX));
         eprintln!("{case} flat surface roughness: raw {:.4} dx, smoothed {:.4} dx ({:.2}x)", r0 / DX, r1 / DX, r0 / r1);
+        // The smoothing's purpose: at least halve the roughness.
         assert!(r1 < r0 / 2.0, "{case}: smoothing took the roughness from {r0} only to {r1}");
     }
     // A jittered sphere: smoothing removes area (bumps), and its curvature
@@ -158,6 +164,8 @@ fn smoothing_flattens_particle_bumps_and_keeps_the_volume() {
         100.0 * ev1,
         100.0 * ea1
     );
+    // At least half the bumps' area gone, and the volume closer than raw
+    // and within the lattice sphere's 0.5% (splashsurf's best).
     assert!(ea1 < ea0 / 2.0, "smoothing left the area excess at {ea1} (raw {ea0})");
     assert!(ev1.abs() < ev0.abs() && ev1.abs() < 0.005, "volume error {ev0} raw, {ev1} smoothed");
 }
@@ -233,6 +241,7 @@ fn two_liquids_meet_on_one_shared_interface() {
             let ir = mesh::check(&s.interface.pos, &s.interface.tris, 0.0);
             assert!(ir.is_closed_manifold(), "a submerged droplet's interface is closed: {ir}");
             let vi = mesh::volume(&s.interface.pos, &s.interface.tris);
+            // The same triangles reversed: equal and opposite to round-off.
             assert!((vi + vo).abs() < 1e-12 * vo.abs().max(1e-9) + 1e-9, "interface {vi} vs oil {vo}");
             // Oil: a lattice ball of radius 6 DX, within 3% (curvature at 6 spacings).
             assert!((vo / (n_oil * DX.powi(3)) - 1.0).abs() < 0.03, "oil volume {vo}");
@@ -372,6 +381,8 @@ fn small_droplets_keep_their_volume() {
         let (raw, smooth) = (vol(&Params { smoothing: 0, ..p }), vol(&p));
         eprintln!("drop of R = {r} spacings: raw {:+.2}%, smoothed {:+.2}%", 100.0 * raw, 100.0 * smooth);
         assert!(raw < -raw_loss, "the raw surface's curvature bias is the known one: {raw}");
+        // Smoothed, within 2% at every size: under the raw bias even of
+        // the largest drop here (3.4% at 6 spacings).
         assert!(smooth.abs() < 0.02, "R = {r}: {smooth}");
     }
 }

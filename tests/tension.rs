@@ -5,13 +5,20 @@
 mod common;
 
 use froth::validate::laplace::{self, Start};
+use froth::validate::{MOMENTUM_DRIFT, RAYLEIGH_PERIOD};
 
 #[test]
 fn a_droplet_rings_at_rayleighs_frequency() {
     // R = 8 spacings of water, sigma = 0.0728 N/m: T = 0.188 s.
     let r = laplace::oscillation(0.001, 0.008, 0.0728, 0.6, &[]).unwrap();
     eprintln!("{r:?}");
-    assert!(r.error.abs() < 0.03, "period {} s against Rayleigh's {} s", r.period_measured, r.period_expected);
+    // Rayleigh's l = 2 period within 3%, froth validate's bound.
+    assert!(
+        r.error.abs() < RAYLEIGH_PERIOD,
+        "period {} s against Rayleigh's {} s",
+        r.period_measured,
+        r.period_expected
+    );
 }
 
 #[test]
@@ -24,6 +31,8 @@ fn the_paper_model_overshoots_laplace_but_ends_cleanly() {
     let r = laplace::run(0.001, 0.008, 0.0728, Start::Sphere, false, 0.1, &set).unwrap();
     eprintln!("{r:?}");
     assert!(r.measured.is_finite() && r.vmax.is_finite());
+    // The documented overshoot, kept visible: well above Laplace (3x; it
+    // reads about 12x).
     assert!(r.measured > 3.0 * r.expected, "{r:?}");
 }
 
@@ -33,7 +42,10 @@ fn a_cube_rounds_into_a_sphere() {
     eprintln!("{r:?}");
     let sphere = laplace::run(0.001, 0.006, 0.0728, Start::Sphere, false, 0.0001, &[]).unwrap();
     // A lattice sphere's outer fifth spreads over its own shell; the cube's
-    // corners stand far out; the settled cube is as round as the sphere.
+    // corners stand far out (over twice as aspherical); the settled cube is
+    // as round as the lattice sphere starts (within 30%), and nearly still
+    // (under 5 cm/s, half the speed scale sqrt(sigma / (rho R)) = 0.11 m/s
+    // of its tension).
     assert!(r.initial_asphericity > 2.0 * sphere.initial_asphericity, "{r:?} / {sphere:?}");
     assert!(r.asphericity < 1.3 * sphere.initial_asphericity, "{r:?} / {sphere:?}");
     assert!(r.vmax < 0.05, "still moving at {} m/s", r.vmax);
@@ -68,10 +80,11 @@ fn pairwise_tension_conserves_momentum() {
     let mut s = froth::sph::Solver::new(&scene, false).unwrap();
     let mass: f64 = s.p.fluid.iter().map(|&f| s.fluids[f as usize].mass).sum();
     s.advance_to(0.05, 2, |_| {}).unwrap();
-    let vmax = s.p.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let vmax = common::tools::finite_max(s.p.v.iter().map(|v| v.norm()));
     assert!(vmax > 0.01, "the lopsided drop must move ({vmax} m/s)");
+    // Pairwise-antisymmetric forces: round-off, as for pressure.
     let drift = s.momentum().norm() / (mass * vmax);
-    assert!(drift < 1e-12, "momentum drift {drift:e}");
+    assert!(drift < MOMENTUM_DRIFT, "momentum drift {drift:e}");
 }
 
 #[test]
@@ -93,6 +106,7 @@ fn the_capillary_limit_joins_the_step() {
     let limits = s.compute_forces();
     let h = s.kernel.h;
     let expected = 0.25 * (1000.0 * h * h * h / (2.0 * std::f64::consts::PI * 10.0)).sqrt();
+    // The same formula: round-off.
     assert!((limits.capillary - expected).abs() < 1e-12 * expected, "{limits:?}");
     // A fixed dt past the limits is refused with --strict, sub-stepped without.
     let mut scene = scene;
