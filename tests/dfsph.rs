@@ -14,34 +14,41 @@ fn column(sets: &[String]) -> hydrostatic::HydroResult {
 }
 
 /// The still column from a cold start, run once for every test that
-/// compares against it (about 14 s each time).
+/// compares against it (about 14 s alone, 35 s beside other tests).
 fn cold_column() -> &'static hydrostatic::HydroResult {
     static COLD: std::sync::OnceLock<hydrostatic::HydroResult> = std::sync::OnceLock::new();
     COLD.get_or_init(|| column(&[DFSPH.into()]))
 }
 
-#[test]
-fn dfsph_dam_break_matches_martin_and_moyce_in_a_tenth_of_the_steps() {
-    let d = dambreak::run(0.01, &[DFSPH.into()]).unwrap();
-    let w = dambreak::run(0.01, &[]).unwrap();
-    eprintln!(
-        "dfsph: RMS {:.2}%, {} steps; wcsph: RMS {:.2}%, {} steps",
-        d.rms * 100.0,
-        d.steps,
-        w.rms * 100.0,
-        w.steps
-    );
+/// The dam break at 10 mm with `sets`: its front within `DAMBREAK_RMS` of
+/// Martin & Moyce (8%, the spread between digitisations of their data) and
+/// moving forward.
+fn dam_break_matches_martin_and_moyce(sets: &[String]) -> dambreak::DamBreakResult {
+    let d = dambreak::run(0.01, sets).unwrap();
+    eprintln!("{sets:?}: front RMS {:.2}% in {} steps", d.rms * 100.0, d.steps);
     assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
     for p in d.points.windows(2) {
         assert!(p[1].1 > p[0].1, "the front moves forward: {:?}", d.points);
     }
-    assert!(d.steps * 8 < w.steps, "{} DFSPH steps against {} WCSPH steps", d.steps, w.steps);
+    d
+}
+
+#[test]
+fn dfsph_dam_break_matches_martin_and_moyce_in_a_tenth_of_the_steps() {
+    // Measured: DFSPH 6.29% in 193 steps, WCSPH 5.82% in 2,273.
+    let d = dam_break_matches_martin_and_moyce(&[DFSPH.into()]);
+    let w = dambreak::run(0.01, &[]).unwrap();
+    eprintln!("wcsph: RMS {:.2}%, {} steps", w.rms * 100.0, w.steps);
+    // The implicit solve's point is its long step: a tenth of the steps.
+    assert!(d.steps * 10 < w.steps, "{} DFSPH steps against {} WCSPH steps", d.steps, w.steps);
 }
 
 #[test]
 fn dfsph_column_stays_at_rest_density() {
-    // Incompressible: the interior stays within 1% of the rest density
-    // (WCSPH's reference is its EOS, 1% denser at the bottom by design).
+    // Incompressible: the interior stays within 1% of the rest density,
+    // the compression WCSPH allows by design (its speed of sound
+    // 10 sqrt(g H) makes it 1% denser at the bottom), which an implicit
+    // solve must not exceed. Measured 0.58%.
     let r = cold_column();
     eprintln!("{r:?}");
     assert!(r.density_error < 0.01, "density error {:.3}% of rho0", r.density_error * 100.0);
@@ -50,35 +57,41 @@ fn dfsph_column_stays_at_rest_density() {
 #[test]
 fn dfsph_warm_start_settles_the_column_in_half_the_iterations() {
     // `dfsph.warm_start`: half the last pressure on the compressing
-    // particles. The column stays at rest density and rings less than from
-    // a cold start (whose kinetic energy never decays, below), in at most
-    // 60% of the iterations; with all of the last pressure it boils
-    // (density 2.3% off, six times the kinetic energy). The dam break's
-    // front stays within the tolerance.
+    // particles. The column stays at rest density (the 1% above) and rings
+    // less than from a cold start (whose kinetic energy never decays,
+    // below), in half the iterations (measured 12.1 against 25.6 a step);
+    // with all of the last pressure it boils (density 2.3% off, six times
+    // the kinetic energy). The dam break's front stays within the bound.
     let warm = || vec![DFSPH.to_string(), "solver.dfsph.warm_start=true".to_string()];
     let c = cold_column();
     let w = column(&warm());
     eprintln!("cold: {c:?}\nwarm: {w:?}");
     assert!(w.density_error < 0.01, "density error {:.3}% of rho0", w.density_error * 100.0);
     assert!(
-        w.density_iterations < 0.6 * c.density_iterations,
+        w.density_iterations < 0.5 * c.density_iterations,
         "{:.1} iterations a step warm, {:.1} cold",
         w.density_iterations,
         c.density_iterations
     );
     assert!(w.ke_late < c.ke_late, "late kinetic energy {:.3e} warm, {:.3e} cold", w.ke_late, c.ke_late);
-    // The frame-mean pressure profile is as close to the weight above as
-    // the cold start's (3.9% against 4.2%, both the floor layer; the last
-    // step's pressure alone had read 8.0% against 3.2%).
-    assert!(w.pressure_error < 0.05, "pressure profile error {:.2}% of rho0 g H", w.pressure_error * 100.0);
+    // The frame-mean pressure profile is no further from the weight above
+    // than the cold start's (3.9% against 4.2%, both the floor layer), to
+    // within a twentieth of it; that neither meets the 2% asked is the
+    // known failure below.
     assert!(
         w.pressure_error < 1.05 * c.pressure_error,
         "pressure profile error {:.2}% warm, {:.2}% cold",
         w.pressure_error * 100.0,
         c.pressure_error * 100.0
     );
-    let d = dambreak::run(0.01, &warm()).unwrap();
-    assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
+    dam_break_matches_martin_and_moyce(&warm());
+}
+
+#[test]
+#[ignore = "known failure: the warm-started column's pressure profile is 3.90% of rho0 g H off the weight above, against the 2% bound"]
+fn dfsph_warm_start_column_carries_the_weight_above() {
+    let w = column(&[DFSPH.to_string(), "solver.dfsph.warm_start=true".to_string()]);
+    assert!(w.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", w.pressure_error * 100.0);
 }
 
 #[test]
@@ -86,10 +99,12 @@ fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
     // `dfsph.chebyshev`: the accelerated projected Jacobi density solve, from
     // a cold start. Against the plain solve: the time-averaged pressure
     // profile within the 2% asked of the weight above (1.2%; the plain
-    // solve's 4.2% is the ignored test below), a tenth of the kinetic
-    // energy late in the run, decaying to under 5% of its peak (0.042; the
-    // plain solve's never decays, the other ignored test), in at most 60%
-    // of the iterations; the dam break's front within the tolerance.
+    // solve's 4.2% is the ignored test below), under a tenth of the kinetic
+    // energy late in the run (measured a fiftieth), decaying to under 5% of
+    // its peak (0.042, the WCSPH column's settling bound; the plain
+    // solve's never decays, the other ignored test), in at most 60% of the
+    // iterations (measured 50%: 12.9 against 25.6 a step); the dam break's
+    // front within the bound.
     let cheb = || vec![DFSPH.to_string(), "solver.dfsph.chebyshev=true".to_string()];
     let c = cold_column();
     let k = column(&cheb());
@@ -104,8 +119,7 @@ fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
         k.density_iterations,
         c.density_iterations
     );
-    let d = dambreak::run(0.01, &cheb()).unwrap();
-    assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
+    dam_break_matches_martin_and_moyce(&cheb());
 }
 
 /// Known failure, kept visible: the still column's time-averaged pressure
@@ -114,15 +128,17 @@ fn dfsph_chebyshev_solve_brings_the_column_to_rest_under_its_weight() {
 /// 4.2%. The column also never comes to rest (below), which the profile
 /// includes.
 #[test]
-#[ignore]
+#[ignore = "known failure: the cold-started column's pressure profile is 4.15% of rho0 g H off the weight above, against the 2% bound"]
 fn dfsph_column_carries_the_weight_above() {
     let r = cold_column();
     eprintln!("{r:?}");
     assert!(r.pressure_error < HYDRO_PRESSURE, "pressure profile error {:.2}% of rho0 g H", r.pressure_error * 100.0);
 }
 
+/// Settled: the kinetic energy falls from the middle of the run to its
+/// last quarter and ends under 5% of its peak, as the WCSPH column's does.
 #[test]
-#[ignore]
+#[ignore = "known failure: the cold-started column's kinetic energy ends at 95% of its peak and still grows (4.73e-3 J against 4.70e-3 J), against the 5% bound"]
 fn dfsph_column_comes_to_rest() {
     let r = cold_column();
     assert!(r.ke_late < r.ke_mid && r.ke_ratio < 0.05, "kinetic energy must decay: {r:?}");
@@ -163,8 +179,9 @@ fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
     assert_eq!(missing, None, "(particle, partner, is a wall) missed at a step");
     // Both ways the lists follow a pour ran: in part (30 times here) while
     // the stream is a small share of the particles, tight (284 times)
-    // while it is not. (With 4 cm of liquid the stream kept the lists
-    // tight in all but 17 steps.)
+    // while it is not. (With 4 cm of liquid the stream keeps the lists
+    // tight in all but 17 steps.) The bounds ask for each path to run many
+    // times, not for these counts.
     assert!(s.partial_rebuilds >= 20, "the partial path ran {} times", s.partial_rebuilds);
     assert!(s.tight_rebuilds >= 100, "the tight path ran {} times", s.tight_rebuilds);
 }
@@ -207,7 +224,7 @@ fn block() -> Block {
     assert!(s.p.len() / froth::sph::hash::CHUNK > 2, "{} particles", s.p.len());
     let (sup, d) = (s.kernel.s, s.drift_limit());
     let skin = froth::sph::solver::SKIN * sup;
-    let top = s.p.x.iter().fold(f64::MIN, |m, x| m.max(x.y));
+    let top = common::tools::finite_max(s.p.x.iter().map(|x| x.y));
     let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
     Block { s, sup, d, skin, p0 }
 }
@@ -332,9 +349,12 @@ fn dfsph_pours_the_beer_demo_stably() {
         l.scene.scene.frames,
     ))
     .unwrap();
-    let vmax = last.v.iter().map(|v| v.iter().map(|c| c * c).sum::<f32>().sqrt()).fold(0.0, f32::max);
-    // The stream lands at about 2 m/s.
+    let vmax =
+        common::tools::finite_max(last.v.iter().map(|v| v.iter().map(|&c| c as f64 * c as f64).sum::<f64>().sqrt()));
+    // The stream lands at about 2 m/s: a particle at twice that was thrown
+    // by the solve, not carried by the pour.
     assert!(vmax < 4.0, "fastest particle {vmax} m/s");
+    // Measured 546 steps; the bound is a sixth of WCSPH's 8,697.
     assert!(s.steps < 1500, "{} steps for 0.6 s", s.steps);
 }
 
@@ -363,7 +383,7 @@ fn dfsph_warm_chebyshev_solve_settles_the_column_in_a_quarter_of_the_iterations(
     // 25.6, the cold Chebyshev 12.9, half the pressure on the compressing
     // particles 10.3), pressure profile 1.9%, late kinetic energy 1.9e-4 J
     // (half the pressure: 3.7e-4 J; the cold plain solve 4.7e-3 J) and
-    // decaying; the dam break's front within the tolerance (6.96%).
+    // decaying; the dam break's front within the bound (6.96%).
     let sets = [DFSPH, "solver.dfsph.chebyshev=true", "solver.dfsph.warm_start=true"].map(String::from);
     let c = cold_column();
     let w = column(&sets);
@@ -383,6 +403,5 @@ fn dfsph_warm_chebyshev_solve_settles_the_column_in_a_quarter_of_the_iterations(
         c.ke_late
     );
     assert!(w.ke_late < w.ke_mid, "kinetic energy must decay: {w:?}");
-    let d = dambreak::run(0.01, &sets).unwrap();
-    assert!(d.rms < DAMBREAK_RMS, "front RMS {:.2}% {:?}", d.rms * 100.0, d.points);
+    dam_break_matches_martin_and_moyce(&sets);
 }

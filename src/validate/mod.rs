@@ -17,8 +17,12 @@ use std::path::Path;
 
 pub const CASES: [&str; 7] = ["dambreak", "dambreak-dfsph", "hydrostatic", "momentum", "diffusion", "slabs", "tension"];
 
-/// Pass bounds (the accuracy targets).
-pub const DAMBREAK_RMS: f64 = 0.12;
+// Pass bounds of the validation cases.
+
+/// The dam break front's RMS relative error against Martin & Moyce's
+/// measurements (T <= 6): 8%, the spread between digitisations of their
+/// data, below which a closer fit is not a better one.
+pub const DAMBREAK_RMS: f64 = 0.08;
 pub const HYDRO_PRESSURE: f64 = 0.02;
 pub const HYDRO_DENSITY: f64 = 0.001;
 pub const MOMENTUM_DRIFT: f64 = 1e-12;
