@@ -28,12 +28,16 @@ demo: deps build
 	$(MAKE) -C pipeline beer_ale VARIANT=demo RENDER_FRAMES=13-15
 	@echo "demo: pictures in out/beer_ale/composite/ and out/dambreak/composite/ (composited frames and contact sheets of every layer), layers in out/<scene>/render/"
 
+# FROTH_REQUIRE_TOOLS=1: a test whose outside program (POV-Ray, OpenVDB's
+# tools, meshio) is missing fails, naming it, instead of skipping.
 test: deps
-	$(CARGO) test --release
+	FROTH_REQUIRE_TOOLS=1 $(CARGO) test --release
 
-# Also the long runs (the 2.5 mm dam break, about 8 minutes).
+# Also the ignored tests, the known failures, which fail
+# (docs/validation.md#known-failures); among them the 2.5 mm dam break, about
+# 11 minutes alone on 2 cores.
 test-all: deps
-	$(CARGO) test --release -- --include-ignored
+	FROTH_REQUIRE_TOOLS=1 $(CARGO) test --release -- --include-ignored
 
 bench: deps
 	$(CARGO) bench --bench step
