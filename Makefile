@@ -8,7 +8,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 # and POV-Ray, which renders the bubble includes in the tests.
 DEB_PACKAGES := fonts-dejavu-core python3-meshio povray libopenvdb-tools python3-openvdb
 
-.PHONY: all build demo test test-all deps bench validate clean
+.PHONY: all build demo test test-all deps bench bench-scenes validate validate-docs clean
 
 all: build
 
@@ -39,11 +39,32 @@ test: deps
 test-all: deps
 	FROTH_REQUIRE_TOOLS=1 $(CARGO) test --release -- --include-ignored
 
+# The benchmarks, then their ratios into docs/performance.md (benches/ratios.py;
+# docs/performance.md#benchmarks). Five to ten minutes on 2 cores; the surface
+# benchmark against splashsurf runs only where splashsurf and hyperfine are
+# installed (benches/surface/run.sh says how).
 bench: deps
+	rm -rf target/criterion target/bench
 	$(CARGO) bench --bench step
+	$(CARGO) bench --bench vdb
+	if command -v $${SPLASHSURF:-splashsurf} >/dev/null && command -v hyperfine >/dev/null; then \
+		sh benches/surface/run.sh out/bench_sphere; \
+	else echo "bench: splashsurf or hyperfine not found, surface benchmark not run"; fi
+	python3 benches/ratios.py docs/performance.md --surface out/bench_sphere
+
+# Every shipped scene's preview simulated, its time and memory into
+# docs/performance.md#scenes (benches/scenes.py).
+bench-scenes: deps build
+	python3 benches/scenes.py docs/performance.md --froth target/dist/froth --out out/bench_scenes
 
 validate: deps build
 	target/dist/froth validate --report out/validate
+
+# The quick validation run, its tables written into docs/validation.md between
+# the cases' markers (docs/validation.md; about three minutes on 2 cores after
+# the build).
+validate-docs: deps build
+	FROTH_VALIDATE_DOC=docs/validation.md target/dist/froth validate --quick --report out/validate-quick
 
 clean:
 	$(CARGO) clean

@@ -8,7 +8,7 @@ use crate::scene::Loaded;
 use crate::sph::Solver;
 use std::time::Instant;
 
-/// Martin & Moyce, a = 2.25 in series (VALIDATION.md).
+/// Martin & Moyce, a = 2.25 in series (docs/validation.md#dam-break).
 pub const MM_T: [f64; 10] = [0.832, 1.219, 1.997, 2.547, 3.345, 4.034, 4.418, 5.091, 5.685, 6.306];
 pub const MM_Z: [f64; 10] = [1.217, 1.474, 2.292, 2.995, 4.134, 4.944, 5.881, 6.980, 7.945, 8.966];
 

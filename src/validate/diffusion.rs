@@ -1,4 +1,5 @@
-//! LLSPH diffusion against exact solutions (PHYSICS.md §2, VALIDATION.md).
+//! LLSPH diffusion against exact solutions (docs/method.md#mixing,
+//! docs/validation.md#diffusion).
 //!
 //! A periodic box of side `L` filled with two miscible fluids of equal
 //! density at rest (no gravity, so the particles stay on their lattice and

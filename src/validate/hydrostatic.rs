@@ -1,5 +1,6 @@
 //! Hydrostatic column: water of height `H` at rest in a square tank, speed
-//! of sound `c0 = 10 sqrt(g H)` (VALIDATION.md), settled for `settle` s.
+//! of sound `c0 = 10 sqrt(g H)` (docs/validation.md#hydrostatic-column),
+//! settled for `settle` s.
 //!
 //! Reference: the weight of the water above, `p = g / A * (mass above)`
 //! per particle (the exact hydrostatic pressure of the particle system,

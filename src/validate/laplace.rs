@@ -291,7 +291,8 @@ pub fn oscillation(
     // The first zero crossing is half a period. (Later crossings are not
     // used: after the first swing the cohesive particle arrangement holds
     // a residual deformation of a fraction of a percent, a small yield
-    // stress of the pair model, and the ringing stops; see the README.)
+    // stress of the pair model, and the ringing stops; see
+    // docs/method.md#surface-tension.)
     let mut measured = f64::NAN;
     let mut crossings = 0;
     for w in series.windows(2).skip(1) {

@@ -2,10 +2,13 @@
 //!
 //! `froth validate [case...]` runs each case at several resolutions and
 //! writes `report.md`, `results.csv` and `error_vs_time.png` (error against
-//! wall time) into the report folder.
+//! wall time) into the report folder; with `FROTH_VALIDATE_DOC` set it also
+//! writes each case's table into that document (`doc`). The cases, their
+//! references and their figures are in docs/validation.md.
 
 pub mod dambreak;
 pub mod diffusion;
+pub mod doc;
 pub mod hydrostatic;
 pub mod laplace;
 pub mod momentum;
@@ -23,13 +26,25 @@ pub const CASES: [&str; 7] = ["dambreak", "dambreak-dfsph", "hydrostatic", "mome
 /// measurements (T <= 6): 8%, the spread between digitisations of their
 /// data, below which a closer fit is not a better one.
 pub const DAMBREAK_RMS: f64 = 0.08;
+/// The hydrostatic column's layer-mean pressure against the weight of the
+/// water above, as a fraction of `rho0 g H`: 2%, the requirement.
 pub const HYDRO_PRESSURE: f64 = 0.02;
+/// Layer-mean density against the EOS, as a fraction of `rho0`: 0.1%, a
+/// tenth of the 1% compression at the floor that a speed of sound of
+/// `10 sqrt(g H)` gives, so the check resolves the compression profile.
 pub const HYDRO_DENSITY: f64 = 0.001;
+/// Total momentum's drift, relative: round-off of a pairwise-symmetric sum.
 pub const MOMENTUM_DRIFT: f64 = 1e-12;
+/// The diffusing sine's relative L2 error against the exact decay: 2%.
 pub const DIFFUSION_L2: f64 = 0.02;
+/// `D_eff / D` within 2% of 1, the bound of the field's own error.
 pub const DIFFUSION_DEFF: f64 = 0.02;
+/// `sum m C` conserved to round-off, relative.
 pub const CONSERVATION: f64 = 1e-12;
+/// Matter carried across a 10x or 100x jump of `D` against the exact
+/// solution of two bodies in contact: 2%, the diffusion cases' bound.
 pub const SLAB_FLUX: f64 = 0.02;
+/// The ringing droplet's half period against Rayleigh's: 3%.
 pub const RAYLEIGH_PERIOD: f64 = 0.03;
 
 fn mm(dx: f64) -> String {
@@ -210,7 +225,8 @@ pub fn tension_rows(spacings: &[f64], quick: bool) -> anyhow::Result<Vec<ResultR
             notes: format!("R = {:.2} mm, sigma 0.0728 N/m, pairwise model", r.radius * 1000.0),
         });
     }
-    // Laplace's jump: measured and reported, not yet met (see the README).
+    // Laplace's jump: measured and reported, not yet met
+    // (docs/validation.md#known-failures).
     let cases: &[(&str, bool, f64)] =
         if quick { &[("droplet", false, 0.008)] } else { &[("droplet", false, 0.008), ("inclusion", true, 0.006)] };
     for &(name, inclusion, radius) in cases {
@@ -239,7 +255,7 @@ pub fn tension_rows(spacings: &[f64], quick: bool) -> anyhow::Result<Vec<ResultR
 pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<ResultRow>> {
     let cases: Vec<String> =
         if cases.is_empty() { CASES.iter().map(|c| c.to_string()).collect() } else { cases.to_vec() };
-    let mut rows = Vec::new();
+    let mut by_case = Vec::new();
     for c in &cases {
         let r = match c.as_str() {
             "dambreak" | "dambreak-dfsph" => {
@@ -256,8 +272,9 @@ pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<Resu
                 anyhow::bail!("unknown validation case `{other}`{hint} (cases: {})", CASES.join(", "));
             }
         };
-        rows.extend(r);
+        by_case.push((c.clone(), r));
     }
+    let rows: Vec<ResultRow> = by_case.iter().flat_map(|(_, r)| r.iter().cloned()).collect();
     let extra = format!(
         "Cases: {}. Machine: {} threads. Dam break: Martin & Moyce (1952) a = 2.25 in series, front = 99.9th percentile of x below y = a/2; signed errors per point in the notes.\n",
         cases.join(", "),
@@ -267,6 +284,11 @@ pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<Resu
     let failed: Vec<String> =
         rows.iter().filter(|r| r.passed == Some(false)).map(|r| format!("{} {}", r.case, r.resolution)).collect();
     eprintln!("validate: report in {}", dir.display());
+    if let Some(path) = std::env::var_os(doc::DOC_ENV) {
+        let path = std::path::PathBuf::from(path);
+        doc::update(&path, &by_case)?;
+        eprintln!("validate: tables written into {}", path.display());
+    }
     if !failed.is_empty() {
         anyhow::bail!("validation failed: {}", failed.join(", "));
     }
