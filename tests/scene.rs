@@ -134,3 +134,23 @@ fn shipped_scenes_load() {
         }
     }
 }
+
+#[test]
+fn a_material_for_a_mesh_the_scene_does_not_make_is_an_error() {
+    // `[render.materials]` keys name meshes, solids and bubble kinds; a typo
+    // would be silently unused, against the rule that unknown keys are
+    // errors naming the nearest valid one.
+    let text = std::fs::read_to_string("pipeline/beer_ale/scene.toml").unwrap();
+    let file = "pipeline/beer_ale/scene.toml";
+    let e = load_str(file, &text, None, &["render.materials.polr=\"stout\"".into()]).unwrap_err().to_string();
+    assert!(e.contains("render.materials.polr") && e.contains("did you mean `polar`?"), "{e}");
+    for ok in ["polar", "glass", "bubbles_wet", "bubbles_dry"] {
+        load_str(file, &text, None, &[format!("render.materials.{ok}=\"matte\"")]).unwrap();
+    }
+    // A fluid's name is a mesh name under `surface.groups = "fluid"`, and
+    // stays valid under either grouping, as the group names do.
+    load_str(file, &text, None, &["render.materials.ale=\"ink\"".into()]).unwrap();
+    load_str(file, &text, None, &["surface.groups=\"fluid\"".into()]).unwrap();
+    let e = load_str(file, &text, None, &["render.materials.nonpolar=\"oil\"".into()]).unwrap_err().to_string();
+    assert!(e.contains("no mesh, solid or bubble kind named `nonpolar`"), "the ale has no non-polar fluid: {e}");
+}

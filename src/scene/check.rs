@@ -18,6 +18,21 @@ fn finite3(v: &[f64; 3]) -> bool {
     v.iter().all(|c| c.is_finite())
 }
 
+/// The names `[render.materials]` may set: the liquid meshes of either
+/// grouping (`polar` and `nonpolar` for the polarity groups the fluids
+/// have, and each fluid's name, as with `surface.groups = "fluid"`, so a
+/// `--set` of the grouping keeps the file's materials valid), the solids,
+/// and the two bubble kinds. Any other key would be silently unused.
+fn material_keys(scene: &Scene) -> Vec<String> {
+    let groups = [(1i8, "polar"), (-1, "nonpolar")]
+        .into_iter()
+        .filter(|(p, _)| scene.fluids.iter().any(|f| f.polarity == *p))
+        .map(|(_, n)| n.to_string());
+    let fluids = scene.fluids.iter().map(|f| f.name.clone());
+    let solids = scene.solids.iter().map(|s| s.name.clone());
+    groups.chain(fluids).chain(solids).chain(["bubbles_wet".into(), "bubbles_dry".into()]).collect()
+}
+
 pub fn check(l: &Loaded) -> Result<(), SceneError> {
     let s = &l.scene;
     let positive = |path: &str, v: f64| -> Result<(), SceneError> {
@@ -218,7 +233,14 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
             return Err(err(l, "render.layers", format!("unknown layer `{layer}` (liquid, bubbles, glass){hint}")));
         }
     }
+    let keys = material_keys(&l.scene);
     for (key, m) in &r.materials {
+        if !keys.contains(key) {
+            let names: Vec<&str> = keys.iter().map(String::as_str).collect();
+            let hint = crate::scene::nearest(key, &names).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+            let message = format!("no mesh, solid or bubble kind named `{key}`{hint} (have: {})", names.join(", "));
+            return Err(err(l, &format!("render.materials.{key}"), message));
+        }
         if !crate::render::MATERIALS.contains(&m.as_str()) {
             let hint = crate::scene::nearest(m, crate::render::MATERIALS)
                 .map(|n| format!("; did you mean `{n}`?"))

@@ -51,6 +51,20 @@ impl Scene {
         (f as f64 - 1.0) / self.scene.fps
     }
 
+    /// The liquid meshes `froth surface` makes, in order: `polar` and
+    /// `nonpolar` for the polarity groups the fluids have, or one per fluid
+    /// with `surface.groups = "fluid"`.
+    pub fn liquid_meshes(&self) -> Vec<String> {
+        match self.surface.groups {
+            SurfaceGroups::Polarity => [(1i8, "polar"), (-1, "nonpolar")]
+                .iter()
+                .filter(|(p, _)| self.fluids.iter().any(|f| f.polarity == *p))
+                .map(|(_, n)| n.to_string())
+                .collect(),
+            SurfaceGroups::Fluid => self.fluids.iter().map(|f| f.name.clone()).collect(),
+        }
+    }
+
     /// The resolved scene as TOML, as `froth check` prints it.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_default()

@@ -386,7 +386,7 @@ fn default_seed() -> u64 {
 }
 
 /// `[instance]`: bubbles as spheres for renderers.
-#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct InstanceSettings {
     /// Also write `instance/bubbles.<f>.obj`: icospheres, for renderers
@@ -402,9 +402,15 @@ fn default_subdivision() -> u32 {
     1
 }
 
+impl Default for InstanceSettings {
+    fn default() -> Self {
+        InstanceSettings { obj: false, subdivision: default_subdivision() }
+    }
+}
+
 impl InstanceSettings {
     fn is_default(&self) -> bool {
-        *self == InstanceSettings { obj: false, subdivision: 1 }
+        *self == InstanceSettings::default()
     }
 }
 

@@ -42,14 +42,7 @@ pub fn bubbles_path(out: &Path, f: u32) -> PathBuf {
 /// Mesh names of a scene, in order: its materials, then `interface` if
 /// there are two or more materials and the scene wants it.
 pub fn mesh_names(scene: &Scene) -> (Vec<String>, bool) {
-    let materials: Vec<String> = match scene.surface.groups {
-        SurfaceGroups::Polarity => [(1i8, "polar"), (-1, "nonpolar")]
-            .iter()
-            .filter(|(p, _)| scene.fluids.iter().any(|f| f.polarity == *p))
-            .map(|(_, n)| n.to_string())
-            .collect(),
-        SurfaceGroups::Fluid => scene.fluids.iter().map(|f| f.name.clone()).collect(),
-    };
+    let materials = scene.liquid_meshes();
     let iface = scene.surface.interface && materials.len() > 1;
     (materials, iface)
 }
