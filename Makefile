@@ -64,7 +64,7 @@ validate: deps build
 # the cases' markers (docs/validation.md; about three minutes on 2 cores after
 # the build).
 validate-docs: deps build
-	FROTH_VALIDATE_DOC=docs/validation.md target/dist/froth validate --quick --report out/validate-quick
+	target/dist/froth validate --quick --report out/validate-quick --doc docs/validation.md
 
 clean:
 	$(CARGO) clean

@@ -110,6 +110,11 @@ enum Cmd {
         /// Only the coarsest resolutions (seconds instead of minutes).
         #[arg(long)]
         quick: bool,
+        /// Also write each case's table into this Markdown file, between its
+        /// `<!-- validate:CASE:begin -->` and `<!-- validate:CASE:end -->`
+        /// markers (`make validate-docs` writes docs/validation.md).
+        #[arg(long)]
+        doc: Option<PathBuf>,
     },
 }
 
@@ -226,8 +231,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
-        Cmd::Validate { cases, report, quick } => {
-            froth::validate::run(&cases, &report, quick)?;
+        Cmd::Validate { cases, report, quick, doc } => {
+            froth::validate::run(&cases, &report, quick, doc.as_deref())?;
         }
     }
     Ok(())

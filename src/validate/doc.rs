@@ -4,15 +4,12 @@
 //! marker comments, `<!-- validate:CASE:begin -->` and
 //! `<!-- validate:CASE:end -->`. [`update`] replaces what lies between a
 //! case's markers with the table of that case's latest runs, so the figures
-//! in the document come from a command and are never kept by hand. With
-//! `FROTH_VALIDATE_DOC=PATH` set, `froth validate` writes its tables into
-//! `PATH` after its report (`make validate-docs` does this with `--quick`).
+//! in the document come from a command and are never kept by hand.
+//! `froth validate --doc PATH` writes its tables into `PATH` after its
+//! report (`make validate-docs` does this with `--quick`).
 
 use super::report::ResultRow;
 use std::path::Path;
-
-/// The environment variable naming the document `froth validate` updates.
-pub const DOC_ENV: &str = "FROTH_VALIDATE_DOC";
 
 /// The opening marker of `case`'s table.
 pub fn begin_marker(case: &str) -> String {

@@ -2,7 +2,7 @@
 //!
 //! `froth validate [case...]` runs each case at several resolutions and
 //! writes `report.md`, `results.csv` and `error_vs_time.png` (error against
-//! wall time) into the report folder; with `FROTH_VALIDATE_DOC` set it also
+//! wall time) into the report folder; with `--doc FILE` it also
 //! writes each case's table into that document (`doc`). The cases, their
 //! references and their figures are in docs/validation.md.
 
@@ -251,8 +251,9 @@ pub fn tension_rows(spacings: &[f64], quick: bool) -> anyhow::Result<Vec<ResultR
     Ok(rows)
 }
 
-/// Run `cases` (all when empty) and write the report into `dir`.
-pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<ResultRow>> {
+/// Run `cases` (all when empty) and write the report into `dir`, and each
+/// case's table into the document `doc` if given.
+pub fn run(cases: &[String], dir: &Path, quick: bool, doc: Option<&Path>) -> anyhow::Result<Vec<ResultRow>> {
     let cases: Vec<String> =
         if cases.is_empty() { CASES.iter().map(|c| c.to_string()).collect() } else { cases.to_vec() };
     let mut by_case = Vec::new();
@@ -284,9 +285,8 @@ pub fn run(cases: &[String], dir: &Path, quick: bool) -> anyhow::Result<Vec<Resu
     let failed: Vec<String> =
         rows.iter().filter(|r| r.passed == Some(false)).map(|r| format!("{} {}", r.case, r.resolution)).collect();
     eprintln!("validate: report in {}", dir.display());
-    if let Some(path) = std::env::var_os(doc::DOC_ENV) {
-        let path = std::path::PathBuf::from(path);
-        doc::update(&path, &by_case)?;
+    if let Some(path) = doc {
+        doc::update(path, &by_case)?;
         eprintln!("validate: tables written into {}", path.display());
     }
     if !failed.is_empty() {
