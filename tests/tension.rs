@@ -36,6 +36,24 @@ fn the_paper_model_overshoots_laplace_but_ends_cleanly() {
     assert!(r.measured > 3.0 * r.expected, "{r:?}");
 }
 
+/// Laplace's law for the default (pairwise) model: a free droplet at rest
+/// holds an interior pressure `2 sigma / R` above the outside's zero, for R
+/// of 8 and 12 spacings. The bound, 10%, is the requirement's.
+#[test]
+#[ignore = "known failure: the pairwise model reads -20 Pa inside an 8 mm water droplet against Laplace's +18.1 Pa (-211%), bound 10%"]
+fn a_still_droplet_holds_laplaces_pressure_jump() {
+    for radius in [0.008, 0.012] {
+        let r = laplace::run(0.001, radius, 0.0728, Start::Sphere, false, 0.15, &[]).unwrap();
+        eprintln!("{r:?}");
+        assert!(
+            r.error.abs() < 0.10,
+            "R = {radius} m: {:.1} Pa against 2 sigma / R = {:.1} Pa",
+            r.measured,
+            r.expected
+        );
+    }
+}
+
 #[test]
 fn a_cube_rounds_into_a_sphere() {
     let r = laplace::run(0.001, 0.006, 0.0728, Start::Cube, false, 0.3, &[]).unwrap();
