@@ -25,51 +25,19 @@ use std::sync::OnceLock;
 
 /// Two polar liquids that mix, surface tension and bubbles: every file a
 /// frame has, most of them tens of kilobytes (about 650 particles).
-const SCENE: &str = r#"
-[scene]
-name = "killed"
-fps = 25
-frames = 6
-
-[solver]
-spacing = 0.01
-
-[bubbles]
-nucleation_density = 3e4
-
-[[fluid]]
-name = "soda"
-density = 1000.0
-viscosity = 1.0e-3
-surface_tension = 0.0728
-diffusion = 1.5
-gas_fraction = 0.15
-
-[[fluid.box]]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.05, 0.1]
-
-[[fluid]]
-name = "syrup"
-density = 1200.0
-viscosity = 2.0e-3
-surface_tension = 0.06
-diffusion = 1.5
-gas_fraction = 0.1
-
-[[fluid.box]]
-min = [0.02, 0.07, 0.02]
-max = [0.08, 0.11, 0.08]
-hydrostatic = false
-
-[[solid]]
-name = "tank"
-min = [-0.03, -0.03, -0.03]
-max = [0.13, 0.0, 0.13]
-
-[surface]
-groups = "fluid"
-"#;
+fn scene_text() -> String {
+    common::TwoLiquids {
+        name: "killed",
+        frames: 6,
+        spacing: 0.01,
+        nucleation: 3e4,
+        soda_top: 0.05,
+        syrup_y: 0.07,
+        syrup_gas: true,
+        wall: 0.03,
+    }
+    .toml("")
+}
 
 const FRAMES: u32 = 6;
 /// Frames of the volume stage, the slowest per frame.
@@ -170,7 +138,7 @@ impl Stage {
     fn new(stage: &str, out: &Path, files: fn(u32) -> Vec<String>, frames: u32, whole: &Path) -> Stage {
         let scene = out.join("killed.toml");
         std::fs::create_dir_all(out).unwrap();
-        std::fs::write(&scene, SCENE).unwrap();
+        std::fs::write(&scene, scene_text()).unwrap();
         let args = ["--threads", "1", stage, scene.to_str().unwrap(), "--out", out.to_str().unwrap()];
         let mut args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
         args.extend(["--frames".to_string(), format!("1-{frames}")]);

@@ -22,60 +22,26 @@ const MUTANTS: usize = 600;
 
 /// Two polar liquids that mix, surface tension and bubbles, at a spacing
 /// coarse enough that its files are a few kilobytes.
-const SCENE: &str = r#"
-[scene]
-name = "damaged"
-fps = 25
-frames = 2
-
-[solver]
-spacing = 0.02
-
-[bubbles]
-nucleation_density = 1e4
-
-[[fluid]]
-name = "soda"
-density = 1000.0
-viscosity = 1.0e-3
-surface_tension = 0.0728
-diffusion = 1.5
-gas_fraction = 0.15
-
-[[fluid.box]]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.06, 0.1]
-
-[[fluid]]
-name = "syrup"
-density = 1200.0
-viscosity = 2.0e-3
-surface_tension = 0.06
-diffusion = 1.5
-
-[[fluid.box]]
-min = [0.02, 0.08, 0.02]
-max = [0.08, 0.12, 0.08]
-hydrostatic = false
-
-[[solid]]
-name = "tank"
-min = [-0.04, -0.04, -0.04]
-max = [0.14, 0.0, 0.14]
-
-[surface]
-groups = "fluid"
-
-[volume]
-voxel_size = 0.02
-"#;
+fn scene_text() -> String {
+    common::TwoLiquids {
+        name: "damaged",
+        frames: 2,
+        spacing: 0.02,
+        nucleation: 1e4,
+        soda_top: 0.06,
+        syrup_y: 0.08,
+        syrup_gas: false,
+        wall: 0.04,
+    }
+    .toml("\n[volume]\nvoxel_size = 0.02\n")
+}
 
 fn loaded() -> froth::scene::Loaded {
-    froth::scene::load_str("damaged.toml", SCENE, None, &[]).unwrap()
+    froth::scene::load_str("damaged.toml", &scene_text(), None, &[]).unwrap()
 }
 
 /// The valid files, written once by froth's own stages: frames 1-2 of
-/// [`SCENE`] simulated, surfaced and turned into volumes.
+/// [`scene_text`] simulated, surfaced and turned into volumes.
 fn fixture() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
@@ -397,7 +363,7 @@ fn a_scene_with_a_damaged_mesh_solid() {
     let file = file.to_str().unwrap();
     let load = |obj: &Path| {
         let name = obj.file_name().unwrap().to_str().unwrap();
-        let text = format!("{SCENE}\n[[solid]]\nname = \"cup\"\nshape = \"mesh\"\nfile = \"{name}\"\n");
+        let text = format!("{}\n[[solid]]\nname = \"cup\"\nshape = \"mesh\"\nfile = \"{name}\"\n", scene_text());
         froth::scene::load_str(file, &text, None, &[]).map(|_| ()).map_err(|e| e.to_string())
     };
     let valid = glass_obj();
@@ -467,6 +433,7 @@ fn scene_overrides() {
         ["solver.nope", "fluid.nobody.density", "fluid.5.density", "solid.tank.min.9", "scene..name", "."]
             .map(String::from),
     );
+    let text = scene_text();
     let values = [
         "0",
         "-1",
@@ -492,7 +459,7 @@ fn scene_overrides() {
     for key in &keys {
         for v in values {
             let set = format!("{key}={v}");
-            let r = catch_unwind(|| froth::scene::load_str("damaged.toml", SCENE, None, std::slice::from_ref(&set)));
+            let r = catch_unwind(|| froth::scene::load_str("damaged.toml", &text, None, std::slice::from_ref(&set)));
             match r {
                 Ok(Err(e)) => {
                     let e = e.to_string();

@@ -4,6 +4,8 @@
 //! and bubbles. Composite runs on layer renders the test paints itself, as
 //! it needs no POV-Ray to put them together.
 
+mod common;
+
 use froth::formats::particles::read_particle_ply;
 use froth::stages::cache;
 use image::{Rgba, RgbaImage};
@@ -13,62 +15,19 @@ use std::process::Command;
 /// Soda under a block of syrup, touching so they mix from the first step;
 /// surface tension on both; bubbles from the tank's floor. One mesh per
 /// fluid and their interface, velocity grids, icosphere OBJs.
-const SCENE: &str = r#"
-[scene]
-name = "threads"
-fps = 25
-frames = 3
-
-[solver]
-spacing = 0.01
-
-[bubbles]
-nucleation_density = 5e4
-
-[[fluid]]
-name = "soda"
-density = 1000.0
-viscosity = 1.0e-3
-surface_tension = 0.0728
-diffusion = 1.5
-gas_fraction = 0.15
-
-[[fluid.box]]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.05, 0.1]
-
-[[fluid]]
-name = "syrup"
-density = 1200.0
-viscosity = 2.0e-3
-surface_tension = 0.06
-diffusion = 1.5
-gas_fraction = 0.1
-
-[[fluid.box]]
-min = [0.02, 0.05, 0.02]
-max = [0.08, 0.09, 0.08]
-hydrostatic = false
-
-[[solid]]
-name = "tank"
-min = [-0.03, -0.03, -0.03]
-max = [0.13, 0.0, 0.13]
-
-[surface]
-groups = "fluid"
-walls = true
-
-[volume]
-velocity = true
-
-[instance]
-obj = true
-
-[render]
-width = 32
-height = 24
-"#;
+fn scene_text() -> String {
+    common::TwoLiquids {
+        name: "threads",
+        frames: 3,
+        spacing: 0.01,
+        nucleation: 5e4,
+        soda_top: 0.05,
+        syrup_y: 0.05,
+        syrup_gas: true,
+        wall: 0.03,
+    }
+    .toml("walls = true\n\n[volume]\nvelocity = true\n\n[instance]\nobj = true\n\n[render]\nwidth = 32\nheight = 24\n")
+}
 
 const FRAMES: u32 = 3;
 const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
@@ -158,7 +117,7 @@ fn pipeline(n: usize, scene: &Path, out: &Path) {
 fn every_stage_writes_the_same_bytes_at_any_thread_count() {
     let root = tempfile::tempdir().unwrap();
     let scene = root.path().join("threads.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, scene_text()).unwrap();
     let outs: Vec<PathBuf> = THREADS.iter().map(|n| root.path().join(format!("t{n}"))).collect();
     // Two runs at a time: they are independent, and a run at one thread
     // leaves the second core idle.

@@ -90,3 +90,50 @@ pub fn scratch(name: &str) -> PathBuf {
     }
     base.join(format!("{name}-{}", std::process::id()))
 }
+
+/// The layout of a scene of two polar liquids that mix, with surface
+/// tension and bubbles: soda (15% gas) filling `[0, 0.1]^2` in x and z up
+/// to `soda_top`, a block of syrup (10% gas with `syrup_gas`) over
+/// `[0.02, 0.08]` in x and z from `syrup_y` to `syrup_y + 0.04`, in a tank
+/// floor `wall` thick; every file a frame can have, for the tests of
+/// resume, thread counts and damaged files. `tail` is appended (more
+/// tables or keys of `[surface]`, the last table).
+pub struct TwoLiquids {
+    pub name: &'static str,
+    pub frames: u32,
+    pub spacing: f64,
+    pub nucleation: f64,
+    pub soda_top: f64,
+    pub syrup_y: f64,
+    pub syrup_gas: bool,
+    pub wall: f64,
+}
+
+impl TwoLiquids {
+    pub fn toml(&self, tail: &str) -> String {
+        let s = self;
+        let gas = if s.syrup_gas { "gas_fraction = 0.1\n" } else { "" };
+        // Six decimals: the corners are the decimal numbers meant, not sums
+        // with a rounding error in the last bit.
+        let (lo, hi) = (format!("{:.6}", -s.wall), format!("{:.6}", 0.1 + s.wall));
+        format!(
+            "[scene]\nname = \"{}\"\nfps = 25\nframes = {}\n\n[solver]\nspacing = {}\n\n\
+             [bubbles]\nnucleation_density = {:e}\n\n\
+             [[fluid]]\nname = \"soda\"\ndensity = 1000.0\nviscosity = 1.0e-3\nsurface_tension = 0.0728\n\
+             diffusion = 1.5\ngas_fraction = 0.15\n\n\
+             [[fluid.box]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, {}, 0.1]\n\n\
+             [[fluid]]\nname = \"syrup\"\ndensity = 1200.0\nviscosity = 2.0e-3\nsurface_tension = 0.06\n\
+             diffusion = 1.5\n{gas}\n\
+             [[fluid.box]]\nmin = [0.02, {:.6}, 0.02]\nmax = [0.08, {:.6}, 0.08]\nhydrostatic = false\n\n\
+             [[solid]]\nname = \"tank\"\nmin = [{lo}, {lo}, {lo}]\nmax = [{hi}, 0.0, {hi}]\n\n\
+             [surface]\ngroups = \"fluid\"\n{tail}",
+            s.name,
+            s.frames,
+            s.spacing,
+            s.nucleation,
+            s.soda_top,
+            s.syrup_y,
+            s.syrup_y + 0.04,
+        )
+    }
+}
