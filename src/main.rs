@@ -102,7 +102,7 @@ enum Cmd {
     },
     /// Run validation cases at several resolutions and write a report.
     Validate {
-        /// Cases: dambreak, dambreak-dfsph, hydrostatic, momentum, diffusion, slabs, tension (default: all).
+        /// Cases: dambreak, dambreak-dfsph, hydrostatic, momentum, diffusion, slabs, tension, bubbles, surfacing (default: all).
         cases: Vec<String>,
         /// Report folder.
         #[arg(long, default_value = "out/validate")]
