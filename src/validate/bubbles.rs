@@ -165,4 +165,14 @@ mod tests {
             assert_eq!(re < 1.0, law == Law::Stokes, "r = {r}: Re {re}");
         }
     }
+
+    #[test]
+    fn every_bubble_reaches_its_laws_speed_at_the_longest_step() {
+        // 1e-2 s, 1e5 drag relaxation times of the 25 um bubble: the
+        // requirement's 1% holds at any step.
+        for (r, law) in RADII {
+            let t = terminal(r, law, 1e-2);
+            assert!(t.error.abs() < crate::validate::TERMINAL_SPEED, "r = {r}: {} against {}", t.speed, t.expected);
+        }
+    }
 }

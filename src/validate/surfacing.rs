@@ -151,11 +151,9 @@ mod tests {
         assert_eq!(jittered_sphere(14.0, 11).len(), sphere(14.0).len());
         assert_eq!(block([20, 6, 12]).len(), 1440);
         // The jitter stays within +-0.2 spacings of the lattice.
-        let moved = jittered_sphere(3.0, 5)
-            .iter()
-            .zip(sphere(3.0))
-            .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max));
-        assert!(moved.fold(0.0, f64::max) <= 0.2 * DX);
+        let (moved, fixed) = (jittered_sphere(3.0, 5), sphere(3.0));
+        let most = moved.iter().zip(&fixed).flat_map(|(a, b)| (0..3).map(move |i| (a[i] - b[i]).abs()));
+        assert!(most.fold(0.0, f64::max) <= 0.2 * DX);
     }
 
     #[test]
