@@ -8,43 +8,11 @@ use common::tools;
 use froth::bubbles::motion::{self, LiquidAt};
 use froth::bubbles::Search;
 use froth::bubbles::{radius, Bubbles, Liquid, Params};
+use froth::validate::bubbles::{rise, Still, WATER};
 use nalgebra::Vector3;
-
-/// Still water (20 C: 998.2 kg/m^3, 1.002e-3 Pa s) below `level`,
-/// air above, an optional flat ceiling (a solid above `ceiling`).
-struct Still {
-    level: f64,
-    ceiling: Option<f64>,
-    density: f64,
-    viscosity: f64,
-}
-
-const WATER: Still = Still { level: f64::INFINITY, ceiling: None, density: 998.2, viscosity: 1.002e-3 };
-
-impl Liquid for Still {
-    fn at(&self, p: &Vector3<f64>) -> (LiquidAt, f64) {
-        let l = LiquidAt { velocity: Vector3::zeros(), density: self.density, viscosity: self.viscosity };
-        (l, if p.y < self.level { 1.0 } else { 0.0 })
-    }
-    fn solid(&self, p: &Vector3<f64>, _within: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
-        self.ceiling.map(|c| (c - p.y, Vector3::new(0.0, -1.0, 0.0), Vector3::zeros()))
-    }
-}
 
 fn sphere_gas(r: f64) -> f64 {
     motion::volume(r)
-}
-
-/// Rise speed of one bubble of radius `r` after `t` seconds at step `dt`.
-fn rise(r: f64, dt: f64, t: f64, p: &Params) -> f64 {
-    let mut b = Bubbles::default();
-    b.push(Vector3::zeros(), Vector3::zeros(), sphere_gas(r));
-    let mut hash = Search::default();
-    let steps = (t / dt).round() as u64;
-    for s in 0..steps {
-        b.step(&WATER, p, dt, s, &mut hash);
-    }
-    b.v[0].y
 }
 
 #[test]
