@@ -1,5 +1,6 @@
 //! File formats: the particle cache (PLY), the resume state, mesh frames
-//! (OBJ and PLY), OpenVDB volumes (`.vdb`), atomic writes.
+//! (OBJ and PLY), OpenVDB volumes (`.vdb`, the adaptor to `crates/vdb`),
+//! atomic writes.
 
 pub mod atomic;
 pub mod bubbles;
