@@ -36,7 +36,7 @@ pub(crate) fn invalid(msg: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidInput, msg)
 }
 
-/// The `creator` file metadata [`write`] and [`write_file`] put in a file.
+/// The `creator` file metadata [`write()`] and [`write_file`] put in a file.
 pub const CREATOR: &str = concat!("froth-vdb ", env!("CARGO_PKG_VERSION"));
 
 /// Write `grids` as one `.vdb` file to `w`, from its current position on
