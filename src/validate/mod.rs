@@ -17,6 +17,7 @@ pub mod report;
 pub mod slabs;
 pub mod surfacing;
 
+use crate::surface;
 use report::ResultRow;
 use std::path::Path;
 
@@ -342,39 +343,47 @@ fn surfacing_row(
     }
 }
 
+fn pct(x: f64) -> String {
+    format!("{:+.2}%", 100.0 * x)
+}
+
+fn raw(r: &surfacing::SurfacingResult) -> String {
+    format!("no smoothing: volume {}, area {}", pct(r.raw.volume), pct(r.raw.area))
+}
+
+/// The lattice sphere of `radius` spacings: its volume and area rows.
+fn sphere_rows(p: &surface::Params, radius: f64) -> Vec<ResultRow> {
+    let mut rows = Vec::new();
+    let r = surfacing::run(&surfacing::sphere(radius), p);
+    let res = format!("R={radius}dx");
+    eprintln!("validate surfacing sphere {res}: volume {}, area {}", pct(r.smoothed.volume), pct(r.smoothed.area));
+    let (v, a) = (r.smoothed.volume, r.smoothed.area);
+    let peer = "splashsurf 0.14.1: +0.5 to +0.9%";
+    rows.push(surfacing_row(
+        "lattice sphere volume",
+        res.clone(),
+        &r,
+        "mesh volume vs N dx^3, rel. error",
+        (v.abs(), SPHERE_VOLUME, true),
+        format!("{} ({}); {peer}", pct(v), raw(&r)),
+    ));
+    let peer = "splashsurf 0.14.1: +3.6 to +5.6%";
+    rows.push(surfacing_row(
+        "lattice sphere area",
+        res,
+        &r,
+        "mesh area vs the sphere of N dx^3, rel. error",
+        (a.abs(), SPHERE_AREA, true),
+        format!("{} ({}); {peer}", pct(a), raw(&r)),
+    ));
+    rows
+}
+
 /// `froth surface` at the defaults on the lattice sphere of `radii`
 /// spacings (volume and area), the jittered sphere, the drops and the block.
 pub fn surfacing_rows(radii: &[f64]) -> anyhow::Result<Vec<ResultRow>> {
     let p = surfacing::defaults()?;
-    let pct = |x: f64| format!("{:+.2}%", 100.0 * x);
-    let mut rows = Vec::new();
-    let raw = |r: &surfacing::SurfacingResult| {
-        format!("no smoothing: volume {}, area {}", pct(r.raw.volume), pct(r.raw.area))
-    };
-    for &radius in radii {
-        let r = surfacing::run(&surfacing::sphere(radius), &p);
-        let res = format!("R={radius}dx");
-        eprintln!("validate surfacing sphere {res}: volume {}, area {}", pct(r.smoothed.volume), pct(r.smoothed.area));
-        let (v, a) = (r.smoothed.volume, r.smoothed.area);
-        let peer = "splashsurf 0.14.1: +0.5 to +0.9%";
-        rows.push(surfacing_row(
-            "lattice sphere volume",
-            res.clone(),
-            &r,
-            "mesh volume vs N dx^3, rel. error",
-            (v.abs(), SPHERE_VOLUME, true),
-            format!("{} ({}); {peer}", pct(v), raw(&r)),
-        ));
-        let peer = "splashsurf 0.14.1: +3.6 to +5.6%";
-        rows.push(surfacing_row(
-            "lattice sphere area",
-            res,
-            &r,
-            "mesh area vs the sphere of N dx^3, rel. error",
-            (a.abs(), SPHERE_AREA, true),
-            format!("{} ({}); {peer}", pct(a), raw(&r)),
-        ));
-    }
+    let mut rows: Vec<ResultRow> = radii.iter().flat_map(|&radius| sphere_rows(&p, radius)).collect();
     let r = surfacing::run(&surfacing::jittered_sphere(14.0, 11), &p);
     let (v, a, a0) = (r.smoothed.volume, r.smoothed.area, r.raw.area);
     eprintln!("validate surfacing jittered sphere: volume {}, area {} (raw {})", pct(v), pct(a), pct(a0));
