@@ -92,17 +92,13 @@ impl Default for Params {
             splitting: 0.0,
             half_life: 0.0,
             dry_below: 0.5,
-            film: film_density(DEFAULT_FOAM_LIQUID, 1000.0),
+            film: film_density(crate::scene::DEFAULT_FOAM_LIQUID, 1000.0),
             floor: f64::NEG_INFINITY,
             tolerance: implicit::TOLERANCE,
             seed: 1,
         }
     }
 }
-
-/// Liquid volume fraction of foam by default (a fresh beer head holds
-/// 10-25% liquid, a drained foam a few percent).
-pub const DEFAULT_FOAM_LIQUID: f64 = 0.1;
 
 /// [`Params::film`] for foam of liquid fraction `phi` of a liquid of
 /// density `rho`.

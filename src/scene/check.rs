@@ -1,7 +1,9 @@
 //! Impossible values: each check names the key and where its value came from.
 
-use super::load::Loaded;
+use super::origin::Loaded;
 use super::schema::*;
+use super::shared::{LAYERS, MATERIALS, SOLVER_SKIN};
+use super::suggest::nearest;
 use super::SceneError;
 
 fn err(l: &Loaded, path: &str, message: String) -> SceneError {
@@ -226,10 +228,8 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         return Err(err(l, "render.antialias", format!("must be 0 (off) to 3, got {}", r.antialias)));
     }
     for layer in r.layers.iter().flatten() {
-        if !crate::render::LAYERS.contains(&layer.as_str()) {
-            let hint = crate::scene::nearest(layer, crate::render::LAYERS)
-                .map(|n| format!("; did you mean `{n}`?"))
-                .unwrap_or_default();
+        if !LAYERS.contains(&layer.as_str()) {
+            let hint = nearest(layer, LAYERS).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
             return Err(err(l, "render.layers", format!("unknown layer `{layer}` (liquid, bubbles, glass){hint}")));
         }
     }
@@ -237,14 +237,12 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
     for (key, m) in &r.materials {
         if !keys.contains(key) {
             let names: Vec<&str> = keys.iter().map(String::as_str).collect();
-            let hint = crate::scene::nearest(key, &names).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+            let hint = nearest(key, &names).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
             let message = format!("no mesh, solid or bubble kind named `{key}`{hint} (have: {})", names.join(", "));
             return Err(err(l, &format!("render.materials.{key}"), message));
         }
-        if !crate::render::MATERIALS.contains(&m.as_str()) {
-            let hint = crate::scene::nearest(m, crate::render::MATERIALS)
-                .map(|n| format!("; did you mean `{n}`?"))
-                .unwrap_or_default();
+        if !MATERIALS.contains(&m.as_str()) {
+            let hint = nearest(m, MATERIALS).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
             return Err(err(l, &format!("render.materials.{key}"), format!("unknown material `{m}`{hint}")));
         }
     }
@@ -261,7 +259,7 @@ pub fn check(l: &Loaded) -> Result<(), SceneError> {
         for a in 0..3 {
             if pd.axes[a] {
                 let len = pd.max[a] - pd.min[a];
-                let need = 3.0 * sv.support * sv.spacing * (1.0 + crate::sph::solver::SKIN);
+                let need = 3.0 * sv.support * sv.spacing * (1.0 + SOLVER_SKIN);
                 if !(len.is_finite() && len >= need) {
                     return Err(err(
                         l,

@@ -6,59 +6,12 @@
 //! Array tables (`[[fluid]]`, `[[solid]]`) are addressed by their `name` in
 //! paths: `fluid.water.viscosity`.
 
+use super::origin::{KeyLines, Loaded};
 use super::schema::Scene;
+use super::suggest::nearest;
 use super::SceneError;
 use std::collections::BTreeMap;
 use std::path::Path;
-
-/// Where each key of the file stands: dotted path -> 1-based line.
-#[derive(Debug, Default, Clone)]
-pub struct KeyLines {
-    lines: BTreeMap<String, usize>,
-}
-
-impl KeyLines {
-    pub fn line(&self, path: &str) -> Option<usize> {
-        // The deepest known prefix of the path.
-        let mut p = path;
-        loop {
-            if let Some(l) = self.lines.get(p) {
-                return Some(*l);
-            }
-            match p.rfind('.') {
-                Some(i) => p = &p[..i],
-                None => return None,
-            }
-        }
-    }
-}
-
-/// A loaded scene with what is needed to report errors against its source.
-#[derive(Debug, Clone)]
-pub struct Loaded {
-    pub scene: Scene,
-    pub file: String,
-    pub key_lines: KeyLines,
-    /// Paths set by the variant or `--set`, with their origin.
-    pub overridden: BTreeMap<String, String>,
-    /// The variants the file defines.
-    pub variants: Vec<String>,
-}
-
-impl Loaded {
-    /// Describe where a key's value came from: `file:line` or the override.
-    pub fn origin(&self, path: &str) -> String {
-        for (p, o) in self.overridden.iter().rev() {
-            if path == p || path.starts_with(&format!("{p}.")) {
-                return o.clone();
-            }
-        }
-        match self.key_lines.line(path) {
-            Some(l) => format!("{}:{}", self.file, l),
-            None => self.file.clone(),
-        }
-    }
-}
 
 fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
@@ -92,29 +45,7 @@ fn collect_lines(text: &str, doc: &toml_edit::ImDocument<&str>) -> KeyLines {
     }
     let mut out = BTreeMap::new();
     walk(text, "", doc.as_table(), &mut out);
-    KeyLines { lines: out }
-}
-
-/// Edit distance, for "did you mean".
-fn levenshtein(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != *cb);
-            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
-/// The nearest of `candidates` to `word`, if it is near enough to be a typo.
-pub fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
-    let best = candidates.iter().min_by_key(|c| levenshtein(word, c))?;
-    let d = levenshtein(word, best);
-    (d <= 2.max(word.len() / 3)).then_some(*best)
+    KeyLines::new(out)
 }
 
 /// Turn serde's "unknown field `x`, expected one of `a`, `b`" (or "unknown
@@ -291,12 +222,6 @@ fn read_meshes(l: &mut Loaded) -> Result<(), SceneError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn nearest_finds_typos() {
-        assert_eq!(nearest("spacng", &["spacing", "support", "kernel"]), Some("spacing"));
-        assert_eq!(nearest("zzzzzz", &["spacing", "support"]), None);
-    }
 
     #[test]
     fn parse_value_types() {

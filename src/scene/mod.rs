@@ -4,10 +4,16 @@
 
 mod check;
 mod load;
+mod origin;
 mod schema;
+mod shared;
+mod suggest;
 
-pub use load::{load, load_str, nearest, Loaded};
+pub use load::{load, load_str};
+pub use origin::Loaded;
 pub use schema::*;
+pub use shared::{DEFAULT_FOAM_LIQUID, LAYERS, MATERIALS, SOLVER_SKIN};
+pub use suggest::nearest;
 
 use sha2::{Digest, Sha256};
 

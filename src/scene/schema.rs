@@ -379,7 +379,7 @@ fn default_gas_density() -> f64 {
     1.8
 }
 fn default_foam_liquid() -> f64 {
-    crate::bubbles::DEFAULT_FOAM_LIQUID
+    super::shared::DEFAULT_FOAM_LIQUID
 }
 fn default_seed() -> u64 {
     1

@@ -537,10 +537,8 @@ fn mixture(fluids: &[FluidParams], c: &[f64], own: &FluidParams) -> (Eos, f64) {
     (e, mu)
 }
 
-/// Verlet skin as a fraction of the support radius (measured in
-/// docs/design/neighbour-lists.md: the lists are then rebuilt every few
-/// steps).
-pub const SKIN: f64 = 0.15;
+// The Verlet skin is the scene's, whose periodic-domain check needs it.
+pub use crate::scene::SOLVER_SKIN as SKIN;
 
 /// The search radius of tight lists, in supports: a part in a million
 /// past the support, so a pair the kernel still weighs where its `q =
