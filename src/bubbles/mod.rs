@@ -5,8 +5,8 @@
 //! `motion` is the drag and buoyancy law and its exact integrator,
 //! `contact` the spring-dashpot contacts and foam cohesion. This module
 //! holds the bubbles (structure of arrays) and one step of all of it against
-//! any [`Liquid`], so the physics is tested against known answers without an
-//! SPH run. Each bubble's gas is its volume at ambient pressure (m^3), the
+//! any [`Liquid`] (its phases in `step`), so the physics is tested against
+//! known answers without an SPH run. Each bubble's gas is its volume at ambient pressure (m^3), the
 //! quantity conserved: the radius follows from it.
 //!
 //! Random choices (coalescence, splitting, bursting) come from a counter
@@ -18,13 +18,13 @@ pub mod implicit;
 pub mod lattice;
 pub mod motion;
 pub mod pairs;
+mod step;
 pub mod system;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::sph::hash::SpatialHash;
-use implicit::{Coupling, Row};
 use motion::LiquidAt;
 use pairs::Pairs;
 
@@ -289,307 +289,6 @@ impl Bubbles {
         self.step_in(&at, liquid, p, dt, step, search);
     }
 
-    /// [`Bubbles::step`] with the liquid at each bubble (`Liquid::at`)
-    /// already known. The contact springs are explicit where the step
-    /// resolves them; every pair with a bubble whose springs ring faster
-    /// than [`contact::CONTACT_STEP`] radians a step is integrated by
-    /// backward Euler ([`implicit`]), so any liquid step is stable.
-    pub fn step_in(
-        &mut self,
-        at: &[(LiquidAt, f64)],
-        liquid: &impl Liquid,
-        p: &Params,
-        dt: f64,
-        step: u64,
-        search: &mut Search,
-    ) {
-        let n = self.len();
-        if n == 0 {
-            return;
-        }
-        // Wet or dry, and the medium each bubble moves in.
-        let media: Vec<(LiquidAt, f64)> = at
-            .par_iter()
-            .map(|&(l, presence)| {
-                let a = presence.clamp(0.0, 1.0);
-                let medium = LiquidAt {
-                    velocity: l.velocity * a,
-                    density: a * l.density + (1.0 - a) * p.air_density,
-                    viscosity: a * l.viscosity + (1.0 - a) * p.air_viscosity,
-                };
-                (medium, a)
-            })
-            .collect();
-        for (d, m) in self.dry.iter_mut().zip(&media) {
-            *d = m.1 < p.dry_below;
-        }
-        let r: Vec<f64> = self.gas.par_iter().map(|&g| radius(g)).collect();
-        // A bubble's own density: its gas, and out of the liquid its films.
-        let body: Vec<f64> = media.par_iter().map(|m| p.gas_density + (1.0 - m.1) * p.film).collect();
-        let mass: Vec<f64> =
-            (0..n).into_par_iter().map(|i| motion::effective_mass(r[i], body[i], media[i].0.density)).collect();
-        let bond = bond_length(p);
-        let (reach, r_cut) = self.contact_reach(p);
-        let rmax = r.iter().cloned().fold(0.0, f64::max);
-        let big = |i: usize| r[i] > r_cut;
-        search.update(&self.x, &r, bond, reach, |r| self.sparse(r), (0..n).into_par_iter().any(big));
-        let (hash, pairs) = (&search.hash, &search.pairs);
-        let reach2 = reach * reach;
-        let (x, v, dry) = (&self.x, &self.v, &self.dry);
-        // Each bubble takes the pairs within the reach from its list, in
-        // ascending index; one above `r_cut` searches its own larger ball
-        // and hands the pair's share to a partner below `r_cut` that is out
-        // of that partner's reach.
-        let partners = |i: usize, visit: &mut dyn FnMut(usize, f64)| {
-            if big(i) {
-                hash.for_each_in_ball(&x[i], r[i] + rmax + bond, &mut *visit);
-            } else {
-                for &j in pairs.of(i) {
-                    let d2 = (x[i] - x[j as usize]).norm_squared();
-                    if d2 < reach2 {
-                        visit(j as usize, d2);
-                    }
-                }
-            }
-        };
-        let cohesion = |i: usize, j: Option<usize>| {
-            (dry[i] && j.is_none_or(|j| dry[j]) && p.cohesion > 0.0).then_some((p.cohesion, p.breakage))
-        };
-        let solids: Vec<Option<SolidAt>> =
-            (0..n).into_par_iter().map(|i| liquid.solid(&x[i], r[i] + if dry[i] { bond } else { 0.0 })).collect();
-        // The stiffness of the pair `(i, j)` at distance `d` now, and of
-        // `i`'s contact with a solid (zero without one).
-        let pair_k =
-            |i: usize, j: usize, d: f64| contact::stiffness(r[i] + r[j] - d, p.stiffness, cohesion(i, Some(j)));
-        let solid_k = |i: usize| {
-            solids[i].map_or(0.0, |(dist, _, _)| contact::stiffness(r[i] - dist, p.stiffness, cohesion(i, None)))
-        };
-        // The stiffness of big bubble `i`'s contacts; it notes the share of
-        // each it hands to a partner.
-        let big_stiffness = |i: usize, handed: &mut Vec<(u32, f64)>| {
-            let mut k = 0.0;
-            partners(i, &mut |j, d2| {
-                if j == i || d2 == 0.0 {
-                    return;
-                }
-                let d = d2.sqrt();
-                let kij = pair_k(i, j, d);
-                k += kij;
-                if !big(j) && d >= reach && kij > 0.0 {
-                    handed.push((j as u32, kij));
-                }
-            });
-            k + solid_k(i)
-        };
-        // Whether small bubble `i`'s contacts, with `extra` handed to it,
-        // are too stiff for the step: their sum, stopped once past the
-        // limit. Its terms are not negative and a rounded sum of such never
-        // falls, so the answer is the whole sum's; at a long step one
-        // spring is past it, and a foam bubble reads one or two of its
-        // partners instead of all.
-        let unresolved = |i: usize, extra: f64| {
-            let mut k = 0.0;
-            for &j in pairs.of(i) {
-                let j = j as usize;
-                let d2 = (x[i] - x[j]).norm_squared();
-                if d2 >= reach2 || j == i || d2 == 0.0 {
-                    continue;
-                }
-                let kij = pair_k(i, j, d2.sqrt());
-                if kij > 0.0 {
-                    k += kij;
-                    if !contact::resolves(mass[i], k + extra, dt) {
-                        return true;
-                    }
-                }
-            }
-            !contact::resolves(mass[i], k + solid_k(i) + extra, dt)
-        };
-        // The bubbles whose springs ring faster than the step resolves: the
-        // big bubbles (1%) counted first, then each small one whose list
-        // could hold enough springs (a bound from its length, so most
-        // bubbles at a short step skip the count).
-        let stiff: Vec<bool> = {
-            let bigs: Vec<usize> = (0..n).into_par_iter().filter(|&i| big(i)).collect();
-            let big_k: Vec<(f64, Vec<(u32, f64)>)> = bigs
-                .par_iter()
-                .map(|&i| {
-                    let mut handed = Vec::new();
-                    (big_stiffness(i, &mut handed), handed)
-                })
-                .collect();
-            let mut own = vec![0.0; n];
-            let mut extra = vec![0.0; n];
-            for (&i, (k, handed)) in bigs.iter().zip(&big_k) {
-                own[i] = *k;
-                for &(j, kj) in handed {
-                    extra[j as usize] += kj;
-                }
-            }
-            let spring = p.stiffness.max(p.cohesion);
-            (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    if big(i) {
-                        return !contact::resolves(mass[i], own[i], dt);
-                    }
-                    let bound = (pairs.of(i).len() + 1) as f64 * spring + extra[i];
-                    !contact::resolves(mass[i], bound, dt) && unresolved(i, extra[i])
-                })
-                .collect()
-        };
-        // The damping ratio, worked out once per step.
-        let zeta = contact::damping_ratio(p.restitution);
-        // Each pair with a stiff bubble is implicit: its spring at the
-        // current positions joins the force, its linearised spring and
-        // dashpot the coupling; every other pair is explicit as a whole.
-        // Each bubble's force, and its implicit couplings, handed shares
-        // and solid contact only where it has any (boxed: most bubbles have
-        // none, and a full `Contacts` per bubble was 160 bytes of fresh
-        // memory each step).
-        let results: Vec<(Vector3<f64>, Option<Box<Contacts>>)> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let mut out = Contacts::default();
-                partners(i, &mut |j, d2| {
-                    if j == i || d2 == 0.0 {
-                        return;
-                    }
-                    let d = d2.sqrt();
-                    let nrm = (x[i] - x[j]) / d;
-                    let overlap = r[i] + r[j] - d;
-                    let m_red = mass[i] * mass[j] / (mass[i] + mass[j]);
-                    let c = contact::dashpot(p.stiffness, m_red, zeta);
-                    let coh = cohesion(i, Some(j));
-                    let handed = big(i) && !big(j) && d >= reach;
-                    if stiff[i] || stiff[j] {
-                        let k = contact::stiffness(overlap, p.stiffness, coh);
-                        if k > 0.0 {
-                            let fij = nrm * (k * overlap);
-                            let w = contact::implicit_weight(overlap, k, c, dt);
-                            out.f += fij;
-                            out.couplings.push(Coupling { j: j as u32, n: nrm, w });
-                            if handed {
-                                out.handed.push((j as u32, -fij));
-                                out.handed_couplings.push((j as u32, Coupling { j: i as u32, n: -nrm, w }));
-                            }
-                        }
-                        return;
-                    }
-                    let closing = -(v[i] - v[j]).dot(&nrm);
-                    let fij = nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
-                    out.f += fij;
-                    if handed {
-                        out.handed.push((j as u32, -fij));
-                    }
-                });
-                if let Some((dist, nrm, vs)) = solids[i] {
-                    let overlap = r[i] - dist;
-                    let c = contact::dashpot(p.stiffness, mass[i], zeta);
-                    let coh = cohesion(i, None);
-                    if stiff[i] {
-                        let k = contact::stiffness(overlap, p.stiffness, coh);
-                        if k > 0.0 {
-                            out.f += nrm * (k * overlap);
-                            out.solid = Some((nrm, contact::implicit_weight(overlap, k, c, dt), vs));
-                        }
-                    } else {
-                        let closing = -(v[i] - vs).dot(&nrm);
-                        out.f += nrm * contact::normal_force(overlap, closing, p.stiffness, c, coh);
-                    }
-                }
-                out.f += motion::buoyancy(r[i], p.gravity, body[i], media[i].0.density);
-                let f = out.f;
-                let any = !(out.couplings.is_empty()
-                    && out.handed.is_empty()
-                    && out.handed_couplings.is_empty()
-                    && out.solid.is_none());
-                (f, any.then(|| Box::new(out)))
-            })
-            .collect();
-        let mut forces: Vec<Vector3<f64>> = results.iter().map(|e| e.0).collect();
-        let mut contacts: Vec<Option<Box<Contacts>>> = results.into_iter().map(|e| e.1).collect();
-        // What big bubbles hand to their partners, in bubble order, after
-        // every bubble's own couplings.
-        for i in 0..n {
-            let Some(c) = contacts[i].as_mut() else { continue };
-            let (forces_handed, couplings_handed) =
-                (std::mem::take(&mut c.handed), std::mem::take(&mut c.handed_couplings));
-            for (j, fj) in forces_handed {
-                forces[j as usize] += fj;
-            }
-            for (j, cp) in couplings_handed {
-                contacts[j as usize].get_or_insert_with(Default::default).couplings.push(cp);
-            }
-        }
-        let implicit =
-            |c: &Option<Box<Contacts>>| c.as_deref().is_some_and(|c| !c.couplings.is_empty() || c.solid.is_some());
-        // The implicit rows, numbered in bubble order.
-        let set: Vec<usize> = (0..n).filter(|&i| implicit(&contacts[i])).collect();
-        let mut row_of = vec![u32::MAX; n];
-        for (k, &i) in set.iter().enumerate() {
-            row_of[i] = k as u32;
-        }
-        // Each row takes its bubble's couplings, renumbered to rows.
-        let own: Vec<Box<Contacts>> =
-            set.iter().map(|&i| contacts[i].take().expect("a bubble of the set has contacts")).collect();
-        let rows: Vec<Row> = set
-            .par_iter()
-            .zip(own.into_par_iter())
-            .map(|(&i, own)| {
-                let medium = &media[i].0;
-                let (mt, beta) = implicit::drag_mass(&v[i], r[i], mass[i], medium, dt);
-                let mut diagonal = Matrix3::identity() * (mt + beta * dt);
-                let mut rhs = v[i] * mt + (forces[i] + medium.velocity * beta) * dt;
-                let Contacts { mut couplings, solid, .. } = *own;
-                for c in &mut couplings {
-                    diagonal += c.n * c.n.transpose() * c.w;
-                    c.j = row_of[c.j as usize];
-                }
-                if let Some((nrm, w, vs)) = solid {
-                    diagonal += nrm * nrm.transpose() * w;
-                    rhs += nrm * (w * nrm.dot(&vs));
-                }
-                Row { diagonal, rhs, couplings }
-            })
-            .collect();
-        let mut implicit_v: Vec<Vector3<f64>> = set.iter().map(|&i| v[i]).collect();
-        search.implicit_iterations += implicit::solve(&rows, &mut implicit_v, p.tolerance) as u64;
-        search.implicit_rows += set.len() as u64;
-        // The new velocities, and the displacements: exact over the step
-        // where the drag relaxes a bubble alone, its new velocity's where
-        // the contacts are implicit (backward Euler).
-        let moved: Vec<Vector3<f64>> = self
-            .v
-            .par_iter_mut()
-            .enumerate()
-            .map(|(i, vi)| {
-                let mean;
-                (*vi, mean) = match row_of[i] {
-                    u32::MAX => motion::relax_path(*vi, r[i], mass[i], forces[i], &media[i].0, dt),
-                    k => (implicit_v[k as usize], implicit_v[k as usize]),
-                };
-                mean * dt
-            })
-            .collect();
-        // Contacts with solids are the soft spring above, but a centre that
-        // ends inside a solid is put back on its surface with its inward
-        // speed removed: the paper's spring (0.01 N/m) cannot hold a bubble
-        // against the drag of a pour, and no bubble may pass through glass.
-        self.x.par_iter_mut().zip(self.v.par_iter_mut()).zip(&moved).for_each(|((xi, vi), dx)| {
-            *xi += dx;
-            if let Some((d, nrm, vs)) = liquid.solid(xi, 0.0).filter(|s| s.0 < 0.0) {
-                *xi -= nrm * d;
-                let vn = (*vi - vs).dot(&nrm);
-                if vn < 0.0 {
-                    *vi -= nrm * vn;
-                }
-            }
-        });
-        self.age.iter_mut().for_each(|a| *a += dt);
-        self.rules(p, dt, step, search, (&r, rmax, r_cut, reach));
-    }
-
     /// The touching pairs `(i, j > i)` after the motion, listed under `i`
     /// in ascending `j`: two bubbles below `r_cut` touch within the reach,
     /// so the lists hold them; a pair with one above is found by that
@@ -707,25 +406,6 @@ impl Bubbles {
             *self.dry.last_mut().expect("just pushed") = d;
         }
     }
-}
-
-/// A pair force a big bubble hands to a small partner out of its reach.
-type Handed = (u32, Vector3<f64>);
-
-/// What [`Liquid::solid`] returns: distance, normal, the solid's velocity.
-type SolidAt = (f64, Vector3<f64>, Vector3<f64>);
-
-/// One bubble's contacts in a step: the force at the current positions,
-/// the implicit couplings (partner by bubble index), what a big bubble
-/// hands to small partners out of their reach, and an implicit contact
-/// with a solid (normal, weight, the solid's velocity).
-#[derive(Default)]
-struct Contacts {
-    f: Vector3<f64>,
-    couplings: Vec<Coupling>,
-    handed: Vec<Handed>,
-    handed_couplings: Vec<(u32, Coupling)>,
-    solid: Option<(Vector3<f64>, f64, Vector3<f64>)>,
 }
 
 /// How far a dry bond stretches before it breaks.
