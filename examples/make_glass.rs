@@ -13,7 +13,7 @@ fn main() {
     let slant = ((r1 - r0) / h).atan();
     let t = wall / slant.cos();
     let profile = [[0.0, -base], [r0 + t, -base], [r1 + t, h], [r1, h], [r0, 0.0], [0.0, 0.0]];
-    let mesh = froth::formats::obj_mesh::lathe(&profile, 96);
+    let mesh = froth::geometry::lathe(&profile, 96);
     froth::formats::obj_mesh::write_obj(&mesh, std::path::Path::new(&out)).expect("write the glass");
     println!("{out}: {} vertices, {} triangles", mesh.vertices.len(), mesh.triangles.len());
 }

@@ -2,9 +2,11 @@
 //!
 //! Data flows one way: `scene` -> `stages::simulate` (using `sph`) -> cache
 //! files (`formats`) -> later stages. `main.rs` only parses arguments.
+//! `geometry` (shapes, meshes, distances) sits below every other module.
 
 pub mod bubbles;
 pub mod formats;
+pub mod geometry;
 pub mod mixing;
 pub mod render;
 pub mod scene;

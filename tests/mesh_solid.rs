@@ -3,7 +3,8 @@
 
 mod common;
 
-use froth::formats::obj_mesh::{lathe, write_obj};
+use froth::formats::obj_mesh::write_obj;
+use froth::geometry::lathe;
 use froth::sph::Solver;
 use std::path::Path;
 

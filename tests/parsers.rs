@@ -371,7 +371,7 @@ fn glass_obj() -> Vec<u8> {
     let dir = scratch("obj-source");
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("cup.obj");
-    obj_mesh::write_obj(&obj_mesh::lathe(&cup, 6), &p).unwrap();
+    obj_mesh::write_obj(&froth::geometry::lathe(&cup, 6), &p).unwrap();
     std::fs::read(p).unwrap()
 }
 

@@ -20,7 +20,7 @@ use ply_rs::ply::{
 };
 use ply_rs::writer::Writer;
 
-use crate::surface::Mesh;
+use crate::geometry::Mesh;
 
 #[derive(Debug, thiserror::Error)]
 pub enum MeshFileError {

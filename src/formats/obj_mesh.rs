@@ -1,88 +1,9 @@
-//! Closed triangle meshes read from OBJ files (solids such as a glass),
-//! through the `tobj` crate.
+//! Closed triangle meshes of solids (such as a glass) in OBJ files: read
+//! through the `tobj` crate into a [`TriMesh`], and written.
 
 use std::path::Path;
 
-/// A triangle mesh: positions (m) and triangles as indices into them.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct TriMesh {
-    pub vertices: Vec<[f64; 3]>,
-    pub triangles: Vec<[u32; 3]>,
-}
-
-impl TriMesh {
-    /// Edges used by other than exactly two triangles, or used twice in the
-    /// same direction (an inconsistently wound or non-manifold mesh).
-    pub fn open_edges(&self) -> usize {
-        let mut edges: Vec<(u32, u32, bool)> = Vec::with_capacity(3 * self.triangles.len());
-        for t in &self.triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                edges.push((a.min(b), a.max(b), a < b));
-            }
-        }
-        edges.sort_unstable();
-        let mut bad = 0;
-        let mut i = 0;
-        while i < edges.len() {
-            let mut j = i;
-            while j < edges.len() && edges[j].0 == edges[i].0 && edges[j].1 == edges[i].1 {
-                j += 1;
-            }
-            if j - i != 2 || edges[i].2 == edges[i + 1].2 {
-                bad += 1;
-            }
-            i = j;
-        }
-        bad
-    }
-
-    /// Scaled about the origin, then moved.
-    pub fn transformed(mut self, scale: f64, translate: [f64; 3]) -> TriMesh {
-        for v in &mut self.vertices {
-            for a in 0..3 {
-                v[a] = v[a] * scale + translate[a];
-            }
-        }
-        self
-    }
-}
-
-/// The closed surface swept by revolving a profile about the y axis: the
-/// profile is a closed loop of `(r, y)` points (its ends on the axis, `r =
-/// 0`, become single vertices), `segments` around. Used for glasses.
-pub fn lathe(profile: &[[f64; 2]], segments: usize) -> TriMesh {
-    let mut m = TriMesh::default();
-    // Vertex indices of each profile point: one on the axis, else a ring.
-    let mut rings: Vec<Vec<u32>> = Vec::new();
-    for &[r, y] in profile {
-        let start = m.vertices.len() as u32;
-        if r == 0.0 {
-            m.vertices.push([0.0, y, 0.0]);
-            rings.push(vec![start; segments]);
-        } else {
-            for s in 0..segments {
-                let a = 2.0 * std::f64::consts::PI * s as f64 / segments as f64;
-                m.vertices.push([r * a.cos(), y, r * a.sin()]);
-            }
-            rings.push((0..segments as u32).map(|s| start + s).collect());
-        }
-    }
-    for k in 0..profile.len() {
-        let (a, b) = (&rings[k], &rings[(k + 1) % profile.len()]);
-        for s in 0..segments {
-            let t = (s + 1) % segments;
-            let quad = [a[s], b[s], b[t], a[t]];
-            if quad[0] != quad[3] {
-                m.triangles.push([quad[0], quad[1], quad[3]]);
-            }
-            if quad[1] != quad[2] {
-                m.triangles.push([quad[1], quad[2], quad[3]]);
-            }
-        }
-    }
-    m
-}
+use crate::geometry::TriMesh;
 
 /// Write a mesh as OBJ text (positions and faces), atomically.
 pub fn write_obj(mesh: &TriMesh, path: &Path) -> std::io::Result<()> {
@@ -133,6 +54,7 @@ pub fn read_obj(path: &Path) -> Result<TriMesh, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::lathe;
 
     #[test]
     fn a_lathed_cup_is_closed_and_round_trips() {

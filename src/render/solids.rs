@@ -16,7 +16,7 @@
 //! Closed and consistently wound, they are true solids for POV-Ray
 //! (`inside_vector`), as refraction (`interior { ior 1.5 }`) needs.
 
-use crate::formats::obj_mesh::{lathe, TriMesh};
+use crate::geometry::{box_mesh, lathe, TriMesh};
 use crate::scene::{Scene, ShapeKind, Solid};
 
 /// Fewest segments around a round solid: fewer is not a closed shell.
@@ -35,7 +35,7 @@ pub fn solid_mesh(solid: &Solid, segments: usize) -> TriMesh {
         ShapeKind::Box => box_mesh(v(solid.min), v(solid.max)),
         ShapeKind::Cylinder => {
             let (r, h) = (solid.radius.unwrap_or(0.0), solid.height.unwrap_or(0.0));
-            moved(lathe(&[[0.0, 0.0], [r, 0.0], [r, h], [0.0, h]], segments), v(solid.center))
+            lathe(&[[0.0, 0.0], [r, 0.0], [r, h], [0.0, h]], segments).translated(v(solid.center))
         }
         ShapeKind::Glass => {
             let (r, h) = (solid.radius.unwrap_or(0.0), solid.height.unwrap_or(0.0));
@@ -51,7 +51,7 @@ pub fn solid_mesh(solid: &Solid, segments: usize) -> TriMesh {
             // profile runs outward along the bottom, so the lathe winds it
             // outward.
             let profile = [[0.0, -t], [r + t, -t], [r + t, h], [r, h], [r, 0.0], [0.0, 0.0]];
-            moved(lathe(&profile, segments), v(solid.center))
+            lathe(&profile, segments).translated(v(solid.center))
         }
         ShapeKind::Mesh => {
             let mut m = solid.mesh.as_deref().cloned().unwrap_or_default();
@@ -78,27 +78,6 @@ pub fn solid_mesh_in(scene: &Scene, solid: &Solid, segments: usize) -> TriMesh {
         return solid_mesh(&s, segments);
     }
     solid_mesh(solid, segments)
-}
-
-/// `m` moved by `by`.
-fn moved(mut m: TriMesh, by: [f64; 3]) -> TriMesh {
-    for p in &mut m.vertices {
-        for a in 0..3 {
-            p[a] += by[a];
-        }
-    }
-    m
-}
-
-/// The box `lo..hi`: its 8 corners exactly, two triangles a face,
-/// counter-clockwise seen from outside.
-fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
-    // Corner c has bit a set where its coordinate a is hi's.
-    let vertices: Vec<[f64; 3]> =
-        (0..8).map(|c| [0, 1, 2].map(|a| if (c >> a) & 1 == 1 { hi[a] } else { lo[a] })).collect();
-    let quads: [[u32; 4]; 6] = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-    TriMesh { vertices, triangles }
 }
 
 #[cfg(test)]

@@ -876,7 +876,7 @@ pub struct Solid {
     pub translate: Option<[f64; 3]>,
     /// The mesh, read when the scene is loaded (not a key).
     #[serde(skip)]
-    pub mesh: Option<std::sync::Arc<crate::formats::obj_mesh::TriMesh>>,
+    pub mesh: Option<std::sync::Arc<crate::geometry::TriMesh>>,
     /// SHA-256 of the mesh file, so the simulation's hash follows its
     /// content (not a key).
     #[serde(skip_deserializing, skip_serializing_if = "Option::is_none")]

@@ -13,6 +13,7 @@
 //! Boundary particles carry a velocity so moving solids can be added
 //! without changing the force code.
 
+use crate::geometry::{box_distance, cylinder_distance, glass_distance};
 use crate::scene::{Motion, ShapeKind, Solid};
 use nalgebra::Vector3;
 
@@ -39,14 +40,6 @@ pub enum Shape {
         height: f64,
         thickness: f64,
     },
-}
-
-/// Signed distance to an upright capped cylinder.
-fn cylinder_distance(p: &Vector3<f64>, base: &Vector3<f64>, radius: f64, y0: f64, y1: f64) -> f64 {
-    let dr = ((p.x - base.x).powi(2) + (p.z - base.z).powi(2)).sqrt() - radius;
-    let dy = (y0 - p.y).max(p.y - y1);
-    let outside = (dr.max(0.0).powi(2) + dy.max(0.0).powi(2)).sqrt();
-    outside + dr.max(dy).min(0.0)
 }
 
 impl Shape {
@@ -92,20 +85,9 @@ impl Shape {
     /// Signed distance, negative inside.
     pub fn distance(&self, p: &Vector3<f64>) -> f64 {
         match self {
-            Shape::Box { min, max } => {
-                let c = (min + max) * 0.5;
-                let e = (max - min) * 0.5;
-                let d = (p - c).abs() - e;
-                let outside = Vector3::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm();
-                outside + d.max().min(0.0)
-            }
+            Shape::Box { min, max } => box_distance(p, min, max),
             Shape::Cylinder { base, radius, height } => cylinder_distance(p, base, *radius, base.y, base.y + height),
-            Shape::Glass { floor, radius, height, thickness } => {
-                // The outer cylinder minus the inside (open at the top).
-                let outer = cylinder_distance(p, floor, radius + thickness, floor.y - thickness, floor.y + height);
-                let inner = cylinder_distance(p, floor, *radius, floor.y, floor.y + height + 2.0 * thickness);
-                outer.max(-inner)
-            }
+            Shape::Glass { floor, radius, height, thickness } => glass_distance(p, floor, *radius, *height, *thickness),
             Shape::Mesh(m) => m.distance(p),
         }
     }

@@ -22,7 +22,7 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use crate::formats::obj_mesh::TriMesh;
+use crate::geometry::{point_triangle_distance, TriMesh};
 
 /// A signed distance grid.
 #[derive(Clone)]
@@ -41,44 +41,6 @@ impl std::fmt::Debug for MeshSdf {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "MeshSdf {{ {:?} nodes of {} m over {:?}..{:?} }}", self.n, self.h, self.lo, self.hi)
     }
-}
-
-/// Closest distance from `p` to triangle `abc` (Ericson, Real-Time
-/// Collision Detection, 5.1.5).
-pub fn triangle_distance(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> f64 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return ap.norm();
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return bp.norm();
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return (p - (a + ab * v)).norm();
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return cp.norm();
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return (p - (a + ac * w)).norm();
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (p - (b + (c - b) * w)).norm();
-    }
-    let denom = 1.0 / (va + vb + vc);
-    let (v, w) = (vb * denom, vc * denom);
-    (p - (a + ab * v + ac * w)).norm()
 }
 
 impl MeshSdf {
@@ -115,11 +77,11 @@ impl MeshSdf {
                 if k < r[2].0 || k > r[2].1 {
                     continue;
                 }
-                let (a, b, c) = (&vs[t[0] as usize], &vs[t[1] as usize], &vs[t[2] as usize]);
+                let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
                 for j in r[1].0..=r[1].1 {
                     for i in r[0].0..=r[0].1 {
                         let e = &mut plane[i + n[0] * j];
-                        *e = e.min(triangle_distance(&node(i, j, k), a, b, c));
+                        *e = e.min(point_triangle_distance(node(i, j, k).into(), a, b, c));
                     }
                 }
             }
@@ -207,31 +169,20 @@ fn row_crossing(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, y: f64, z:
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A closed, outward-wound box mesh.
-    pub fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
-        let v: Vec<[f64; 3]> =
-            (0..8).map(|c| [0, 1, 2].map(|a| if (c >> a) & 1 == 1 { hi[a] } else { lo[a] })).collect();
-        // Faces as quads (outward, counter-clockwise seen from outside).
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        TriMesh { vertices: v, triangles }
-    }
+    use crate::geometry::box_mesh;
 
     #[test]
     fn a_box_mesh_gives_the_box_distance() {
         let m = box_mesh([-0.1, 0.0, 0.2], [0.3, 0.25, 0.5]);
         assert_eq!(m.open_edges(), 0);
         let sdf = MeshSdf::build(&m, 0.01, 0.03);
-        let exact =
-            super::super::boundary::Shape::Box { min: Vector3::new(-0.1, 0.0, 0.2), max: Vector3::new(0.3, 0.25, 0.5) };
         let (lo, hi) = (Vector3::new(-0.1, 0.0, 0.2), Vector3::new(0.3, 0.25, 0.5));
         let mut worst: f64 = 0.0;
         let mut faces = 0;
         for k in 0..4000u32 {
             let u = |p| crate::bubbles::uniform(9, k, 0, p);
             let p = Vector3::new(-0.15 + 0.5 * u(1), -0.05 + 0.35 * u(2), 0.15 + 0.4 * u(3));
-            let e = exact.distance(&p);
+            let e = crate::geometry::box_distance(&p, &lo, &hi);
             let got = sdf.distance(&p);
             if e.abs() < 0.02 {
                 // Within the band. Where one face is nearest across the
@@ -257,30 +208,19 @@ mod tests {
         assert!(faces > 100);
         assert!(worst <= 0.25 * 0.01 + 1e-12, "worst {worst}");
     }
-
-    #[test]
-    fn an_open_mesh_is_found() {
-        let mut m = box_mesh([0.0; 3], [1.0; 3]);
-        m.triangles.pop();
-        assert!(m.open_edges() > 0);
-        let mut w = box_mesh([0.0; 3], [1.0; 3]);
-        w.triangles[0].swap(1, 2);
-        assert!(w.open_edges() > 0, "a flipped face is caught");
-    }
 }
 
 #[cfg(test)]
 mod glass_tests {
     use super::*;
-    use crate::sph::boundary::Shape;
+    use crate::geometry::glass_distance;
 
     #[test]
     fn a_lathed_glass_gives_the_glass_distance() {
         let profile = [[0.0, -0.01], [0.05, -0.01], [0.05, 0.1], [0.04, 0.1], [0.04, 0.0], [0.0, 0.0]];
-        let m = crate::formats::obj_mesh::lathe(&profile, 96);
+        let m = crate::geometry::lathe(&profile, 96);
         let h = 0.005;
         let sdf = MeshSdf::build(&m, h, 0.02);
-        let exact = Shape::Glass { floor: Vector3::zeros(), radius: 0.04, height: 0.1, thickness: 0.01 };
         let mut worst: (f64, Vector3<f64>) = (0.0, Vector3::zeros());
         let mut wet: f64 = 0.0;
         for k in 0..20000u32 {
@@ -288,7 +228,7 @@ mod glass_tests {
             // Below the rim: above it the analytic glass (a max of two
             // cylinders) is only a bound on the distance.
             let p = Vector3::new(-0.06 + 0.12 * u(1), -0.02 + 0.11 * u(2), -0.06 + 0.12 * u(3));
-            let e = exact.distance(&p);
+            let e = glass_distance(&p, &Vector3::zeros(), 0.04, 0.1, 0.01);
             let got = sdf.distance(&p);
             if e.abs() < 0.015 {
                 if (got - e).abs() > worst.0 {

@@ -1,18 +1,8 @@
-//! Triangle meshes and the checks a studio relies on: closed, manifold,
-//! consistently oriented, no degenerate triangles; enclosed volume and area.
+//! The checks a studio relies on for a triangle mesh: closed, manifold,
+//! consistently oriented, no degenerate triangles; enclosed volume, area
+//! and vertex normals. The mesh type itself is [`crate::geometry::Mesh`].
 
-/// An indexed triangle mesh with per-vertex attributes.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Mesh {
-    pub pos: Vec<[f64; 3]>,
-    /// Unit vertex normals (area-weighted face normals).
-    pub normal: Vec<[f32; 3]>,
-    /// Liquid velocity at the vertex (m/s).
-    pub velocity: Vec<[f32; 3]>,
-    /// Per fluid (in scene order), the interpolated mass fraction.
-    pub fractions: Vec<(String, Vec<f32>)>,
-    pub tris: Vec<[u32; 3]>,
-}
+pub use crate::geometry::Mesh;
 
 /// What [`check`] found; `is_closed_manifold` says whether all is well.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]

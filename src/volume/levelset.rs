@@ -1,8 +1,7 @@
 //! Narrow-band signed distances to a triangle mesh, exact in the band.
 //!
 //! Every voxel within `band` of a triangle gets its distance to the nearest
-//! triangle (Ericson, *Real-Time Collision Detection*, §5.1.5: the closest
-//! point on a triangle by its Voronoi regions), and the sign the caller
+//! triangle ([`crate::geometry::triangle`]), and the sign the caller
 //! gives it (the grid's own inside test, so the sign agrees with the side of
 //! the marched surface a voxel's node is on). Triangles are binned by the
 //! 8^3-voxel leaves their band-widened bounding box touches, and each leaf
@@ -13,6 +12,8 @@
 //! an unbounded index space; mesh SDF crates fill dense boxes.
 
 use rayon::prelude::*;
+
+use crate::geometry::point_triangle_d2;
 
 /// Voxels per leaf side and per leaf (OpenVDB's 8^3 leaves).
 pub const LEAF: i32 = 8;
@@ -25,58 +26,6 @@ pub struct BandLeaf {
     pub origin: [i32; 3],
     pub values: Box<[f32; LEAF_VOXELS]>,
     pub active: [u64; 8],
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn axpy(p: [f64; 3], s: f64, d: [f64; 3]) -> [f64; 3] {
-    [p[0] + s * d[0], p[1] + s * d[1], p[2] + s * d[2]]
-}
-
-/// Squared distance from `p` to triangle `(a, b, c)`.
-pub fn point_triangle_d2(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    let closest = if d1 <= 0.0 && d2 <= 0.0 {
-        a
-    } else {
-        let bp = sub(p, b);
-        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-        if d3 >= 0.0 && d4 <= d3 {
-            b
-        } else {
-            let vc = d1 * d4 - d3 * d2;
-            if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-                axpy(a, d1 / (d1 - d3), ab)
-            } else {
-                let cp = sub(p, c);
-                let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-                if d6 >= 0.0 && d5 <= d6 {
-                    c
-                } else {
-                    let vb = d5 * d2 - d1 * d6;
-                    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-                        axpy(a, d2 / (d2 - d6), ac)
-                    } else {
-                        let va = d3 * d6 - d5 * d4;
-                        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-                            axpy(b, (d4 - d3) / ((d4 - d3) + (d5 - d6)), sub(c, b))
-                        } else {
-                            let denom = 1.0 / (va + vb + vc);
-                            let (v, w) = (vb * denom, vc * denom);
-                            axpy(axpy(a, v, ab), w, ac)
-                        }
-                    }
-                }
-            }
-        }
-    };
-    let d = sub(p, closest);
-    dot(d, d)
 }
 
 /// Leaf origin of voxel `v`.
@@ -174,33 +123,6 @@ pub fn narrow_band(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn lcg(s: &mut u64) -> f64 {
-        *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (*s >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// The closest point against a dense sampling of the triangle.
-    #[test]
-    fn point_triangle_distance_matches_sampling() {
-        let mut s = 7u64;
-        for _ in 0..200 {
-            let mut r = || [lcg(&mut s) * 2.0 - 1.0, lcg(&mut s) * 2.0 - 1.0, lcg(&mut s) * 2.0 - 1.0];
-            let (a, b, c, p) = (r(), r(), r(), r());
-            let exact = point_triangle_d2(p, a, b, c).sqrt();
-            let mut best = f64::INFINITY;
-            let n = 300;
-            for i in 0..=n {
-                for j in 0..=(n - i) {
-                    let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
-                    let q = [0, 1, 2].map(|k| a[k] + u * (b[k] - a[k]) + v * (c[k] - a[k]));
-                    best = best.min(dot(sub(p, q), sub(p, q)).sqrt());
-                }
-            }
-            assert!(exact <= best + 1e-12, "{exact} above a sample at {best}");
-            assert!(best - exact < 0.02, "{exact} against sampled {best}");
-        }
-    }
 
     /// An octahedron's band: every voxel within it is listed with its exact
     /// distance, none beyond it, signs from the inside test.
