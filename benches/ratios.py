@@ -48,6 +48,14 @@ def replace_block(text, name, body):
     return f"{head}{begin}\n{body.rstrip()}\n{end}{tail}"
 
 
+def write_atomic(path, text):
+    """Write `text` to `path` under a temporary name, then rename it."""
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
 def criterion_medians(root="target/criterion"):
     """Median time (s) of every benchmark, by its full id."""
     out = {}
@@ -160,10 +168,7 @@ def main(argv):
             print(f"ratios.py: {name} ratios written")
         except OSError as e:
             print(f"ratios.py: {name} block left as it is ({e.filename} missing)")
-    tmp = doc + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, doc)
+    write_atomic(doc, text)
 
 
 if __name__ == "__main__":

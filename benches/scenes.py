@@ -18,7 +18,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from ratios import replace_block  # noqa: E402
+from ratios import replace_block, write_atomic  # noqa: E402
 
 
 def vertex_count(path):
@@ -103,10 +103,7 @@ def main(argv):
     with open(doc) as f:
         text = f.read()
     text = replace_block(text, "scenes", "\n".join(rows))
-    tmp = doc + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, doc)
+    write_atomic(doc, text)
 
 
 if __name__ == "__main__":
