@@ -228,7 +228,7 @@ struct WallBlock {
 }
 
 /// The weights with which the walls take their impulses from the fluid
-/// ([`View::walls`]), worked out once a solve: positions do not change
+/// (`View::walls`), worked out once a solve: positions do not change
 /// during it, and every round of the solve extrapolates the walls again.
 /// Working out each pair's kernel and hydrostatic term every round was 5%
 /// of the samples of a settled frame of the full ale (where the glass is

@@ -779,7 +779,7 @@ impl Solver {
     /// How far a particle may move from its anchor before lists are made
     /// again: half the skin when all lists are built at once (each of a
     /// pair then moved at most half, together at most the skin), a quarter
-    /// when they are refreshed in part ([`Solver::refresh_lists`]).
+    /// when they are refreshed in part (`Solver::refresh_lists`).
     pub fn drift_limit(&self) -> f64 {
         if self.dfsph.is_some() {
             0.25 * self.skin
