@@ -154,3 +154,14 @@ fn a_material_for_a_mesh_the_scene_does_not_make_is_an_error() {
     let e = load_str(file, &text, None, &["render.materials.nonpolar=\"oil\"".into()]).unwrap_err().to_string();
     assert!(e.contains("no mesh, solid or bubble kind named `nonpolar`"), "the ale has no non-polar fluid: {e}");
 }
+
+#[test]
+fn the_bubble_defaults_are_the_scene_schemas() {
+    // One definition: the bubble step's defaults are an empty `[bubbles]`
+    // table's, CO2 at 1 atm and Cleary et al.'s Table 1.
+    let b = froth::scene::BubbleSettings::default();
+    let p = froth::bubbles::Params::default();
+    assert_eq!((b.gas_density, b.collision_coefficient, b.breakage), (1.8, 0.25, 1e-6));
+    assert_eq!((p.gas_density, p.restitution, p.stiffness, p.cohesion), (1.8, 0.25, 0.01, 0.01));
+    assert_eq!((p.breakage, p.seed), (b.breakage, b.seed));
+}

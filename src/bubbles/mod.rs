@@ -78,24 +78,28 @@ pub struct Params {
 }
 
 impl Default for Params {
+    /// The scene's `[bubbles]` defaults (`scene::BubbleSettings`, where
+    /// each is defined once), under standard gravity, with films of water's
+    /// density and no floor.
     fn default() -> Self {
+        let b = crate::scene::BubbleSettings::default();
         Params {
             gravity: Vector3::new(0.0, -9.81, 0.0),
-            gas_density: 1.8,
+            gas_density: b.gas_density,
             air_density: 1.2,
             air_viscosity: 1.8e-5,
-            restitution: 0.25,
-            stiffness: 0.01,
-            cohesion: 0.01,
-            breakage: 1e-6,
-            coalescence: 0.0,
-            splitting: 0.0,
-            half_life: 0.0,
+            restitution: b.collision_coefficient,
+            stiffness: b.collision_stiffness,
+            cohesion: b.cohesion_stiffness,
+            breakage: b.breakage,
+            coalescence: b.coalescence,
+            splitting: b.splitting,
+            half_life: b.burst_half_life,
             dry_below: 0.5,
-            film: film_density(crate::scene::DEFAULT_FOAM_LIQUID, 1000.0),
+            film: film_density(b.foam_liquid_fraction, 1000.0),
             floor: f64::NEG_INFINITY,
             tolerance: implicit::TOLERANCE,
-            seed: 1,
+            seed: b.seed,
         }
     }
 }

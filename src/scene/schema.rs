@@ -350,6 +350,13 @@ pub struct BubbleSettings {
     pub seed: u64,
 }
 
+impl Default for BubbleSettings {
+    /// Every key at its default: what an empty `[bubbles]` table reads as.
+    fn default() -> Self {
+        toml::from_str("").expect("every [bubbles] key has a default")
+    }
+}
+
 fn default_gas_diffusion() -> f64 {
     0.05
 }
