@@ -77,12 +77,10 @@ pub struct Params {
     pub seed: u64,
 }
 
-impl Default for Params {
-    /// The scene's `[bubbles]` defaults (`scene::BubbleSettings`, where
-    /// each is defined once), under standard gravity, with films of water's
-    /// density and no floor.
-    fn default() -> Self {
-        let b = crate::scene::BubbleSettings::default();
+impl Params {
+    /// The parameters a `[bubbles]` table sets, the rest at their defaults:
+    /// standard gravity, films of water's density, no floor.
+    pub fn from_settings(b: &crate::scene::BubbleSettings) -> Self {
         Params {
             gravity: Vector3::new(0.0, -9.81, 0.0),
             gas_density: b.gas_density,
@@ -98,9 +96,17 @@ impl Default for Params {
             dry_below: 0.5,
             film: film_density(b.foam_liquid_fraction, 1000.0),
             floor: f64::NEG_INFINITY,
-            tolerance: implicit::TOLERANCE,
+            tolerance: b.contact_tolerance.unwrap_or(implicit::TOLERANCE),
             seed: b.seed,
         }
+    }
+}
+
+impl Default for Params {
+    /// The scene's `[bubbles]` defaults (`scene::BubbleSettings`, where
+    /// each is defined once).
+    fn default() -> Self {
+        Params::from_settings(&crate::scene::BubbleSettings::default())
     }
 }
 

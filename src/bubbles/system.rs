@@ -227,15 +227,6 @@ impl System {
         let b = scene.bubbles.clone()?;
         let params = Params {
             gravity: Vector3::from(scene.scene.gravity),
-            gas_density: b.gas_density,
-            restitution: b.collision_coefficient,
-            stiffness: b.collision_stiffness,
-            cohesion: b.cohesion_stiffness,
-            breakage: b.breakage,
-            coalescence: b.coalescence,
-            splitting: b.splitting,
-            half_life: b.burst_half_life,
-            seed: b.seed,
             // The films are of the densest carbonated liquid (of any, if
             // none starts with gas).
             film: super::film_density(b.foam_liquid_fraction, {
@@ -251,8 +242,7 @@ impl System {
                 }
             }),
             floor: floor_of(s) - FLOOR_SPACINGS * s.spacing,
-            tolerance: b.contact_tolerance.unwrap_or(super::implicit::TOLERANCE),
-            ..Params::default()
+            ..Params::from_settings(&b)
         };
         let dx = s.spacing;
         let nucleates: Vec<bool> = scene.solids.iter().map(|sd| sd.nucleation).collect();
