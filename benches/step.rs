@@ -6,7 +6,7 @@
 //! (benches/ratios.py); compare ratios within one run, since the shared
 //! machine's speed varies between runs.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
-use froth::sph::Solver;
+use froth::solver::Solver;
 use std::time::Duration;
 
 fn tank(n_side: [u32; 3]) -> froth::scene::Scene {
@@ -127,7 +127,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     let mut s = Solver::new(&tank([50, 40, 50]), false).unwrap();
     s.reorder();
-    let reach = s.kernel.s * (1.0 + froth::sph::solver::SKIN);
+    let reach = s.kernel.s * (1.0 + froth::solver::SKIN);
     let scattered = froth::sph::hash::SpatialHash::new(reach);
     for (name, mut grid) in [
         ("build_100k", scattered.clone()),

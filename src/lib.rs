@@ -5,11 +5,14 @@
 //! `geometry` (shapes, meshes, distances) sits below every other module.
 
 pub mod bubbles;
+pub mod forces;
 pub mod formats;
 pub mod geometry;
 pub mod mixing;
+pub mod pressure;
 pub mod render;
 pub mod scene;
+pub mod solver;
 pub mod sph;
 pub mod stages;
 pub mod surface;

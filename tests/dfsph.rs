@@ -156,7 +156,7 @@ fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
     let sets = ["solver.spacing=0.0025".to_string()];
     let mut scene = froth::scene::load(&path, None, &sets).unwrap().scene;
     scene.fluids[0].boxes.push(toml::from_str("min = [-0.03, 0.0, -0.03]\nmax = [0.03, 0.06, 0.03]").unwrap());
-    let mut s = froth::sph::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
     let keep: Vec<bool> = s.p.x.iter().map(|x| (x.x * x.x + x.z * x.z).sqrt() < 0.03 - 0.5 * s.spacing).collect();
     s.p.retain(&keep);
     s.reorder();
@@ -194,7 +194,7 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
     // list is made again, and so must be those of the particles it lands
     // among, or they would not see it.
     let l = common::dambreak(&[DFSPH]);
-    let mut s = froth::sph::Solver::new(&l.scene, false).unwrap();
+    let mut s = froth::solver::Solver::new(&l.scene, false).unwrap();
     s.reorder();
     s.update_lists();
     let last = s.p.len() - 1;
@@ -209,7 +209,7 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
 /// where the list tests below put their particles: `p0`, ten supports
 /// above the block, far from every other particle.
 struct Block {
-    s: froth::sph::Solver,
+    s: froth::solver::Solver,
     /// The support, the drift limit and the skin.
     sup: f64,
     d: f64,
@@ -219,11 +219,11 @@ struct Block {
 
 fn block() -> Block {
     let l = common::dambreak(&[DFSPH, "solver.spacing=0.005"]);
-    let mut s = froth::sph::Solver::new(&l.scene, false).unwrap();
+    let mut s = froth::solver::Solver::new(&l.scene, false).unwrap();
     s.reorder();
     assert!(s.p.len() / froth::sph::hash::CHUNK > 2, "{} particles", s.p.len());
     let (sup, d) = (s.kernel.s, s.drift_limit());
-    let skin = froth::sph::solver::SKIN * sup;
+    let skin = froth::solver::SKIN * sup;
     let top = common::tools::finite_max(s.p.x.iter().map(|x| x.y));
     let p0 = nalgebra::Vector3::new(0.05, top + 10.0 * sup, 0.025);
     Block { s, sup, d, skin, p0 }

@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use froth::scene::load_str;
-use froth::sph::{SimError, Solver};
+use froth::solver::{SimError, Solver};
 use nalgebra::Vector3;
 
 fn blob(n: usize, extra: &[&str]) -> froth::scene::Scene {

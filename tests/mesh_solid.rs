@@ -5,7 +5,7 @@ mod common;
 
 use froth::formats::obj_mesh::write_obj;
 use froth::geometry::lathe;
-use froth::sph::Solver;
+use froth::solver::Solver;
 use std::path::Path;
 
 /// A glass of inside radius 4 cm and height 10 cm, walls and floor 1 cm.

@@ -2,7 +2,7 @@
 mod common;
 
 use froth::scene::load_str;
-use froth::sph::Solver;
+use froth::solver::Solver;
 use froth::validate::{diffusion, CONSERVATION, DIFFUSION_DEFF, DIFFUSION_L2, SLAB_FLUX};
 
 #[test]

@@ -4,7 +4,7 @@
 mod common;
 
 use froth::scene::{Motion, Sine};
-use froth::sph::Solver;
+use froth::solver::Solver;
 use nalgebra::Vector3;
 
 #[test]

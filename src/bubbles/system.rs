@@ -24,7 +24,7 @@ use super::lattice::{Corners, Lattice, CHANNELS, DENSITY, GAS, NONE, PRESENCE, V
 use super::motion::{self, LiquidAt};
 use super::{radius, uniform, Bubbles, Liquid, Params, Search};
 use crate::scene::{BubbleSettings, GrowthLaw, Scene};
-use crate::sph::Solver;
+use crate::solver::Solver;
 
 /// Steps between sortings of the bubbles into contact-cell order (they
 /// move a fraction of a cell in that many steps); a sorting renumbers the

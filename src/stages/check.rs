@@ -3,8 +3,8 @@
 
 use super::StageError;
 use crate::scene::Loaded;
-use crate::sph::solver::{expected_speed, Limits};
-use crate::sph::Solver;
+use crate::solver::Solver;
+use crate::solver::{expected_speed, Limits};
 use nalgebra::Vector3;
 use std::fmt::Write;
 

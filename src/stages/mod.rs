@@ -18,7 +18,7 @@ pub enum StageError {
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
     #[error("{file}: {source}")]
-    Sim { file: String, source: crate::sph::SimError },
+    Sim { file: String, source: crate::solver::SimError },
     #[error(transparent)]
     Ply(#[from] crate::formats::particles::PlyError),
     #[error(transparent)]
@@ -34,7 +34,7 @@ pub enum StageError {
 }
 
 impl StageError {
-    pub fn sim(file: &str, source: crate::sph::SimError) -> StageError {
+    pub fn sim(file: &str, source: crate::solver::SimError) -> StageError {
         StageError::Sim { file: file.to_string(), source }
     }
 }

@@ -15,7 +15,7 @@ use crate::formats::bubbles::{self as bubble_file, BubbleFrame};
 use crate::formats::particles::{read_particle_header, write_particle_ply, ParticleFrame};
 use crate::formats::state::{self, State};
 use crate::scene::Loaded;
-use crate::sph::Solver;
+use crate::solver::Solver;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

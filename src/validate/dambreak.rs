@@ -5,7 +5,7 @@
 //! errors `(Z - Z_exp) / Z_exp` over the series' points with `T <= 6`.
 
 use crate::scene::Loaded;
-use crate::sph::Solver;
+use crate::solver::Solver;
 use std::time::Instant;
 
 /// Martin & Moyce, a = 2.25 in series (docs/validation.md#dam-break).
@@ -23,7 +23,7 @@ pub struct DamBreakResult {
     /// (T, Z simulated, Z experiment)
     pub points: Vec<(f64, f64, f64)>,
     pub rms: f64,
-    pub timing: crate::sph::solver::PhaseTimes,
+    pub timing: crate::solver::PhaseTimes,
     pub rebuilds: u64,
 }
 
@@ -49,7 +49,7 @@ pub fn run(spacing: f64, extra: &[String]) -> anyhow::Result<DamBreakResult> {
     let loaded = load(&sets)?;
     let scene = &loaded.scene;
     let a = 0.1;
-    let g = crate::sph::solver::gravity_norm(scene);
+    let g = crate::solver::gravity_norm(scene);
     let t0 = Instant::now();
     let mut s = Solver::new(scene, false)?;
     let tscale = (2.0 * g / a).sqrt();

@@ -9,7 +9,7 @@
 //! `D_eff / D` from the decay of its sine component. Conservation of
 //! `sum m C` and the bounds `0 <= C <= 1` are measured on the way.
 
-use crate::sph::Solver;
+use crate::solver::Solver;
 use std::f64::consts::PI;
 use std::time::Instant;
 

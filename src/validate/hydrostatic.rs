@@ -15,7 +15,7 @@
 //!   pressure error, relative to `rho0 g H`;
 //! - kinetic energy: its value at the end relative to its peak.
 
-use crate::sph::Solver;
+use crate::solver::Solver;
 use std::time::Instant;
 
 #[derive(Debug, Clone)]
@@ -108,7 +108,7 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
             particle_rms = sample_profile(&mut s, spacing, height, width, &mut bins);
         }
     }
-    let g = crate::sph::solver::gravity_norm(scene);
+    let g = crate::solver::gravity_norm(scene);
     let fluid = &s.fluids[0];
     let rho0 = fluid.eos.rho0;
     let pbottom = rho0 * g * height;

@@ -17,7 +17,7 @@
 //! the mean over particles more than `R + 2 h` away from it, time-averaged
 //! over the last quarter of the run.
 
-use crate::sph::Solver;
+use crate::solver::Solver;
 use nalgebra::Vector3;
 use std::time::Instant;
 

@@ -3,7 +3,7 @@
 //! antisymmetric, so total momentum must stay constant to round-off.
 //! Metric: `max_t |P(t) - P(0)| / |P(0)|`.
 
-use crate::sph::Solver;
+use crate::solver::Solver;
 use std::time::Instant;
 
 #[derive(Debug, Clone)]

@@ -62,12 +62,12 @@
 //! are summed in fixed chunks combined in order, so the result does not
 //! depend on the thread count.
 
-use super::boundary::Boundary;
-use super::domain::Domain;
-use super::forces::Local;
-use super::hash::{NeighborLists, CHUNK};
-use super::kernel::Kernel;
+use crate::forces::Local;
 use crate::scene::Dfsph as Settings;
+use crate::sph::boundary::Boundary;
+use crate::sph::domain::Domain;
+use crate::sph::hash::{NeighborLists, CHUNK};
+use crate::sph::kernel::Kernel;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 

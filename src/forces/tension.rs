@@ -51,11 +51,11 @@
 //! Stability: the capillary wave limit `dt <= 0.25 sqrt(rho h^3 / (2 pi
 //! sigma))` (Brackbill et al. 1992) joins the adaptive step.
 
-use super::domain::Domain;
-use super::forces::Local;
-use super::hash::{NeighborLists, CHUNK};
-use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
+use super::Local;
 use crate::scene::{KernelKind, Scene, TensionModel};
+use crate::sph::domain::Domain;
+use crate::sph::hash::{NeighborLists, CHUNK};
+use crate::sph::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::f64::consts::PI;

@@ -54,8 +54,10 @@ pub fn boundary_pressure(
     }
 }
 
-use super::domain::Domain;
-use super::kernel::{Kernel, PAPER};
+pub mod tension;
+
+use crate::sph::domain::Domain;
+use crate::sph::kernel::{Kernel, PAPER};
 use nalgebra::Vector3;
 
 /// What the force loop reads about one particle (packed, so a neighbour's

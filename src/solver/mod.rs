@@ -15,17 +15,17 @@
 //! Particles are reordered along a Morton curve only at frame boundaries,
 //! so a run resumed from a frame's state continues bit for bit.
 
-use super::boundary::Boundary;
-use super::dfsph::{Dfsph, View};
-use super::domain::Domain;
-use super::emitter::Emitter;
-use super::eos::Eos;
-use super::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
-use super::hash::{NeighborLists, SpatialHash, CHUNK};
-use super::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
-use super::tension::{Inputs, PairSum, Tension};
+use crate::forces::tension::{Inputs, PairSum, Tension};
+use crate::forces::{boundary_pair, boundary_pressure, fluid_pair, ForceParams, Local};
 use crate::mixing::Mixing;
+use crate::pressure::dfsph::{Dfsph, View};
 use crate::scene::{EosKind, KernelKind, Method, Scene};
+use crate::sph::boundary::Boundary;
+use crate::sph::domain::Domain;
+use crate::sph::emitter::Emitter;
+use crate::sph::eos::Eos;
+use crate::sph::hash::{NeighborLists, SpatialHash, CHUNK};
+use crate::sph::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};

@@ -1,0 +1,3 @@
+//! Pressure schemes.
+
+pub mod dfsph;
