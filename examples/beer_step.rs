@@ -50,7 +50,7 @@ fn main() {
     s.timing = Default::default();
     let t = Instant::now();
     let step0 = s.step;
-    if s.dfsph.is_some() {
+    if s.scheme.counts().is_some() {
         let end = s.time + 20.0 * 0.4 * s.kernel.h / 27.5;
         s.advance_to(end, 2, |_| {}).expect("steps");
     } else {
@@ -71,7 +71,7 @@ fn main() {
         lt.tension / steps,
         lt.pressure_solve / steps
     );
-    let iterations = s.dfsph.as_ref().map(|d| (d.counts.density, d.counts.divergence));
+    let iterations = s.scheme.counts().map(|c| (c.density, c.divergence));
     // Two bubble steps untimed: the first sorts the bubbles placed at
     // random and builds their contact lists, which a running pour does
     // only now and then.

@@ -27,33 +27,7 @@
 //! fluid sink into the wall with twice the hydrostatic pressure in the first
 //! layer. The extrapolated pressure is stable and accurate.
 
-/// Adami et al. (2012) boundary pressure from the fluid neighbours `f` of
-/// a boundary particle at `xb`:
-/// `p_b = (sum_f p_f W_bf + g . sum_f rho_f (x_b - x_f) W_bf) / sum_f W_bf`,
-/// clamped at zero (0 with no fluid in reach).
-#[inline]
-pub fn boundary_pressure(
-    kernel: &Kernel,
-    dom: &Domain,
-    gravity: &Vector3<f64>,
-    xb: &Vector3<f64>,
-    fluid: impl Iterator<Item = (Vector3<f64>, f64, f64)>,
-) -> f64 {
-    let (mut pw, mut hw, mut w) = (0.0, 0.0, 0.0);
-    for (xf, pf, rhof) in fluid {
-        let d = dom.delta(xb, &xf);
-        let wf = kernel.w2(d.norm_squared());
-        pw += pf * wf;
-        hw += rhof * gravity.dot(&d) * wf;
-        w += wf;
-    }
-    if w > 0.0 {
-        ((pw + hw) / w).max(0.0)
-    } else {
-        0.0
-    }
-}
-
+pub mod boundary;
 pub mod tension;
 
 use crate::sph::domain::Domain;

@@ -10,4 +10,5 @@ pub mod emitter;
 pub mod eos;
 pub mod hash;
 pub mod kernel;
+pub mod particles;
 pub mod sdf;

@@ -295,21 +295,22 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
                 ),
             );
         }
-        if rep.capped > 0 {
+        let solves = rep.solves.unwrap_or_default();
+        if solves.capped > 0 {
             report(
                 "warning",
                 format!(
                     "frame {f}: {} DFSPH solves stopped at solver.dfsph.max_iterations above their tolerance",
-                    rep.capped
+                    solves.capped
                 ),
             );
         }
-        if rep.fallbacks > 0 {
+        if solves.fallbacks > 0 {
             report(
                 "warning",
                 format!(
                     "frame {f}: {} solver.dfsph.chebyshev density solves diverged and finished as plain Jacobi",
-                    rep.fallbacks
+                    solves.fallbacks
                 ),
             );
         }
@@ -331,10 +332,9 @@ pub fn simulate(loaded: &Loaded, opts: &SimulateOptions) -> Result<SimulateSumma
                     rep.max_dt,
                     rep.limits_summary(),
                     solver.p.len(),
-                    if solver.dfsph.is_some() {
-                        format!(" iterations {}+{}", rep.iterations.0, rep.iterations.1)
-                    } else {
-                        String::new()
+                    match rep.solves {
+                        Some(c) => format!(" iterations {}+{}", c.density, c.divergence),
+                        None => String::new(),
                     },
                     match (bubbles.as_ref(), contacts0) {
                         (Some(b), Some((rows0, it0))) => {

@@ -126,7 +126,7 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
         if y < hs - s.kernel.s {
             // The EOS's density at the weight above, or with the
             // incompressible solver the rest density.
-            let reference = if s.dfsph.is_some() { rho0 } else { fluid.eos.density_at(pr) };
+            let reference = if s.scheme.starts_compressed() { fluid.eos.density_at(pr) } else { rho0 };
             derr = derr.max((r - reference).abs() / rho0);
         }
     }
@@ -144,7 +144,7 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
         ke_ratio: ke.last().copied().unwrap_or(0.0) / peak.max(1e-300),
         ke_late: mean(&ke[n_out - q..]),
         ke_mid: mean(&ke[n_out - 2 * q..n_out - q]),
-        density_iterations: s.dfsph.as_ref().map_or(0.0, |d| d.counts.density as f64 / s.step.max(1) as f64),
+        density_iterations: s.scheme.counts().map_or(0.0, |c| c.density as f64 / s.step.max(1) as f64),
     })
 }
 
