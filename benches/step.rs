@@ -57,7 +57,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for (label, n) in [("10k", [20, 25, 20]), ("100k", [50, 40, 50])] {
         let scene = tank(n);
-        let mut s = Solver::new(&scene, false).unwrap();
+        let mut s = Solver::from_scene(&scene, false).unwrap();
         s.reorder();
         let particles = s.p.len();
         g.bench_with_input(BenchmarkId::new("full", format!("{label}:{particles}")), &(), |b, _| {
@@ -68,7 +68,7 @@ fn bench(c: &mut Criterion) {
         });
     }
     let scene = tank([20, 25, 20]);
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     s.reorder();
     g.bench_function("density_10k", |b| b.iter(|| s.compute_density()));
     g.bench_function("forces_10k", |b| b.iter(|| s.compute_forces()));
@@ -79,7 +79,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("mixing");
     g.sample_size(10);
     for (label, d) in [("off", 0.0), ("on", 1.5)] {
-        let s = Solver::new(&two_fluid_tank([50, 40, 50], d), false).unwrap();
+        let s = Solver::from_scene(&two_fluid_tank([50, 40, 50], d), false).unwrap();
         assert_eq!(s.mix.is_some(), d > 0.0);
         step_bench(&mut g, &format!("step_100k_{label}"), s);
     }
@@ -92,7 +92,7 @@ fn bench(c: &mut Criterion) {
     for (label, sigma) in [("off", 0.0), ("on", 0.0728)] {
         let mut scene = tank([50, 40, 50]);
         scene.fluids[0].surface_tension = sigma;
-        let s = Solver::new(&scene, false).unwrap();
+        let s = Solver::from_scene(&scene, false).unwrap();
         assert_eq!(s.tension.is_some(), sigma > 0.0);
         step_bench(&mut g, &format!("step_100k_{label}"), s);
     }
@@ -107,7 +107,7 @@ fn bench(c: &mut Criterion) {
     scene.fluids[0].gas_fraction = 0.15;
     scene.bubbles =
         Some(toml::from_str::<froth::scene::BubbleSettings>("nucleation_density = 0.0").expect("bubble settings"));
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     s.reorder();
     s.advance_to(1e-5, 2, |_| {}).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
@@ -116,7 +116,7 @@ fn bench(c: &mut Criterion) {
         let x = nalgebra::Vector3::new(0.02 + 0.46 * u(1), 0.02 + 0.36 * u(2), 0.02 + 0.46 * u(3));
         sys.bubbles.push(x, nalgebra::Vector3::zeros(), froth::bubbles::motion::volume(0.45e-3));
     }
-    step_bench(&mut g, "liquid_step_100k", Solver::new(&scene, false).unwrap());
+    step_bench(&mut g, "liquid_step_100k", Solver::from_scene(&scene, false).unwrap());
     g.bench_function("bubble_step_200k", |b| b.iter(|| sys.step(&mut s, 1e-5)));
     g.finish();
 
@@ -125,7 +125,7 @@ fn bench(c: &mut Criterion) {
     // repeats for every particle that moved.
     let mut g = c.benchmark_group("lists");
     g.sample_size(10);
-    let mut s = Solver::new(&tank([50, 40, 50]), false).unwrap();
+    let mut s = Solver::from_scene(&tank([50, 40, 50]), false).unwrap();
     s.reorder();
     let reach = s.kernel.s * (1.0 + froth::solver::SKIN);
     let scattered = froth::sph::hash::SpatialHash::new(reach);
@@ -194,7 +194,7 @@ fn advance_bench(
     to: f64,
 ) {
     let start = || {
-        let mut s = Solver::new(scene, false).unwrap();
+        let mut s = Solver::from_scene(scene, false).unwrap();
         s.advance_to(from, 2, |_| {}).unwrap();
         s.reorder();
         s

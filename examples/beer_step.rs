@@ -24,7 +24,7 @@ fn main() {
     sets.extend(std::env::args().skip(3));
     let mut scene = froth::scene::load(&path, variant, &sets).expect("beer_ale").scene;
     scene.fluids[0].boxes.push(toml::from_str("min = [-0.046, 0.0, -0.046]\nmax = [0.046, 0.12, 0.046]").expect("box"));
-    let mut s = froth::solver::Solver::new(&scene, false).expect("solver");
+    let mut s = froth::solver::Solver::from_scene(&scene, false).expect("solver");
     // Keep the liquid inside the glass: 3 cm at the floor to 4.3 cm at 15 cm.
     let inner = |y: f64| 0.03 + 0.013 * y / 0.15;
     let keep: Vec<bool> = s.p.x.iter().map(|x| (x.x * x.x + x.z * x.z).sqrt() < inner(x.y) - 0.5 * s.spacing).collect();

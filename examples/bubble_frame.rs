@@ -13,7 +13,7 @@ fn main() {
     let steps: u32 = args.get(4).and_then(|a| a.parse().ok()).unwrap_or(20);
     let sets: Vec<String> = args.iter().skip(5).cloned().collect();
     let loaded = froth::scene::load(Path::new(scene), None, &sets).expect("scene");
-    let mut s = froth::solver::Solver::new(&loaded.scene, false).expect("solver");
+    let mut s = froth::solver::Solver::from_scene(&loaded.scene, false).expect("solver");
     let mut sys = froth::bubbles::system::System::new(&loaded.scene, &s).expect("bubbles");
     let path = froth::stages::cache::state_path(Path::new(out), frame);
     let st = froth::formats::state::read(&path).expect("state");

@@ -27,7 +27,7 @@ max = [0.53, 0.0, 0.53]
 nucleation_density = 0.0
 "#;
     let scene = froth::scene::load_str("profile.toml", text, None, &[]).expect("scene").scene;
-    let mut s = froth::solver::Solver::new(&scene, false).expect("solver");
+    let mut s = froth::solver::Solver::from_scene(&scene, false).expect("solver");
     s.reorder();
     s.advance_to(1e-5, 2, |_| {}).expect("step");
     let mut sys = froth::bubbles::system::System::new(&scene, &s).expect("bubbles");

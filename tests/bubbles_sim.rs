@@ -282,7 +282,7 @@ fn a_bubble_drinks_through_the_lattice_what_the_pairwise_sink_gives() {
     // lattice against the sum of eq. 8's sink over its particle neighbours,
     // at positions all over a cell of the particle lattice.
     let scene = soda(&["bubbles.nucleation_density=0", "scene.gravity=[0,0,0]", "solver.expected_speed=1"]).scene;
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     let mut ratios = Vec::new();
     for k in 0..12u32 {
@@ -317,7 +317,7 @@ fn a_bubble_on_the_floor_is_in_the_liquid_and_one_above_the_surface_is_foam() {
         "solid.tank.max=[0.13,0.005,0.13]",
     ];
     let scene = soda(&sets).scene;
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     let g = froth::bubbles::motion::volume(0.4e-3);
     for (at, dry) in [([0.05, 0.0055, 0.05], false), ([0.05, 0.04, 0.05], false), ([0.05, 0.073, 0.05], true)] {
@@ -339,7 +339,7 @@ fn a_bubble_on_the_floor_is_in_the_liquid_and_one_above_the_surface_is_foam() {
 fn drain(half_life: f64, t1: f64, t2: f64) -> [(usize, usize, f64); 2] {
     let hl = format!("bubbles.burst_half_life={half_life}");
     let scene = soda(&["bubbles.nucleation_density=0", "bubbles.growth=false", &hl]).scene;
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     for k in 0..400u32 {
         let u = |p: u64| froth::bubbles::uniform(3, k, 0, p);
@@ -393,7 +393,7 @@ fn sites_on_a_moving_solid_ride_with_it_and_release_bubbles_there() {
             .map(|s| s.to_string())
             .collect();
     let scene = froth::scene::load_str("paddle.toml", &text, None, &sets).unwrap().scene;
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     let sites0 = sys.sites.x.clone();
     assert!(sites0.len() > 50, "{} sites", sites0.len());
@@ -467,7 +467,7 @@ max = [0.05, 0.035, 0.07]
     };
     for (sets, depth) in [(vec![], 0.01), (vec!["bubbles.nucleation_depth=0.03".to_string()], 0.03)] {
         let scene = froth::scene::load_str("block.toml", text, None, &sets).unwrap().scene;
-        let s = froth::solver::Solver::new(&scene, false).unwrap();
+        let s = froth::solver::Solver::from_scene(&scene, false).unwrap();
         let sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
         let want = 2e7 * region(depth);
         let n = sys.sites.x.len() as f64;
@@ -487,7 +487,7 @@ fn a_set_wall_region_gives_a_mesh_glass_the_same_sites_at_a_finer_spacing() {
     let sites = |dx: f64| {
         let sets = [format!("solver.spacing={dx}"), "bubbles.nucleation_density=2e7".to_string()];
         let scene = froth::scene::load(&path, None, &sets).unwrap().scene;
-        let s = froth::solver::Solver::new(&scene, false).unwrap();
+        let s = froth::solver::Solver::from_scene(&scene, false).unwrap();
         let sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
         assert_sites_on_the_wall(&s, &sys, dx + 1e-9);
         sys.sites.x.len() as f64
@@ -521,7 +521,7 @@ fn grow_one(sets: &[&str], r0: f64, t: f64) -> (froth::solver::Solver, froth::bu
         text += &format!("\n[[solid]]\nname = \"wall{k}\"\nmin = {min}\nmax = {max}\n");
     }
     let scene = froth::scene::load_str("soda.toml", &text, None, &all).unwrap().scene;
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     sys.bubbles.push(Vector3::new(0.052, 0.028, 0.047), Vector3::zeros(), froth::bubbles::motion::volume(r0));
     let total = |sys: &froth::bubbles::system::System, s: &froth::solver::Solver| sys.ledger(s).iter().sum::<f64>();

@@ -156,7 +156,7 @@ fn lists_refreshed_in_part_keep_every_pair_in_a_pour() {
     let sets = ["solver.spacing=0.0025".to_string()];
     let mut scene = froth::scene::load(&path, None, &sets).unwrap().scene;
     scene.fluids[0].boxes.push(toml::from_str("min = [-0.03, 0.0, -0.03]\nmax = [0.03, 0.06, 0.03]").unwrap());
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let keep: Vec<bool> = s.p.x.iter().map(|x| (x.x * x.x + x.z * x.z).sqrt() < 0.03 - 0.5 * s.spacing).collect();
     s.p.retain(&keep);
     s.reorder();
@@ -194,7 +194,7 @@ fn a_particle_that_jumps_is_listed_by_its_new_neighbours() {
     // list is made again, and so must be those of the particles it lands
     // among, or they would not see it.
     let l = common::dambreak(&[DFSPH]);
-    let mut s = froth::solver::Solver::new(&l.scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&l.scene, false).unwrap();
     s.reorder();
     s.update_lists();
     let last = s.p.len() - 1;
@@ -219,7 +219,7 @@ struct Block {
 
 fn block() -> Block {
     let l = common::dambreak(&[DFSPH, "solver.spacing=0.005"]);
-    let mut s = froth::solver::Solver::new(&l.scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&l.scene, false).unwrap();
     s.reorder();
     assert!(s.p.len() / froth::sph::hash::CHUNK > 2, "{} particles", s.p.len());
     let (sup, d) = (s.kernel.s, s.drift_limit());

@@ -32,7 +32,7 @@ hydrostatic = false
 #[test]
 fn a_lone_particle_falls_freely() {
     let scene = blob(1, &[]);
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     assert_eq!(s.p.len(), 1);
     let y0 = s.p.x[0].y;
     s.advance_to(0.2, 2, |_| {}).unwrap();
@@ -50,7 +50,7 @@ fn two_particles_at_one_position_end_cleanly() {
     // (the paper's spiky gradient is singular there) keep it finite.
     for kernel in ["cubic", "wendland", "paper"] {
         let scene = blob(2, &[&format!("solver.kernel=\"{kernel}\"")]);
-        let mut s = Solver::new(&scene, false).unwrap();
+        let mut s = Solver::from_scene(&scene, false).unwrap();
         s.p.x[1] = s.p.x[0];
         s.advance_to(0.05, 2, |_| {}).unwrap();
         assert!(s.p.x.iter().chain(s.p.v.iter()).all(|v| v.iter().all(|c| c.is_finite())), "{kernel}");
@@ -61,7 +61,7 @@ fn two_particles_at_one_position_end_cleanly() {
 #[test]
 fn a_particle_thrown_far_away_is_carried_on() {
     let scene = blob(3, &[]);
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     s.p.x[5] = Vector3::new(3.0e7, -1.0e6, 42.0);
     s.p.v[5] = Vector3::new(30.0, 0.0, 0.0);
     s.advance_to(0.04, 2, |_| {}).unwrap();
@@ -75,7 +75,7 @@ fn a_particle_thrown_far_away_is_carried_on() {
 fn a_stiff_equation_of_state_is_stepped_stably() {
     // Real water's speed of sound: 1500 m/s, a 75x smaller step.
     let scene = blob(5, &["fluid.water.speed_of_sound=1500.0", "scene.fps=100"]);
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     let rep = s.advance_to(0.01, 2, |_| {}).unwrap();
     // The CFL limit 0.4 h / c (h = 0.01 m) is 2.7e-6 s: over 3,000
     // steps for 0.01 s, none longer than the limit (to its last digits),
@@ -115,7 +115,7 @@ fn strict_makes_the_limit_an_error_naming_frame_and_limit() {
 #[test]
 fn nan_stops_the_run_naming_frame_step_and_particle() {
     let scene = blob(3, &[]);
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     s.p.v[4].y = f64::NAN;
     let id = s.p.id[4];
     match s.advance_to(0.04, 7, |_| {}) {
@@ -125,7 +125,7 @@ fn nan_stops_the_run_naming_frame_step_and_particle() {
         }
         other => panic!("expected a NonFinite error, got {other:?}"),
     }
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     s.p.x[2].x = f64::INFINITY;
     assert!(matches!(s.advance_to(0.04, 2, |_| {}), Err(SimError::NonFinite { .. })));
 }
@@ -133,7 +133,7 @@ fn nan_stops_the_run_naming_frame_step_and_particle() {
 #[test]
 fn a_runaway_step_count_is_an_error() {
     let scene = blob(3, &["solver.max_steps_per_frame=10"]);
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     let e = s.advance_to(0.04, 2, |_| {}).unwrap_err().to_string();
     assert!(e.contains("frame 2") && e.contains("max_steps_per_frame"), "{e}");
 }

@@ -42,7 +42,7 @@ name = "glass"
 /// Particles of a scene after `t` seconds, and its boundary particle count.
 fn settle(text: &str, t: f64) -> (Vec<nalgebra::Vector3<f64>>, usize) {
     let l = froth::scene::load_str("cup.toml", text, None, &[]).unwrap();
-    let mut s = Solver::new(&l.scene, false).unwrap();
+    let mut s = Solver::from_scene(&l.scene, false).unwrap();
     s.advance_to(t, 2, |_| {}).unwrap();
     (s.p.x.clone(), s.boundary.len())
 }

@@ -67,7 +67,7 @@ max = [0.2, 0.0, 0.2]
 #[test]
 fn miscible_fluids_mix_and_immiscible_ones_never_do() {
     let scene = load_str("mix.toml", TWO, None, &[]).unwrap().scene;
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     let nf = s.p.nf;
     assert_eq!(nf, 3);
     let m0 = diffusion::fraction_mass(&s);
@@ -106,7 +106,7 @@ fn mixing_costs_nothing_when_unused() {
     )
     .unwrap()
     .scene;
-    let s = Solver::new(&scene, false).unwrap();
+    let s = Solver::from_scene(&scene, false).unwrap();
     assert!(s.mix.is_none() && s.p.c.is_empty() && s.p.nf == 0);
 }
 
@@ -114,11 +114,11 @@ fn mixing_costs_nothing_when_unused() {
 fn a_fixed_step_past_the_diffusion_limit_is_substepped_or_refused() {
     let sets = ["solver.dt=0.02".to_string(), "fluid.ink.diffusion=50".into(), "fluid.water.diffusion=50".into()];
     let scene = load_str("mix.toml", TWO, None, &sets).unwrap().scene;
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     let rep = s.advance_to(0.04, 2, |_| {}).unwrap();
     assert!(rep.substepped > 0);
     assert!(s.p.c.iter().all(|c| c.is_finite() && (-1e-15..=1.0 + 1e-15).contains(c)));
-    let mut s = Solver::new(&scene, true).unwrap();
+    let mut s = Solver::from_scene(&scene, true).unwrap();
     let e = s.advance_to(0.04, 2, |_| {}).unwrap_err().to_string();
     assert!(e.contains("frame 2") && e.contains("limit"), "{e}");
 }
@@ -175,7 +175,7 @@ height = 0.2
 #[test]
 fn an_emitter_pours_into_a_glass_conserving_every_fraction() {
     let scene = load_str("pour.toml", POUR, None, &[]).unwrap().scene;
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     let n0 = s.p.len();
     let disk = s.emitters[0].disk.len();
     assert!(disk >= 5, "{disk}");
@@ -199,7 +199,7 @@ fn an_emitter_pours_into_a_glass_conserving_every_fraction() {
 
 #[test]
 fn an_emitter_inside_a_solid_is_an_error() {
-    let e = Solver::new(&load_str("pour.toml", POUR, None, &["fluid.ink.emitter=[{position = [0.0, -0.005, 0.0], direction = [0.0, -1.0, 0.0], radius = 0.01, speed = 1.0}]".into()]).unwrap().scene, false).err().unwrap().to_string();
+    let e = Solver::from_scene(&load_str("pour.toml", POUR, None, &["fluid.ink.emitter=[{position = [0.0, -0.005, 0.0], direction = [0.0, -1.0, 0.0], radius = 0.01, speed = 1.0}]".into()]).unwrap().scene, false).err().unwrap().to_string();
     assert!(e.contains("fluid.ink.emitter 1") && e.contains("inside a solid"), "{e}");
 }
 
@@ -266,7 +266,7 @@ max = [0.1, 0.14, 0.1]
 #[test]
 fn a_resting_oil_layer_stays_apart_with_small_spurious_currents() {
     let scene = load_str("layers.toml", &layers(), None, &[]).unwrap().scene;
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     let (mut late, mut peak) = (0.0f64, 0.0f64);
     for k in 1..=20 {
         s.advance_to(0.05 * k as f64, k + 1, |_| {}).unwrap();
@@ -299,7 +299,7 @@ fn a_resting_oil_layer_stays_apart_with_small_spurious_currents() {
 fn a_density_ratio_of_1000_ends_cleanly() {
     let sets = ["fluid.oil.density=1.0".to_string(), "fluid.oil.speed_of_sound=50.0".into()];
     let scene = load_str("layers.toml", &layers(), None, &sets).unwrap().scene;
-    let mut s = Solver::new(&scene, false).unwrap();
+    let mut s = Solver::from_scene(&scene, false).unwrap();
     s.advance_to(0.1, 2, |_| {}).unwrap();
     assert!(s.p.x.iter().chain(s.p.v.iter()).all(|v| v.iter().all(|c| c.is_finite())));
     assert!(s.rho.iter().all(|r| r.is_finite() && *r > 0.0));

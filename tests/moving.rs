@@ -67,7 +67,7 @@ max = [0.1, 0.06, 0.06]
 
 fn run(text: &str, t: f64) -> Solver {
     let l = froth::scene::load_str("carried.toml", text, None, &[]).unwrap();
-    let mut s = Solver::new(&l.scene, false).unwrap();
+    let mut s = Solver::from_scene(&l.scene, false).unwrap();
     s.advance_to(t, 2, |_| {}).unwrap();
     s
 }
@@ -128,7 +128,7 @@ motion = {{ path = [[0.0, 0.0, 0.0, 0.0], [0.2, 0.1, 0.0, 0.0], [0.4, 0.0, 0.0, 
         walls = common::tank_walls(0.3, 0.1, 0.4, "")
     );
     let l = froth::scene::load_str("paddle.toml", &text, None, &[]).unwrap();
-    let mut s = Solver::new(&l.scene, false).unwrap();
+    let mut s = Solver::from_scene(&l.scene, false).unwrap();
     let n0 = s.p.len();
     for k in 1..=8 {
         s.advance_to(0.05 * k as f64, 2, |_| {}).unwrap();

@@ -307,7 +307,7 @@ fn restoring_a_checksummed_but_damaged_state() {
             }
         };
         let r = catch_unwind(AssertUnwindSafe(|| {
-            let mut solver = froth::solver::Solver::new(&l.scene, false).unwrap();
+            let mut solver = froth::solver::Solver::from_scene(&l.scene, false).unwrap();
             let mut b = froth::bubbles::system::System::new(&l.scene, &solver);
             simulate::restore(&mut solver, b.as_mut(), s, &sp).map_err(|e| e.to_string())
         }));

@@ -95,7 +95,7 @@ radius = 0.06
 #[test]
 fn pairwise_tension_conserves_momentum() {
     let scene = droplet("[[fluid.box]]\nmin = [0.05, -0.02, -0.02]\nmax = [0.12, 0.02, 0.02]\n");
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let mass: f64 = s.p.fluid.iter().map(|&f| s.fluids[f as usize].mass).sum();
     s.advance_to(0.05, 2, |_| {}).unwrap();
     let vmax = common::tools::finite_max(s.p.v.iter().map(|v| v.norm()));
@@ -109,9 +109,9 @@ fn pairwise_tension_conserves_momentum() {
 fn tension_costs_nothing_when_unused() {
     let mut scene = droplet("");
     scene.fluids[0].surface_tension = 0.0;
-    assert!(froth::solver::Solver::new(&scene, false).unwrap().tension.is_none());
+    assert!(froth::solver::Solver::from_scene(&scene, false).unwrap().tension.is_none());
     scene.interface.tension = 0.03;
-    assert!(froth::solver::Solver::new(&scene, false).unwrap().tension.is_some());
+    assert!(froth::solver::Solver::from_scene(&scene, false).unwrap().tension.is_some());
 }
 
 #[test]
@@ -119,7 +119,7 @@ fn the_capillary_limit_joins_the_step() {
     // 10 N/m at 1 cm: the capillary limit 0.25 sqrt(rho h^3 / (2 pi sigma)) is
     // 1.0e-3 s, next to the force limit of the tension's own accelerations.
     let scene = droplet("");
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     s.compute_density();
     let limits = s.compute_forces();
     let h = s.kernel.h;
@@ -129,10 +129,10 @@ fn the_capillary_limit_joins_the_step() {
     // A fixed dt past the limits is refused with --strict, sub-stepped without.
     let mut scene = scene;
     scene.solver.dt = Some(1.5e-3);
-    let mut strict = froth::solver::Solver::new(&scene, true).unwrap();
+    let mut strict = froth::solver::Solver::from_scene(&scene, true).unwrap();
     let e = strict.advance_to(0.01, 2, |_| {}).unwrap_err().to_string();
     assert!(e.contains("exceeds the") && e.contains("stability limit"), "{e}");
-    let mut s = froth::solver::Solver::new(&scene, false).unwrap();
+    let mut s = froth::solver::Solver::from_scene(&scene, false).unwrap();
     let rep = s.advance_to(0.01, 2, |_| {}).unwrap();
     assert!(rep.substepped > 0, "{rep:?}");
     assert!(s.p.x.iter().all(|x| x.iter().all(|c| c.is_finite())));

@@ -52,7 +52,7 @@
 //! sigma))` (Brackbill et al. 1992) joins the adaptive step.
 
 use super::Local;
-use crate::scene::{KernelKind, Scene, TensionModel};
+use crate::scene::{Fluid, KernelKind, TensionModel};
 use crate::sph::domain::Domain;
 use crate::sph::hash::{NeighborLists, CHUNK};
 use crate::sph::kernel::{Kernel, CUBIC, PAPER, WENDLAND};
@@ -195,9 +195,11 @@ impl PairSum<'_> {
 const PAPER_THRESHOLD: f64 = 0.4;
 
 impl Tension {
-    pub fn new(scene: &Scene, kernel: &Kernel, dx: f64) -> Option<Tension> {
-        let sigma: Vec<f64> = scene.fluids.iter().map(|f| f.surface_tension).collect();
-        let interface = scene.interface.tension;
+    /// The tension of `fluids` (their `surface_tension`) and of the
+    /// interface between the polarity groups (`interface`), in `model`;
+    /// `None` when every tension is 0.
+    pub fn new(fluids: &[Fluid], interface: f64, model: TensionModel, kernel: &Kernel, dx: f64) -> Option<Tension> {
+        let sigma: Vec<f64> = fluids.iter().map(|f| f.surface_tension).collect();
         if sigma.iter().all(|&s| s == 0.0) && interface == 0.0 {
             return None;
         }
@@ -206,7 +208,7 @@ impl Tension {
         Some(Tension {
             sigma,
             interface,
-            model: scene.solver.tension_model,
+            model,
             volume,
             per_sigma: 2.0 / (volume * volume * work),
             pull: 2.0 * pull / work,

@@ -22,7 +22,7 @@
 //! explicit scheme cannot blow up. That bound, computed from the particles
 //! every step, is the diffusion limit of the adaptive step.
 
-use crate::scene::Scene;
+use crate::scene::Fluid;
 use crate::sph::hash::CHUNK;
 use rayon::prelude::*;
 
@@ -60,10 +60,12 @@ pub struct Mixing {
 }
 
 impl Mixing {
-    pub fn new(scene: &Scene) -> Option<Mixing> {
-        let nf = scene.fluids.len();
-        let polarity: Vec<i8> = scene.fluids.iter().map(|f| f.polarity).collect();
-        let diffusion: Vec<f64> = scene.fluids.iter().map(|f| f.diffusion).collect();
+    /// The mixing of `fluids` (the scene's `[[fluid]]`), or `None` when no
+    /// polarity group holds two fluids of which one diffuses.
+    pub fn new(fluids: &[Fluid]) -> Option<Mixing> {
+        let nf = fluids.len();
+        let polarity: Vec<i8> = fluids.iter().map(|f| f.polarity).collect();
+        let diffusion: Vec<f64> = fluids.iter().map(|f| f.diffusion).collect();
         let mut evolve = vec![false; nf];
         let mut last_of_group = vec![0; nf];
         let mut active = false;

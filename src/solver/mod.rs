@@ -21,17 +21,19 @@ mod accel;
 mod density;
 mod lists;
 mod setup;
+mod state;
 mod step;
 
 pub use lists::SKIN;
 pub use setup::{expected_speed, fluid_params, sample_fluid};
+pub use state::{Snapshot, Stats};
 pub use step::{FrameReport, Limits, StepSettings};
 
 use crate::forces::tension::Tension;
 use crate::forces::{ForceParams, Local};
 use crate::mixing::Mixing;
 use crate::pressure::PressureScheme;
-use crate::scene::Scene;
+use crate::scene::{self, Scene};
 use crate::sph::boundary::Boundary;
 use crate::sph::emitter::Emitter;
 use crate::sph::eos::Eos;
@@ -101,6 +103,43 @@ pub struct FluidParams {
     pub mass: f64,
     pub mu: f64,
     pub eos: Eos,
+}
+
+/// What the solver reads of a scene: its liquid's sections, typed, and
+/// nothing of the stages after it.
+#[derive(Debug, Clone, Copy)]
+pub struct Settings<'a> {
+    /// `[solver]`.
+    pub solver: &'a scene::Solver,
+    /// `[[fluid]]`, in the scene's order (a particle's fluid index).
+    pub fluids: &'a [scene::Fluid],
+    /// `[[solid]]`, with mesh solids already read.
+    pub solids: &'a [scene::Solid],
+    /// `[interface]` (the tension between the polarity groups).
+    pub interface: &'a scene::Interface,
+    /// `[bubbles]`: the dissolved gas's diffusion and the nucleation
+    /// depth, when the scene has bubbles.
+    pub bubbles: Option<&'a scene::BubbleSettings>,
+    /// `scene.gravity`.
+    pub gravity: Vector3<f64>,
+    /// `--strict`: a fixed `solver.dt` past a stability limit is an error,
+    /// not sub-stepped.
+    pub strict: bool,
+}
+
+impl<'a> Settings<'a> {
+    /// The settings of `scene`.
+    pub fn of(scene: &'a Scene, strict: bool) -> Settings<'a> {
+        Settings {
+            solver: &scene.solver,
+            fluids: &scene.fluids,
+            solids: &scene.solids,
+            interface: &scene.interface,
+            bubbles: scene.bubbles.as_ref(),
+            gravity: Vector3::from(scene.scene.gravity),
+            strict,
+        }
+    }
 }
 
 /// The liquid of a scene and everything it needs to step.

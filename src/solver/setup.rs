@@ -3,10 +3,11 @@
 //! wants it), the walls' particles, emitters, mixing and tension.
 
 use super::lists::{SKIN, TIGHT};
-use super::{FluidParams, PhaseTimes, SimError, Solver, StepSettings};
+use super::{FluidParams, PhaseTimes, Settings, SimError, Solver, StepSettings};
 use crate::forces::tension::Tension;
 use crate::forces::ForceParams;
 use crate::mixing::Mixing;
+use crate::pressure::PressureScheme;
 use crate::scene::{EosKind, Scene};
 use crate::sph::boundary::Boundary;
 use crate::sph::domain::Domain;
@@ -19,13 +20,13 @@ use nalgebra::Vector3;
 
 /// The expected top speed: the scene's, or free fall over the fluid's
 /// initial height, or the fastest initial velocity.
-pub fn expected_speed(scene: &Scene) -> Option<f64> {
-    if let Some(v) = scene.solver.expected_speed {
+pub fn expected_speed(set: &Settings) -> Option<f64> {
+    if let Some(v) = set.solver.expected_speed {
         return Some(v);
     }
-    let g = Vector3::from(scene.scene.gravity).norm();
+    let g = set.gravity.norm();
     let (mut lo, mut hi, mut vmax) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-    for f in &scene.fluids {
+    for f in set.fluids {
         let v0 = Vector3::from(f.velocity).norm();
         for b in &f.boxes {
             lo = lo.min(b.min[1]);
@@ -46,7 +47,7 @@ pub fn expected_speed(scene: &Scene) -> Option<f64> {
     let fall = if hi > lo { (2.0 * g * (hi - lo)).sqrt() } else { 0.0 };
     let mut v = fall.max(vmax);
     // An emitted stream arrives with its speed plus its fall to the fluid.
-    for f in &scene.fluids {
+    for f in set.fluids {
         for e in &f.emitters {
             let drop = if lo.is_finite() { (e.position[1] - lo).max(0.0) } else { 0.0 };
             v = v.max((e.speed * e.speed + 2.0 * g * drop).sqrt());
@@ -56,12 +57,11 @@ pub fn expected_speed(scene: &Scene) -> Option<f64> {
 }
 
 /// Build each fluid's constants (mass from the lattice sum, EOS).
-pub fn fluid_params(scene: &Scene, kernel: &Kernel) -> Result<Vec<FluidParams>, SimError> {
-    let dx = scene.solver.spacing;
+pub fn fluid_params(set: &Settings, kernel: &Kernel) -> Result<Vec<FluidParams>, SimError> {
+    let dx = set.solver.spacing;
     let lattice = kernel.lattice_sum(dx);
-    let vexp = expected_speed(scene);
-    scene
-        .fluids
+    let vexp = expected_speed(set);
+    set.fluids
         .iter()
         .map(|f| {
             let eos = match f.eos {
@@ -118,9 +118,9 @@ fn hydrostatic_compress(pts: &mut [Vector3<f64>], eos: &Eos, g: f64, up: &Vector
 ///
 /// With `compressible` (the scheme's [`PressureScheme::starts_compressed`]),
 /// volumes marked `hydrostatic` start compressed under their own weight.
-pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams], compressible: bool) -> Particles {
-    let gvec = Vector3::from(scene.scene.gravity);
-    let dx = scene.solver.spacing;
+pub fn sample_fluid(set: &Settings, boundary: &Boundary, params: &[FluidParams], compressible: bool) -> Particles {
+    let gvec = set.gravity;
+    let dx = set.solver.spacing;
     let mut p = Particles::default();
     let mut grid = SpatialHash::new(0.5 * dx * 0.999);
     // Filters on the uncompressed lattice, then applies `post` (the
@@ -151,7 +151,7 @@ pub fn sample_fluid(scene: &Scene, boundary: &Boundary, params: &[FluidParams], 
             p.fluid.push(fi);
         }
     };
-    for (fi, f) in scene.fluids.iter().enumerate() {
+    for (fi, f) in set.fluids.iter().enumerate() {
         let v0 = Vector3::from(f.velocity);
         for b in &f.boxes {
             let (min, max) = (Vector3::from(b.min), Vector3::from(b.max));
@@ -239,77 +239,126 @@ fn compress_volume(pts: &mut [Vector3<f64>], eos: &Eos, gvec: &Vector3<f64>, min
     hydrostatic_compress(pts, eos, gnorm, &up, lo, hi - lo);
 }
 
+/// Every emitter's nozzle is clear of the solids, and there is fluid to
+/// start with or to come.
+fn check_sources(set: &Settings, p: &Particles, emitters: &[Emitter], boundary: &Boundary) -> Result<(), SimError> {
+    if p.is_empty() && emitters.is_empty() {
+        return Err(SimError::Setup(
+            "the fluid volumes hold no particles (inside solids, or smaller than the spacing)".into(),
+        ));
+    }
+    let dx = set.solver.spacing;
+    let mut k = 0;
+    for f in set.fluids {
+        for (j, _) in f.emitters.iter().enumerate() {
+            let e = &emitters[k];
+            let inside = e.disk.iter().any(|o| boundary.distance(&(e.position + o)) < 0.5 * dx);
+            if inside {
+                return Err(SimError::Setup(format!(
+                    "fluid.{}.emitter {}: the nozzle at {:?} is inside a solid (or within half a spacing of one)",
+                    f.name,
+                    j + 1,
+                    [e.position.x, e.position.y, e.position.z]
+                )));
+            }
+            k += 1;
+        }
+    }
+    Ok(())
+}
+
+/// What a new solver is made of besides empty buffers.
+struct Parts {
+    kernel: Kernel,
+    fluids: Vec<FluidParams>,
+    p: Particles,
+    boundary: Boundary,
+    forces: ForceParams,
+    settings: StepSettings,
+    spacing: f64,
+    mix: Option<Mixing>,
+    tension: Option<Tension>,
+    emitters: Vec<Emitter>,
+    gas_fraction: Option<Vec<f64>>,
+    gas_diffusion: f64,
+    scheme: Box<dyn PressureScheme>,
+}
+
 impl Solver {
-    /// A solver for `scene` in its initial state (time 0).
-    pub fn new(scene: &Scene, strict: bool) -> Result<Solver, SimError> {
-        let sv = &scene.solver;
+    /// A solver for a scene in its initial state (time 0).
+    pub fn from_scene(scene: &Scene, strict: bool) -> Result<Solver, SimError> {
+        Solver::new(&Settings::of(scene, strict))
+    }
+
+    /// A solver for `set` in its initial state (time 0).
+    pub fn new(set: &Settings) -> Result<Solver, SimError> {
+        let sv = set.solver;
         let dx = sv.spacing;
         let kernel = Kernel::new(sv.kernel, sv.support * dx);
-        let fluids = fluid_params(scene, &kernel)?;
+        let fluids = fluid_params(set, &kernel)?;
         let lattice_volume = 1.0 / kernel.lattice_sum(dx);
         // A mesh's distance grid reaches the nucleation sites' wall region
         // with a spacing to spare (`bubbles::system::sample_sites`).
-        let sites = scene.bubbles.as_ref().and_then(|b| b.nucleation_depth).map_or(0.0, |d| d - dx);
-        let boundary = Boundary::sample_with(&scene.solids, dx, kernel.s, lattice_volume, sites);
+        let sites = set.bubbles.and_then(|b| b.nucleation_depth).map_or(0.0, |d| d - dx);
+        let boundary = Boundary::sample_with(set.solids, dx, kernel.s, lattice_volume, sites);
         let c_max = fluids.iter().map(|f| f.eos.c0).fold(0.0, f64::max);
         let scheme = crate::pressure::for_method(sv, &kernel, c_max);
-        let mut p = sample_fluid(scene, &boundary, &fluids, scheme.starts_compressed());
-        let mix = Mixing::new(scene);
+        let mut p = sample_fluid(set, &boundary, &fluids, scheme.starts_compressed());
+        let mix = Mixing::new(set.fluids);
         if let Some(m) = &mix {
             p.c = m.initial(&p.fluid);
             p.nf = m.nf;
         }
-        let tension = Tension::new(scene, &kernel, dx);
-        let gas_fraction =
-            scene.bubbles.as_ref().map(|_| scene.fluids.iter().map(|f| f.gas_fraction).collect::<Vec<_>>());
+        let tension = Tension::new(set.fluids, set.interface.tension, sv.tension_model, &kernel, dx);
+        let gas_fraction = set.bubbles.map(|_| set.fluids.iter().map(|f| f.gas_fraction).collect::<Vec<_>>());
         if let Some(g) = &gas_fraction {
             p.gas = p.fluid.iter().map(|&f| g[f as usize]).collect();
         }
-        let emitters = Emitter::from_scene(scene);
-        if p.is_empty() && emitters.is_empty() {
-            return Err(SimError::Setup(
-                "the fluid volumes hold no particles (inside solids, or smaller than the spacing)".into(),
-            ));
-        }
-        {
-            let mut k = 0;
-            for f in &scene.fluids {
-                for (j, _) in f.emitters.iter().enumerate() {
-                    let e = &emitters[k];
-                    let inside = e.disk.iter().any(|o| boundary.distance(&(e.position + o)) < 0.5 * dx);
-                    if inside {
-                        return Err(SimError::Setup(format!(
-                            "fluid.{}.emitter {}: the nozzle at {:?} is inside a solid (or within half a spacing of one)",
-                            f.name,
-                            j + 1,
-                            [e.position.x, e.position.y, e.position.z]
-                        )));
-                    }
-                    k += 1;
-                }
-            }
-        }
-        let initial_count = p.len() as u32;
-        let laminar = scene.fluids.iter().any(|f| f.viscosity > 0.0);
+        let emitters = Emitter::for_fluids(set.fluids, dx);
+        check_sources(set, &p, &emitters, &boundary)?;
         let forces = ForceParams {
             kernel,
             alpha: sv.artificial_viscosity,
-            laminar,
-            gravity: Vector3::from(scene.scene.gravity),
+            laminar: set.fluids.iter().any(|f| f.viscosity > 0.0),
+            gravity: set.gravity,
             domain: Domain::new(sv.periodic.as_ref()),
         };
         let settings = StepSettings {
             cfl: sv.cfl,
             fixed_dt: sv.dt,
-            strict,
+            strict: set.strict,
             max_steps_per_frame: sv.max_steps_per_frame,
             bounds: sv.bounds.as_ref().map(|b| (Vector3::from(b.min), Vector3::from(b.max))),
         };
+        let gas_diffusion = set.bubbles.map_or(0.0, |b| b.gas_diffusion);
+        Ok(Solver::assemble(Parts {
+            kernel,
+            fluids,
+            p,
+            boundary,
+            forces,
+            settings,
+            spacing: dx,
+            mix,
+            tension,
+            emitters,
+            gas_fraction,
+            gas_diffusion,
+            scheme,
+        }))
+    }
+
+    /// The solver of `parts` at time 0, its buffers empty and its lists
+    /// not yet built.
+    fn assemble(parts: Parts) -> Solver {
+        let Parts { kernel, fluids, p, boundary, forces, settings, spacing, mix, tension, emitters, .. } = parts;
+        let (gas_fraction, gas_diffusion, scheme) = (parts.gas_fraction, parts.gas_diffusion, parts.scheme);
         let skin = SKIN * kernel.s;
-        let domain = Domain::new(sv.periodic.as_ref());
-        let sorted = scheme.refreshes_lists_in_part();
-        // Sorted lists do not depend on the order the hash visits points,
+        let domain = forces.domain;
+        // Lists refreshed in part are kept in ascending index (`update_lists`);
+        // sorted lists do not depend on the order the hash visits points,
         // so they may use the faster fine row buckets.
+        let sorted = scheme.refreshes_lists_in_part();
         let hash = || {
             let h = SpatialHash::with_domain(kernel.s + skin, domain);
             if sorted {
@@ -321,7 +370,8 @@ impl Solver {
         let mut bgrid = hash();
         bgrid.build(&boundary.x);
         bgrid.mark_reach();
-        Ok(Solver {
+        let initial_count = p.len() as u32;
+        Solver {
             fluid_mass: fluids.iter().map(|f| f.mass).collect(),
             kernel,
             fluids,
@@ -329,7 +379,7 @@ impl Solver {
             boundary,
             forces,
             settings,
-            spacing: dx,
+            spacing,
             time: 0.0,
             step: 0,
             last_dt: 0.0,
@@ -360,16 +410,14 @@ impl Solver {
             tension,
             emitters,
             gas_fraction,
-            gas_diffusion: scene.bubbles.as_ref().map_or(0.0, |b| b.gas_diffusion),
+            gas_diffusion,
             dgdt: Vec::new(),
             initial_count,
             next_id: initial_count,
             bgrid,
-            // DFSPH's lists are refreshed in part, so they are kept in
-            // ascending index (`update_lists`).
             nbr: NeighborLists::new(sorted),
             bnbr: NeighborLists::new(sorted),
             scheme,
-        })
+        }
     }
 }

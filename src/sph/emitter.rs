@@ -9,7 +9,7 @@
 //! resumed from a frame's state releases exactly what an uninterrupted run
 //! does, and new particles take the next ids in order.
 
-use crate::scene::Scene;
+use crate::scene::Fluid;
 use nalgebra::Vector3;
 
 #[derive(Debug, Clone)]
@@ -28,10 +28,11 @@ pub struct Emitter {
 }
 
 impl Emitter {
-    pub fn from_scene(scene: &Scene) -> Vec<Emitter> {
-        let dx = scene.solver.spacing;
+    /// The emitters of `fluids` (the scene's `[[fluid]]`, each
+    /// `emitter` in order), their nozzles sampled at spacing `dx`.
+    pub fn for_fluids(fluids: &[Fluid], dx: f64) -> Vec<Emitter> {
         let mut out = Vec::new();
-        for (fi, f) in scene.fluids.iter().enumerate() {
+        for (fi, f) in fluids.iter().enumerate() {
             for e in &f.emitters {
                 let dir = Vector3::from(e.direction).normalize();
                 // An orthonormal basis of the nozzle plane.

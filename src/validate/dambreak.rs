@@ -51,7 +51,7 @@ pub fn run(spacing: f64, extra: &[String]) -> anyhow::Result<DamBreakResult> {
     let a = 0.1;
     let g = crate::solver::gravity_norm(scene);
     let t0 = Instant::now();
-    let mut s = Solver::new(scene, false)?;
+    let mut s = Solver::from_scene(scene, false)?;
     let tscale = (2.0 * g / a).sqrt();
     let mut points = Vec::new();
     for (i, (&tt, &ze)) in MM_T.iter().zip(MM_Z.iter()).enumerate() {

@@ -72,7 +72,7 @@ pub fn run(spacing: f64, kernel: &str) -> anyhow::Result<DiffusionResult> {
     let diffusion = 1.5; // Liu et al.'s tables: D / rho = 1.5e-3 m^2/s
     let loaded = crate::scene::load_str("diffusion.toml", &scene_text(spacing, side, diffusion, kernel), None, &[])?;
     let t0 = Instant::now();
-    let mut s = Solver::new(&loaded.scene, false)?;
+    let mut s = Solver::from_scene(&loaded.scene, false)?;
     let nf = s.p.nf;
     anyhow::ensure!(nf == 2, "the diffusion case needs mixing on");
     let k = 2.0 * PI / side;
@@ -143,7 +143,7 @@ pub fn run_gaussian(spacing: f64) -> anyhow::Result<GaussianResult> {
     let diffusion = 1.5;
     let loaded = crate::scene::load_str("gaussian.toml", &scene_text(spacing, side, diffusion, "cubic"), None, &[])?;
     let t0 = Instant::now();
-    let mut s = Solver::new(&loaded.scene, false)?;
+    let mut s = Solver::from_scene(&loaded.scene, false)?;
     let nf = s.p.nf;
     let centre = nalgebra::Vector3::repeat(0.5 * side);
     let sigma0 = 0.012;

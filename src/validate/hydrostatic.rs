@@ -91,7 +91,7 @@ pub fn run(spacing: f64, height: f64, width: f64, settle: f64, extra: &[String])
     let loaded = crate::scene::load_str("hydrostatic.toml", &scene_text(spacing, height, width), None, extra)?;
     let scene = &loaded.scene;
     let t0 = Instant::now();
-    let mut s = Solver::new(scene, false)?;
+    let mut s = Solver::from_scene(scene, false)?;
     let n_out = 40;
     let q = n_out / 4;
     let mut ke = Vec::with_capacity(n_out);

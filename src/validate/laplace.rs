@@ -147,7 +147,7 @@ pub fn run(
     };
     let loaded = crate::scene::load_str("laplace.toml", &text, None, extra)?;
     let t0 = Instant::now();
-    let mut s = Solver::new(&loaded.scene, false)?;
+    let mut s = Solver::from_scene(&loaded.scene, false)?;
     let drop: Vec<bool> = s.p.fluid.iter().map(|&f| f == 0).collect();
     let nd = drop.iter().filter(|&&d| d).count();
     let r_eq = (3.0 * nd as f64 / (4.0 * std::f64::consts::PI)).cbrt() * spacing;
@@ -265,7 +265,7 @@ pub fn oscillation(
     let text = droplet_text(spacing, radius, sigma, 1.0e-3, Start::Sphere);
     let loaded = crate::scene::load_str("oscillation.toml", &text, None, extra)?;
     let t0 = Instant::now();
-    let mut s = Solver::new(&loaded.scene, false)?;
+    let mut s = Solver::from_scene(&loaded.scene, false)?;
     let n = s.p.len();
     let r_eq = (3.0 * n as f64 / (4.0 * std::f64::consts::PI)).cbrt() * spacing;
     let omega = (8.0 * sigma / (rho * r_eq.powi(3))).sqrt();

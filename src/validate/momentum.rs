@@ -45,7 +45,7 @@ velocity = [-2.0, 0.3, 0.1]
 pub fn run(spacing: f64, duration: f64) -> anyhow::Result<MomentumResult> {
     let loaded = crate::scene::load_str("momentum.toml", &scene_text(spacing), None, &[])?;
     let t0 = Instant::now();
-    let mut s = Solver::new(&loaded.scene, false)?;
+    let mut s = Solver::from_scene(&loaded.scene, false)?;
     let p0 = s.momentum();
     let mut drift = 0.0f64;
     let n = 10;
