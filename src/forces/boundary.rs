@@ -13,6 +13,7 @@
 //! over the fluid particles `f` in reach, clamped at zero; a wall
 //! accelerating at `a_b` pushes like gravity `g - a_b`.
 
+use super::Local;
 use crate::sph::domain::Domain;
 use crate::sph::kernel::Kernel;
 use nalgebra::Vector3;
@@ -42,4 +43,11 @@ pub fn boundary_pressure(
     } else {
         0.0
     }
+}
+
+/// The mass a wall particle of volume `vol` stands for beside particle
+/// `me`: fluid at `me`'s rest density.
+#[inline(always)]
+pub fn mass(me: &Local, vol: f64) -> f64 {
+    me.rho0 * vol
 }

@@ -5,6 +5,7 @@
 use super::lists::{SKIN, TIGHT};
 use super::{FluidParams, PhaseTimes, Settings, SimError, Solver, StepSettings};
 use crate::forces::tension::Tension;
+use crate::forces::viscosity::Laminar;
 use crate::forces::ForceParams;
 use crate::mixing::Mixing;
 use crate::pressure::PressureScheme;
@@ -319,7 +320,7 @@ impl Solver {
         let forces = ForceParams {
             kernel,
             alpha: sv.artificial_viscosity,
-            laminar: set.fluids.iter().any(|f| f.viscosity > 0.0),
+            laminar: Laminar::for_scene(set.fluids.iter().any(|f| f.viscosity > 0.0), sv.kernel),
             gravity: set.gravity,
             domain: Domain::new(sv.periodic.as_ref()),
         };
