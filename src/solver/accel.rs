@@ -4,7 +4,8 @@
 
 use super::{Limits, Solver};
 use crate::forces::tension::{Inputs, PairSum};
-use crate::forces::{boundary_pair, fluid_pair};
+use crate::forces::{boundary_pair, fluid_pair, Local};
+use crate::mixing::llsph_weight;
 use crate::pressure::PairCache;
 use crate::scene::KernelKind;
 use crate::sph::hash::CHUNK;
@@ -42,7 +43,6 @@ impl Solver {
         let fp = &self.forces;
         let me = self.local[i];
         let mut sum = fp.gravity;
-        let nf = self.p.nf;
         let (ten, cached) = (pass.ten, pass.pairs.map(|c| c.of(i)));
         let si = ten.map_or(0.0, |t| t.sigma(i));
         let (mut tf, mut tw) = (Vector3::zeros(), Vector3::zeros());
@@ -53,22 +53,7 @@ impl Solver {
             if let Some(t) = ten {
                 tf += t.fluid(&me, si, o, j, &r);
             }
-            if GAS {
-                let d = self.gas_diffusion;
-                let w = crate::mixing::llsph_weight(o.mass, me.inv_rho, o.inv_rho, d, d, ftil);
-                g[0] += w * (self.p.gas[j] - self.p.gas[i]);
-                g[1] += w;
-            }
-            if MIX && o.pol == me.pol && me.d + o.d > 0.0 {
-                let w = crate::mixing::llsph_weight(o.mass, me.inv_rho, o.inv_rho, me.d, o.d, ftil);
-                *ws += w;
-                if let Some(m) = &self.mix {
-                    let (ci, cj) = (&self.p.c[i * nf..(i + 1) * nf], &self.p.c[j * nf..(j + 1) * nf]);
-                    for &k in &m.evolved {
-                        dc[k] += w * (cj[k] - ci[k]);
-                    }
-                }
-            }
+            self.diffuse::<MIX, GAS>(i, j, &me, o, ftil, dc, ws, g);
         };
         // Within a DFSPH step the factors' pass has just listed the pairs
         // inside the support, with `W'(r) / r`, at these positions: the
@@ -113,6 +98,42 @@ impl Solver {
         match ten {
             Some(t) => sum + t.finish(tf, tw, si, me.mass),
             None => sum,
+        }
+    }
+
+    /// One pair's LLSPH terms, in the force loop: with `GAS`, the dissolved
+    /// gas's rate and weight sum into `g` (Cleary eq. 8, between every pair
+    /// of liquid particles); with `MIX`, the fractions' rates into `dc` and
+    /// the weight sum into `ws` (within a polarity group, `crate::mixing`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn diffuse<const MIX: bool, const GAS: bool>(
+        &self,
+        i: usize,
+        j: usize,
+        me: &Local,
+        o: &Local,
+        ftil: f64,
+        dc: &mut [f64],
+        ws: &mut f64,
+        g: &mut [f64; 2],
+    ) {
+        if GAS {
+            let d = self.gas_diffusion;
+            let w = llsph_weight(o.mass, me.inv_rho, o.inv_rho, d, d, ftil);
+            g[0] += w * (self.p.gas[j] - self.p.gas[i]);
+            g[1] += w;
+        }
+        if MIX && o.pol == me.pol && me.d + o.d > 0.0 {
+            let w = llsph_weight(o.mass, me.inv_rho, o.inv_rho, me.d, o.d, ftil);
+            *ws += w;
+            if let Some(m) = &self.mix {
+                let nf = self.p.nf;
+                let (ci, cj) = (&self.p.c[i * nf..(i + 1) * nf], &self.p.c[j * nf..(j + 1) * nf]);
+                for &k in &m.evolved {
+                    dc[k] += w * (cj[k] - ci[k]);
+                }
+            }
         }
     }
 
@@ -239,6 +260,15 @@ impl Solver {
             None => f64::INFINITY,
         };
         let diffusion = if gmax > 0.0 { diffusion.min(1.0 / gmax) } else { diffusion };
+        let mut limits = self.limits(diffusion);
+        limits.capillary = capillary;
+        limits
+    }
+
+    /// The step limits after a force pass, for the diffusion bound
+    /// `diffusion`: the signal speed is the scheme's, the viscosity the
+    /// larger of the liquids' and the artificial viscosity's.
+    fn limits(&self, diffusion: f64) -> Limits {
         // Maxima are exact whatever the reduction order.
         let vmax = self.p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
         let amax = self.acc.par_iter().map(|a| a.norm()).reduce(|| 0.0, f64::max);
@@ -247,11 +277,9 @@ impl Solver {
         // Monaghan's viscosity acts as nu = alpha h c / 10 (in 3-D).
         let nu_art = self.forces.alpha * h * cmax / 10.0;
         let nu = self.fluids.iter().map(|f| f.mu / f.eos.rho0).fold(nu_art, f64::max);
-        // WCSPH's signal travels at the speed of sound; DFSPH's at the flow's.
         let signal = self.scheme.signal_speed(vmax, cmax);
         let mut limits = Limits::new(self.settings.cfl, h, signal, amax, nu, diffusion);
         limits.force = limits.force.min(self.scheme.step_limit(h, &self.forces.gravity));
-        limits.capillary = capillary;
         limits
     }
 

@@ -124,87 +124,27 @@ pub fn sample_fluid(set: &Settings, boundary: &Boundary, params: &[FluidParams],
     let dx = set.solver.spacing;
     let mut p = Particles::default();
     let mut grid = SpatialHash::new(0.5 * dx * 0.999);
-    // Filters on the uncompressed lattice, then applies `post` (the
-    // hydrostatic compression) to what was kept.
-    let push = |p: &mut Particles,
-                grid: &mut SpatialHash,
-                pts: Vec<Vector3<f64>>,
-                v: Vector3<f64>,
-                fi: u8,
-                post: &dyn Fn(&mut [Vector3<f64>])| {
-        grid.build(&p.x);
-        let mut added = Vec::new();
-        for q in pts {
-            if boundary.distance(&q) < 0.499 * dx {
-                continue;
-            }
-            let mut close = false;
-            grid.for_each_near(&q, |_, _| close = true);
-            if !close {
-                added.push(q);
-            }
-        }
-        post(&mut added);
-        for q in added {
-            p.id.push(p.x.len() as u32);
-            p.x.push(q);
-            p.v.push(v);
-            p.fluid.push(fi);
-        }
+    let mut push = |p: &mut Particles, pts, v, fi, post: &dyn Fn(&mut [Vector3<f64>])| {
+        add_kept(p, &mut grid, boundary, dx, pts, v, fi, post);
     };
     for (fi, f) in set.fluids.iter().enumerate() {
         let v0 = Vector3::from(f.velocity);
         for b in &f.boxes {
             let (min, max) = (Vector3::from(b.min), Vector3::from(b.max));
-            let ext = max - min;
-            let n = ext.map(|e| ((e / dx) + 1e-9).floor().max(1.0) as i64);
-            let off = min + (ext - n.map(|k| k as f64) * dx) * 0.5 + Vector3::repeat(0.5 * dx);
-            let mut pts = Vec::new();
-            for i in 0..n.x {
-                for j in 0..n.y {
-                    for k in 0..n.z {
-                        pts.push(off + Vector3::new(i as f64, j as f64, k as f64) * dx);
-                    }
-                }
-            }
             let compress = |pts: &mut [Vector3<f64>]| {
                 if b.hydrostatic && compressible {
                     compress_volume(pts, &params[fi].eos, &gvec, &min, &max);
                 }
             };
-            push(&mut p, &mut grid, pts, b.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &compress);
+            let v = b.velocity.map(Vector3::from).unwrap_or(v0);
+            push(&mut p, box_lattice(&min, &max, dx), v, fi as u8, &compress);
         }
         for s in &f.spheres {
-            let c = Vector3::from(s.center);
-            let n = (s.radius / dx).ceil() as i64 + 1;
-            let mut pts = Vec::new();
-            for i in -n..=n {
-                for j in -n..=n {
-                    for k in -n..=n {
-                        let q = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * dx;
-                        if q.norm() <= s.radius {
-                            pts.push(c + q);
-                        }
-                    }
-                }
-            }
-            push(&mut p, &mut grid, pts, s.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &|_| {});
+            let pts = sphere_lattice(&Vector3::from(s.center), s.radius, dx);
+            push(&mut p, pts, s.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &|_| {});
         }
         for cy in &f.cylinders {
             let base = Vector3::from(cy.center);
-            let n = (cy.radius / dx).ceil() as i64 + 1;
-            let ny = ((cy.height / dx) + 1e-9).floor().max(1.0) as i64;
-            let mut pts = Vec::new();
-            for i in -n..=n {
-                for j in 0..ny {
-                    for k in -n..=n {
-                        let q = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * dx;
-                        if q.x * q.x + q.z * q.z <= cy.radius * cy.radius {
-                            pts.push(base + q);
-                        }
-                    }
-                }
-            }
             let (min, max) =
                 (base - Vector3::new(cy.radius, 0.0, cy.radius), base + Vector3::new(cy.radius, cy.height, cy.radius));
             let compress = |pts: &mut [Vector3<f64>]| {
@@ -212,10 +152,98 @@ pub fn sample_fluid(set: &Settings, boundary: &Boundary, params: &[FluidParams],
                     compress_volume(pts, &params[fi].eos, &gvec, &min, &max);
                 }
             };
-            push(&mut p, &mut grid, pts, cy.velocity.map(Vector3::from).unwrap_or(v0), fi as u8, &compress);
+            let v = cy.velocity.map(Vector3::from).unwrap_or(v0);
+            push(&mut p, cylinder_lattice(&base, cy.radius, cy.height, dx), v, fi as u8, &compress);
         }
     }
     p
+}
+
+/// Append the lattice points `pts` of fluid `fi` with velocity `v`, but
+/// those inside solids (closer than half a spacing) or on an earlier
+/// volume's points; filters on the uncompressed lattice, then applies
+/// `post` (the hydrostatic compression) to what was kept.
+#[allow(clippy::too_many_arguments)]
+fn add_kept(
+    p: &mut Particles,
+    grid: &mut SpatialHash,
+    boundary: &Boundary,
+    dx: f64,
+    pts: Vec<Vector3<f64>>,
+    v: Vector3<f64>,
+    fi: u8,
+    post: &dyn Fn(&mut [Vector3<f64>]),
+) {
+    grid.build(&p.x);
+    let mut added = Vec::new();
+    for q in pts {
+        if boundary.distance(&q) < 0.499 * dx {
+            continue;
+        }
+        let mut close = false;
+        grid.for_each_near(&q, |_, _| close = true);
+        if !close {
+            added.push(q);
+        }
+    }
+    post(&mut added);
+    for q in added {
+        p.id.push(p.x.len() as u32);
+        p.x.push(q);
+        p.v.push(v);
+        p.fluid.push(fi);
+    }
+}
+
+/// A box's lattice of spacing `dx`, centred in it.
+fn box_lattice(min: &Vector3<f64>, max: &Vector3<f64>, dx: f64) -> Vec<Vector3<f64>> {
+    let ext = max - min;
+    let n = ext.map(|e| ((e / dx) + 1e-9).floor().max(1.0) as i64);
+    let off = min + (ext - n.map(|k| k as f64) * dx) * 0.5 + Vector3::repeat(0.5 * dx);
+    let mut pts = Vec::new();
+    for i in 0..n.x {
+        for j in 0..n.y {
+            for k in 0..n.z {
+                pts.push(off + Vector3::new(i as f64, j as f64, k as f64) * dx);
+            }
+        }
+    }
+    pts
+}
+
+/// The cell centres of spacing `dx` within a sphere.
+fn sphere_lattice(c: &Vector3<f64>, radius: f64, dx: f64) -> Vec<Vector3<f64>> {
+    let n = (radius / dx).ceil() as i64 + 1;
+    let mut pts = Vec::new();
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let q = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * dx;
+                if q.norm() <= radius {
+                    pts.push(c + q);
+                }
+            }
+        }
+    }
+    pts
+}
+
+/// The cell centres of spacing `dx` within an upright cylinder on `base`.
+fn cylinder_lattice(base: &Vector3<f64>, radius: f64, height: f64, dx: f64) -> Vec<Vector3<f64>> {
+    let n = (radius / dx).ceil() as i64 + 1;
+    let ny = ((height / dx) + 1e-9).floor().max(1.0) as i64;
+    let mut pts = Vec::new();
+    for i in -n..=n {
+        for j in 0..ny {
+            for k in -n..=n {
+                let q = Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * dx;
+                if q.x * q.x + q.z * q.z <= radius * radius {
+                    pts.push(base + q);
+                }
+            }
+        }
+    }
+    pts
 }
 
 /// Hydrostatic compression of a volume resting on its lowest point along

@@ -5,6 +5,7 @@
 use super::{delta0, grad, Dfsph};
 use crate::pressure::pairs::BLOCK;
 use crate::pressure::View;
+use crate::sph::kernel::Kernel;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -27,22 +28,7 @@ impl Dfsph {
         let spacing3 = view.local.first().map_or(1.0, |l| l.mass / l.rho0);
         let need = (0.6 * (lattice / spacing3 - 1.0)).max(1.0) as u32;
         let s2 = k.s * k.s;
-        // The floor of the diagonal: half its value for a particle inside a
-        // full lattice, `sum_lattice |grad W|^2 / m`. A particle that was
-        // driven into a wall sits among boundary particles whose gradients
-        // cancel; without the floor its factor is huge and one step's
-        // pressure throws it (and its neighbours) out at tens of m/s.
-        let dx = spacing3.cbrt();
-        let reach = (k.s / dx).ceil() as i64;
-        let mut lattice_g2 = 0.0;
-        for a in -reach..=reach {
-            for b in -reach..=reach {
-                for c in -reach..=reach {
-                    let d = Vector3::new(a as f64, b as f64, c as f64) * dx;
-                    lattice_g2 += grad::<K>(k, d).norm_squared();
-                }
-            }
-        }
+        let lattice_g2 = lattice_gradients::<K>(k, spacing3.cbrt());
         let blocks = self.grads.blocks_for(n);
         self.alpha
             .par_chunks_mut(BLOCK)
@@ -100,4 +86,23 @@ impl Dfsph {
                 blk.next_particle();
             });
     }
+}
+
+/// `sum |grad W|^2` over a full cubic lattice of spacing `dx`: twice the
+/// floor of the solves' diagonal (times `m`). A particle that was driven
+/// into a wall sits among boundary particles whose gradients cancel;
+/// without the floor its factor is huge and one step's pressure throws it
+/// (and its neighbours) out at tens of m/s.
+fn lattice_gradients<const K: u8>(k: &Kernel, dx: f64) -> f64 {
+    let reach = (k.s / dx).ceil() as i64;
+    let mut lattice_g2 = 0.0;
+    for a in -reach..=reach {
+        for b in -reach..=reach {
+            for c in -reach..=reach {
+                let d = Vector3::new(a as f64, b as f64, c as f64) * dx;
+                lattice_g2 += grad::<K>(k, d).norm_squared();
+            }
+        }
+    }
+    lattice_g2
 }

@@ -2,6 +2,7 @@
 //! after the step, as one Jacobi iteration (optionally Chebyshev's
 //! semi-iteration for the density).
 
+use super::walls::WallWeights;
 use super::{delta0, Dfsph};
 use crate::pressure::pairs::PairCache;
 use crate::pressure::View;
@@ -223,8 +224,6 @@ impl Dfsph {
     ) -> u32 {
         let n = v.len();
         let eta = if hydro.is_some() { self.settings.density_error } else { self.settings.divergence_error };
-        let mut walls = vec![0.0; view.bactive.len()];
-        let mut wall_step = vec![0.0; view.bactive.len()];
         let mut incr = std::mem::take(&mut self.incr);
         incr.clear();
         incr.extend_from_slice(total);
@@ -234,39 +233,14 @@ impl Dfsph {
         // pressure (only a particle whose constraint acts feels the walls).
         let mut active: Vec<bool> =
             if hydro.is_some() { total.iter().map(|&k| k > 0.0).collect() } else { vec![true; n] };
-        let grads = &self.grads;
-        let mut by_wall = vec![0.0; view.boundary.len()];
-        let mut by_wall_old = vec![0.0; view.boundary.len()];
-        // With the Chebyshev solve a particle's pressure may fall and rise
-        // again, so what each particle feels of the walls is tracked
-        // (`felt`): it always holds the walls' latest impulses if it is
-        // under pressure, none otherwise. The plain solve's impulses only
-        // rise, and a particle takes each round's rise of the walls while
-        // its constraint acts.
         let tracked = hydro.is_some() && self.settings.chebyshev;
         let mut cache = std::mem::take(&mut self.walls);
         view.wall_weights::<K>(hydro, dt, &mut cache);
-        let wall_cache = &cache;
-        let mut felt = vec![false; if tracked { n } else { 0 }];
-        let mut round = |incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]| {
-            view.walls(total, wall_cache, &mut wall_step);
-            if tracked {
-                let old = Some((&walls[..], &felt[..]));
-                view.kick(grads, incr, &wall_step, old, active, &mut by_wall, &mut by_wall_old, v);
-                walls.copy_from_slice(&wall_step);
-                felt.copy_from_slice(active);
-            } else {
-                wall_step.iter_mut().zip(walls.iter_mut()).for_each(|(new, old)| {
-                    let d = *new - *old;
-                    *old = *new;
-                    *new = d;
-                });
-                view.kick(grads, incr, &wall_step, None, active, &mut by_wall, &mut by_wall_old, v);
-            }
-        };
+        let grads = &self.grads;
+        let mut rounds = Rounds::new(view, grads, &cache, tracked, n);
         let warm = incr.iter().any(|&k| k != 0.0);
         if warm {
-            round(&incr, &active, total, v);
+            rounds.apply(&incr, &active, total, v);
         }
         let mut iterations = 0;
         let mut cheb = None;
@@ -301,37 +275,97 @@ impl Dfsph {
                 // rest of this solve is the plain iteration.
                 self.counts.fallbacks += 1;
                 let start = cheb.take().map(|c| c.start).unwrap_or_default();
-                incr.iter_mut().zip(total.iter_mut()).zip(&start).zip(active.iter_mut()).for_each(
-                    |(((d, t), s), a)| {
-                        *d = s - *t;
-                        *t = *s;
-                        *a = *s > 0.0;
-                    },
-                );
-                round(&incr, &active, total, v);
-                iterations += 1;
-                continue;
-            }
-            if let Some(c) = cheb.as_mut() {
+                fall_back(&start, &mut incr, total, &mut active);
+            } else if let Some(c) = cheb.as_mut() {
                 c.update(total, &mut incr, &mut active);
             } else {
-                incr.iter_mut().for_each(|d| *d = d.max(0.0));
-                total.iter_mut().zip(&incr).for_each(|(k, d)| *k += d);
-                // Only a particle whose constraint is active this round feels
-                // the walls: a drop sliding down the glass is not pressed
-                // (after a Chebyshev solve fell back: one under pressure).
-                if tracked {
-                    active.par_iter_mut().zip(total.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
-                } else {
-                    active.par_iter_mut().zip(incr.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
-                }
+                plain_update(&mut incr, total, &mut active, tracked);
             }
-            round(&incr, &active, total, v);
+            rounds.apply(&incr, &active, total, v);
             iterations += 1;
         }
         self.incr = incr;
         self.walls = cache;
         iterations
+    }
+}
+
+/// The plain projected Jacobi round: only the positive increments are
+/// added. Only a particle whose constraint is active this round feels the
+/// walls: a drop sliding down the glass is not pressed (after a Chebyshev
+/// solve fell back, `tracked`: one under pressure).
+fn plain_update(incr: &mut [f64], total: &mut [f64], active: &mut [bool], tracked: bool) {
+    incr.iter_mut().for_each(|d| *d = d.max(0.0));
+    total.iter_mut().zip(incr.iter()).for_each(|(k, d)| *k += d);
+    if tracked {
+        active.par_iter_mut().zip(total.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+    } else {
+        active.par_iter_mut().zip(incr.par_iter()).for_each(|(a, &k)| *a = k > 0.0);
+    }
+}
+
+/// Back to the impulses `start` a diverging Chebyshev solve began from:
+/// the increments that take `total` there.
+fn fall_back(start: &[f64], incr: &mut [f64], total: &mut [f64], active: &mut [bool]) {
+    incr.iter_mut().zip(total.iter_mut()).zip(start).zip(active.iter_mut()).for_each(|(((d, t), s), a)| {
+        *d = s - *t;
+        *t = *s;
+        *a = *s > 0.0;
+    });
+}
+
+/// A solve's rounds: each applies the particles' impulse increments and
+/// the walls' impulses extrapolated from the fluid's totals.
+///
+/// With the Chebyshev solve (`tracked`) a particle's pressure may fall and
+/// rise again, so what each particle feels of the walls is tracked
+/// (`felt`): it always holds the walls' latest impulses if it is under
+/// pressure, none otherwise. The plain solve's impulses only rise, and a
+/// particle takes each round's rise of the walls while its constraint acts.
+struct Rounds<'a, 'v> {
+    view: &'a View<'v>,
+    grads: &'a PairCache,
+    cache: &'a WallWeights,
+    tracked: bool,
+    walls: Vec<f64>,
+    wall_step: Vec<f64>,
+    by_wall: Vec<f64>,
+    by_wall_old: Vec<f64>,
+    felt: Vec<bool>,
+}
+
+impl<'a, 'v> Rounds<'a, 'v> {
+    fn new(view: &'a View<'v>, grads: &'a PairCache, cache: &'a WallWeights, tracked: bool, n: usize) -> Self {
+        let (na, nb) = (view.bactive.len(), view.boundary.len());
+        Rounds {
+            view,
+            grads,
+            cache,
+            tracked,
+            walls: vec![0.0; na],
+            wall_step: vec![0.0; na],
+            by_wall: vec![0.0; nb],
+            by_wall_old: vec![0.0; nb],
+            felt: vec![false; if tracked { n } else { 0 }],
+        }
+    }
+
+    fn apply(&mut self, incr: &[f64], active: &[bool], total: &[f64], v: &mut [Vector3<f64>]) {
+        let (view, grads) = (self.view, self.grads);
+        view.walls(total, self.cache, &mut self.wall_step);
+        if self.tracked {
+            let old = Some((&self.walls[..], &self.felt[..]));
+            view.kick(grads, incr, &self.wall_step, old, active, &mut self.by_wall, &mut self.by_wall_old, v);
+            self.walls.copy_from_slice(&self.wall_step);
+            self.felt.copy_from_slice(active);
+        } else {
+            self.wall_step.iter_mut().zip(self.walls.iter_mut()).for_each(|(new, old)| {
+                let d = *new - *old;
+                *old = *new;
+                *new = d;
+            });
+            view.kick(grads, incr, &self.wall_step, None, active, &mut self.by_wall, &mut self.by_wall_old, v);
+        }
     }
 }
 
