@@ -12,6 +12,8 @@
 //! whose rebound speed over approach speed is `exp(-pi zeta / sqrt(1 -
 //! zeta^2))`, so `zeta = -ln e / sqrt(pi^2 + ln^2 e)` and `c = 2 zeta sqrt(k
 //! m*)` gives exactly `e` (the standard relation, e.g. Tsuji et al. 1992).
+//!
+//! (docs/method.md#bubble-contacts)
 
 /// The longest step a bubble's contacts are integrated over explicitly,
 /// in radians of its springs. Symplectic Euler is stable below 2, but a

@@ -21,6 +21,11 @@
 //! convex combination of old ones, so `0 <= C <= 1` holds exactly and the
 //! explicit scheme cannot blow up. That bound, computed from the particles
 //! every step, is the diffusion limit of the adaptive step.
+//!
+//! The dissolved gas diffuses by the same pair weight between every pair
+//! of liquid particles (Cleary et al. 2007, eq. 8), summed in the force
+//! pass beside the fractions (`solver::accel`; docs/method.md#mixing,
+//! docs/method.md#dissolved-gas).
 
 use crate::scene::Fluid;
 use crate::sph::hash::CHUNK;

@@ -8,6 +8,8 @@
 //!
 //! Negative pressures are clamped to zero (free-surface particles have a
 //! truncated kernel and would otherwise pull together: tensile instability).
+//!
+//! (docs/method.md#wcsph)
 
 use crate::scene::EosKind;
 

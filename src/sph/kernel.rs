@@ -11,6 +11,8 @@
 //! - wendland: Wendland C2 (Dehnen & Aly 2012), `sigma = 21 / (16 pi h^3)`.
 //! - paper: Müller et al. (2003) as used by Liu et al. (2011): poly6 for
 //!   density, spiky gradient for pressure, the viscosity kernel's Laplacian.
+//!
+//! (docs/method.md#kernels)
 
 use crate::scene::KernelKind;
 use std::f64::consts::PI;

@@ -14,6 +14,8 @@
 //! the weight `w = 2 D dx^3 |F| / rho_j` of eq. 8 (`F = r^2 f(r) / (r^2 +
 //! eta^2)`, `f = W'(r) / r`), never more than it holds. A bubble's
 //! `growth_law` may instead be a sphere's boundary layer (`sphere_clearance`).
+//!
+//! (docs/method.md#dissolved-gas, docs/method.md#nucleation, docs/method.md#bubble-growth)
 
 mod gas;
 mod liquid;

@@ -50,6 +50,8 @@
 //!
 //! Stability: the capillary wave limit `dt <= 0.25 sqrt(rho h^3 / (2 pi
 //! sigma))` (Brackbill et al. 1992) joins the adaptive step.
+//!
+//! (docs/method.md#surface-tension)
 
 mod akinci;
 mod muller;

@@ -9,6 +9,8 @@
 //! take off the pressure's factor. `min(v . r, 0)` keeps it free of
 //! branches. It acts as a kinematic viscosity `nu = alpha h c / 10` (in
 //! 3-D), which the viscous step limit counts.
+//!
+//! (docs/method.md#viscosity)
 
 use crate::forces::Local;
 use nalgebra::Vector3;

@@ -10,6 +10,8 @@
 //! `forces::fluid_pair`). Against a wall it is no-slip: the wall moves
 //! with its velocity and stands for fluid of the particle's own viscosity
 //! and density.
+//!
+//! (docs/method.md#viscosity)
 
 use crate::forces::Local;
 use nalgebra::Vector3;

@@ -6,6 +6,8 @@
 //! ```
 //!
 //! with `mu` the pair's mean; against a wall, the particle's own.
+//!
+//! (docs/method.md#viscosity)
 
 use crate::forces::Local;
 use crate::sph::kernel::Kernel;
