@@ -112,7 +112,7 @@ fn bench(c: &mut Criterion) {
     s.advance_to(1e-5, 2, |_| {}).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     for k in 0..200_000u32 {
-        let u = |p: u64| froth::bubbles::uniform(7, k, 0, p);
+        let u = |p: u64| froth::geometry::uniform(7, k, 0, p);
         let x = nalgebra::Vector3::new(0.02 + 0.46 * u(1), 0.02 + 0.36 * u(2), 0.02 + 0.46 * u(3));
         sys.bubbles.push(x, nalgebra::Vector3::zeros(), froth::bubbles::motion::volume(0.45e-3));
     }

@@ -38,7 +38,7 @@ fn main() {
     let mut sys = froth::bubbles::system::System::new(&scene, &s).expect("bubbles");
     let count = if res == "preview" { 6_000 } else { 200_000 };
     for k in 0..count {
-        let u = |p: u64| froth::bubbles::uniform(11, k, 0, p);
+        let u = |p: u64| froth::geometry::uniform(11, k, 0, p);
         let y = 0.08 + 0.06 * u(2);
         let (rho, phi) = (inner(y.min(0.12)) * 0.95 * u(1).sqrt(), 2.0 * std::f64::consts::PI * u(3));
         let x = Vector3::new(rho * phi.cos(), y, rho * phi.sin());

@@ -171,7 +171,7 @@ fn instance_writes_povray_spheres_and_icospheres_for_every_frame() {
     let (uv, ut) = icosphere(1);
     assert_eq!((uv.len(), ut.len()), (42, 80));
     let r = froth::surface::mesh::check(&uv, &ut, 1e-9);
-    assert!(r.is_closed_manifold() && froth::surface::mesh::volume(&uv, &ut) > 0.0, "{r}");
+    assert!(r.is_closed_manifold() && froth::geometry::mesh::volume(&uv, &ut) > 0.0, "{r}");
     let obj = std::fs::read_to_string(out.join("instance/bubbles.0002.obj")).unwrap();
     assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 42 * bf.x.len());
     assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 80 * bf.x.len());
@@ -286,7 +286,7 @@ fn a_bubble_drinks_through_the_lattice_what_the_pairwise_sink_gives() {
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     let mut ratios = Vec::new();
     for k in 0..12u32 {
-        let u = |p: u64| froth::bubbles::uniform(5, k, 0, p);
+        let u = |p: u64| froth::geometry::uniform(5, k, 0, p);
         let at = Vector3::new(0.045 + 0.01 * u(1), 0.025 + 0.01 * u(2), 0.045 + 0.01 * u(3));
         let (lattice, pairwise) = drink_both_ways(&mut s, &mut sys, at, 1e-4);
         assert!(pairwise > 0.0);
@@ -342,7 +342,7 @@ fn drain(half_life: f64, t1: f64, t2: f64) -> [(usize, usize, f64); 2] {
     let mut s = froth::sph::Solver::new(&scene, false).unwrap();
     let mut sys = froth::bubbles::system::System::new(&scene, &s).unwrap();
     for k in 0..400u32 {
-        let u = |p: u64| froth::bubbles::uniform(3, k, 0, p);
+        let u = |p: u64| froth::geometry::uniform(3, k, 0, p);
         let at = Vector3::new(0.01 + 0.08 * u(1), 0.008 + 0.035 * u(2), 0.01 + 0.08 * u(3));
         sys.bubbles.push(at, Vector3::zeros(), froth::bubbles::motion::volume(0.45e-3));
     }

@@ -3,6 +3,7 @@
 
 mod common;
 
+use froth::geometry::mesh::volume;
 use froth::surface::{self, mesh, Input, Mesh, Params};
 use std::collections::HashSet;
 
@@ -70,7 +71,7 @@ fn sphere_errors(m: &Mesh, n: usize) -> (f64, f64) {
     let v0 = n as f64 * DX.powi(3);
     let r0 = (3.0 * v0 / (4.0 * std::f64::consts::PI)).cbrt();
     let a0 = 4.0 * std::f64::consts::PI * r0 * r0;
-    (mesh::volume(&m.pos, &m.tris) / v0 - 1.0, mesh::area(&m.pos, &m.tris) / a0 - 1.0)
+    (volume(&m.pos, &m.tris) / v0 - 1.0, mesh::area(&m.pos, &m.tris) / a0 - 1.0)
 }
 
 #[test]
@@ -229,7 +230,7 @@ fn two_liquids_meet_on_one_shared_interface() {
         }
         // The interface faces the oil: its volume integral is the oil's
         // when closed.
-        let (vw, vo) = (mesh::volume(&water.pos, &water.tris), mesh::volume(&oil.pos, &oil.tris));
+        let (vw, vo) = (volume(&water.pos, &water.tris), volume(&oil.pos, &oil.tris));
         let n_oil = parts.iter().filter(|p| p.1 == 1).count() as f64;
         let n_water = parts.len() as f64 - n_oil;
         eprintln!(
@@ -240,7 +241,7 @@ fn two_liquids_meet_on_one_shared_interface() {
         if case == "inclusion" {
             let ir = mesh::check(&s.interface.pos, &s.interface.tris, 0.0);
             assert!(ir.is_closed_manifold(), "a submerged droplet's interface is closed: {ir}");
-            let vi = mesh::volume(&s.interface.pos, &s.interface.tris);
+            let vi = volume(&s.interface.pos, &s.interface.tris);
             // The same triangles reversed: equal and opposite to round-off.
             assert!((vi + vo).abs() < 1e-12 * vo.abs().max(1e-9) + 1e-9, "interface {vi} vs oil {vo}");
             // Oil: a lattice ball of radius 6 DX, within 3% (curvature at 6 spacings).
@@ -376,7 +377,7 @@ fn small_droplets_keep_their_volume() {
             let s = surface::reconstruct(&input(&parts, &["polar"]), p);
             let m = &s.meshes[0].1;
             assert_closed("drop", m, p);
-            mesh::volume(&m.pos, &m.tris) / v0 - 1.0
+            volume(&m.pos, &m.tris) / v0 - 1.0
         };
         let (raw, smooth) = (vol(&Params { smoothing: 0, ..p }), vol(&p));
         eprintln!("drop of R = {r} spacings: raw {:+.2}%, smoothed {:+.2}%", 100.0 * raw, 100.0 * smooth);

@@ -5,6 +5,7 @@ mod common;
 
 use common::tools;
 use froth::formats::mesh::{read_mesh_header, read_mesh_ply};
+use froth::geometry::mesh::volume;
 use froth::scene::Loaded;
 use froth::stages::surface::{surface, SurfaceOptions};
 use froth::surface::mesh;
@@ -82,7 +83,7 @@ fn every_frame_gets_closed_meshes_with_attributes_that_real_readers_load() {
             if name != "interface" {
                 let rep = mesh::check(&m.pos, &m.tris, 0.0);
                 assert!(rep.is_closed_manifold(), "frame {f} {name}: {rep}");
-                assert!(mesh::volume(&m.pos, &m.tris) > 0.0, "outward orientation");
+                assert!(volume(&m.pos, &m.tris) > 0.0, "outward orientation");
             }
             // Fractions follow the group: water's mesh is water (immiscible:
             // only vertices near the other group blend, under 1% of the
@@ -220,7 +221,7 @@ fn snapshot_of_the_drop_scene_meshes() {
                 "frame {f} {name}: {} vertices, {} triangles, volume {:.6e} m^3, obj {}, ply {}\n",
                 m.pos.len(),
                 m.tris.len(),
-                mesh::volume(&m.pos, &m.tris),
+                volume(&m.pos, &m.tris),
                 digest("obj"),
                 digest("ply")
             );

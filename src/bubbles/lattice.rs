@@ -15,15 +15,13 @@
 //! Written by hand rather than with a grid crate: what is needed is a sparse
 //! lattice over an unbounded scene whose sums are the same whatever the
 //! thread count, and the surface stage's block layout (8^3 nodes keyed by
-//! block, `surface::field`) does that already. Each node is owned by one
+//! block, `geometry::blocks`) does that already. Each node is owned by one
 //! block and summed from the particles in a fixed order.
-
-use std::collections::HashMap;
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use crate::surface::field::{local, split, Key, KeyHasher, B, BV};
+use crate::geometry::blocks::{local, split, Key, KeyMap, B, BV};
 
 /// Channels per node: presence, volume-weighted velocity (3), rest density
 /// and viscosity, and the dissolved gas (m^3 of free gas).
@@ -36,8 +34,6 @@ pub const GAS: usize = 6;
 
 /// A node's index in the lattice's flat arrays, `u32::MAX` if absent.
 pub const NONE: u32 = u32::MAX;
-
-type KeyMap = HashMap<Key, u32, std::hash::BuildHasherDefault<KeyHasher>>;
 
 /// The 8 nodes around a point and their trilinear weights.
 pub type Corners = [(u32, f64); 8];
@@ -253,7 +249,7 @@ mod tests {
         // The nodes' sums total the particles' values, wherever they are.
         let x: Vec<Vector3<f64>> = (0..500)
             .map(|k| {
-                let u = |p| crate::bubbles::uniform(3, k, 0, p);
+                let u = |p| crate::geometry::uniform(3, k, 0, p);
                 Vector3::new(u(1) - 0.5, 40.0 + u(2), -7.0 - 0.3 * u(3))
             })
             .collect();

@@ -297,7 +297,7 @@ mod tests {
     fn points(n: usize, side: f64, seed: u32) -> Vec<Vector3<f64>> {
         (0..n as u32)
             .map(|k| {
-                let u = |p| crate::bubbles::uniform(seed as u64, k, 0, p);
+                let u = |p| crate::geometry::uniform(seed as u64, k, 0, p);
                 Vector3::new(side * u(1), side * u(2), side * u(3))
             })
             .collect()
@@ -360,7 +360,7 @@ mod tests {
         assert_eq!(p.near, brute(&x, reach * (1.0 + TIGHT_SKIN)));
         let mut y = x.clone();
         for (k, yi) in y.iter_mut().enumerate() {
-            let u = |q| crate::bubbles::uniform(6, k as u32, 1, q) - 0.5;
+            let u = |q| crate::geometry::uniform(6, k as u32, 1, q) - 0.5;
             *yi += Vector3::new(u(1), u(2), u(3)).normalize() * (0.49 * TIGHT_SKIN * reach);
         }
         assert!(!p.stale(&y, &even(&y, reach), reach));
@@ -387,7 +387,7 @@ mod tests {
         let (reach, gap) = (0.05, 0.004);
         let mut x = points(3000, 0.35, 7);
         let mut r: Vec<f64> =
-            (0..x.len()).map(|k| (reach - gap) * (0.2 + 0.2 * crate::bubbles::uniform(8, k as u32, 0, 1))).collect();
+            (0..x.len()).map(|k| (reach - gap) * (0.2 + 0.2 * crate::geometry::uniform(8, k as u32, 0, 1))).collect();
         let mut p = Pairs::default();
         p.build(&x, &r, gap, reach, true);
         let skin = SKIN * reach;
@@ -403,7 +403,7 @@ mod tests {
         assert!(sized > 0 && 3 * sized < 2 * reached, "{sized} against {reached} listed");
         // Move each by 0.3 of the skin and grow it by 0.19.
         for (k, (xi, ri)) in x.iter_mut().zip(r.iter_mut()).enumerate() {
-            let u = |q| crate::bubbles::uniform(5, k as u32, 1, q) - 0.5;
+            let u = |q| crate::geometry::uniform(5, k as u32, 1, q) - 0.5;
             *xi += Vector3::new(u(1), u(2), u(3)).normalize() * (0.3 * skin);
             *ri += 0.19 * skin;
         }
@@ -431,7 +431,7 @@ mod tests {
             // Move every point by just under half the skin.
             let step = 0.49 * SKIN * reach;
             for (k, xi) in x.iter_mut().enumerate() {
-                let u = |q| crate::bubbles::uniform(5, k as u32, 1, q) - 0.5;
+                let u = |q| crate::geometry::uniform(5, k as u32, 1, q) - 0.5;
                 let d = Vector3::new(u(1), u(2), u(3));
                 *xi += d.normalize() * step;
             }

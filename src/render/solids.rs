@@ -58,7 +58,7 @@ pub fn solid_mesh(solid: &Solid, segments: usize) -> TriMesh {
             // An OBJ may be wound inward; the simulation takes its inside
             // from crossing parity, which ignores winding, so flipping it
             // outward is the same solid.
-            if crate::surface::mesh::volume(&m.vertices, &m.triangles) < 0.0 {
+            if crate::geometry::mesh::volume(&m.vertices, &m.triangles) < 0.0 {
                 for t in &mut m.triangles {
                     t.swap(1, 2);
                 }
@@ -108,7 +108,7 @@ mod tests {
     }
 
     fn volume(m: &TriMesh) -> f64 {
-        crate::surface::mesh::volume(&m.vertices, &m.triangles)
+        crate::geometry::mesh::volume(&m.vertices, &m.triangles)
     }
 
     /// Closed, outward, and every vertex within `tol` of the simulated

@@ -180,7 +180,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         let mut faces = 0;
         for k in 0..4000u32 {
-            let u = |p| crate::bubbles::uniform(9, k, 0, p);
+            let u = |p| crate::geometry::uniform(9, k, 0, p);
             let p = Vector3::new(-0.15 + 0.5 * u(1), -0.05 + 0.35 * u(2), 0.15 + 0.4 * u(3));
             let e = crate::geometry::box_distance(&p, &lo, &hi);
             let got = sdf.distance(&p);
@@ -224,7 +224,7 @@ mod glass_tests {
         let mut worst: (f64, Vector3<f64>) = (0.0, Vector3::zeros());
         let mut wet: f64 = 0.0;
         for k in 0..20000u32 {
-            let u = |p| crate::bubbles::uniform(4, k, 0, p);
+            let u = |p| crate::geometry::uniform(4, k, 0, p);
             // Below the rim: above it the analytic glass (a max of two
             // cylinders) is only a bound on the distance.
             let p = Vector3::new(-0.06 + 0.12 * u(1), -0.02 + 0.11 * u(2), -0.06 + 0.12 * u(3));

@@ -16,73 +16,17 @@
 //! field is only about 1/2.
 //!
 //! The grid is an infinite lattice of cube size `c` anchored at the origin;
-//! only blocks of `B^3` vertices within the kernel's reach of a particle
-//! exist, so an unbounded scene costs what its liquid covers. Each vertex is
-//! owned by one block and computed once, from the particles in a fixed order,
-//! so values do not depend on the thread count.
+//! only blocks of `B^3` vertices (keyed as in `geometry::blocks`) within the
+//! kernel's reach of a particle exist, so an unbounded scene costs what its
+//! liquid covers. Each vertex is owned by one block and computed once, from
+//! the particles in a fixed order, so values do not depend on the thread
+//! count.
 
 use rayon::prelude::*;
-use std::collections::HashMap;
 
+use crate::geometry::blocks::{local, vertex, Key, KeyMap, B, BV};
 use crate::scene::KernelKind;
 use crate::sph::kernel::Kernel;
-
-/// Vertices per block side.
-pub const B: i32 = 8;
-/// Vertices per block.
-pub const BV: usize = (B * B * B) as usize;
-
-pub type Key = [i32; 3];
-
-/// A multiply-shift hash for block keys: lookups are on the hot path of
-/// every field read, where SipHash's DoS resistance buys nothing (keys come
-/// from our own particles and no iteration order is ever used).
-#[derive(Default, Clone, Copy)]
-pub struct KeyHasher(u64);
-
-impl std::hash::Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        // A key's integers arrive as one byte slice: take them 4 at a time.
-        let mut words = bytes.chunks_exact(4);
-        for w in &mut words {
-            self.write_i32(i32::from_le_bytes([w[0], w[1], w[2], w[3]]));
-        }
-        for &b in words.remainder() {
-            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-        }
-    }
-    fn write_i32(&mut self, v: i32) {
-        self.0 = (self.0.rotate_left(21) ^ (v as u32 as u64)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-    fn write_usize(&mut self, v: usize) {
-        self.0 = (self.0.rotate_left(21) ^ v as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-}
-
-type KeyMap = HashMap<Key, u32, std::hash::BuildHasherDefault<KeyHasher>>;
-
-/// Local index of a vertex inside its block.
-#[inline]
-pub fn local(i: i32, j: i32, k: i32) -> usize {
-    (i + B * (j + B * k)) as usize
-}
-
-/// Global vertex of block `b`'s local vertex `l` (the inverse of [`split`]).
-#[inline]
-pub fn vertex(b: &Key, l: usize) -> Key {
-    let l = l as i32;
-    [b[0] * B + l % B, b[1] * B + (l / B) % B, b[2] * B + l / (B * B)]
-}
-
-/// Block key and local index of global vertex `v`.
-#[inline]
-pub fn split(v: Key) -> (Key, usize) {
-    let b = [v[0].div_euclid(B), v[1].div_euclid(B), v[2].div_euclid(B)];
-    (b, local(v[0].rem_euclid(B), v[1].rem_euclid(B), v[2].rem_euclid(B)))
-}
 
 /// A solid the liquid's surface reaches: its shape at rest and where it is.
 pub type Wall = (crate::sph::boundary::Shape, nalgebra::Vector3<f64>);

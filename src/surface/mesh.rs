@@ -1,6 +1,7 @@
 //! The checks a studio relies on for a triangle mesh: closed, manifold,
-//! consistently oriented, no degenerate triangles; enclosed volume, area
-//! and vertex normals. The mesh type itself is [`crate::geometry::Mesh`].
+//! consistently oriented, no degenerate triangles; area and vertex normals.
+//! The mesh type itself is [`crate::geometry::Mesh`], its enclosed volume
+//! [`crate::geometry::mesh::volume`].
 
 pub use crate::geometry::Mesh;
 
@@ -127,18 +128,6 @@ pub fn check(pos: &[[f64; 3]], tris: &[[u32; 3]], min_area: f64) -> MeshReport {
     r
 }
 
-/// Enclosed volume (divergence theorem; positive for outward orientation).
-pub fn volume(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> f64 {
-    tris.iter()
-        .map(|t| {
-            let (a, b, c) = (pos[t[0] as usize], pos[t[1] as usize], pos[t[2] as usize]);
-            let x = cross(b, c);
-            a[0] * x[0] + a[1] * x[1] + a[2] * x[2]
-        })
-        .sum::<f64>()
-        / 6.0
-}
-
 /// Total area.
 pub fn area(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> f64 {
     tris.iter().map(|t| 0.5 * norm(area2(pos, *t))).sum()
@@ -170,6 +159,7 @@ pub fn vertex_normals(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> Vec<[f32; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::mesh::volume;
 
     fn tet(o: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         let p = vec![o, [o[0] + 1.0, o[1], o[2]], [o[0], o[1] + 1.0, o[2]], [o[0], o[1], o[2] + 1.0]];

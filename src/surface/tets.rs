@@ -24,7 +24,8 @@
 
 use rayon::prelude::*;
 
-use super::field::{local, Grid, Key, B, BV};
+use super::field::Grid;
+use crate::geometry::blocks::{local, Key, B, BV};
 
 /// Nearest a crossing may come to a grid vertex, as a fraction of the edge.
 pub const EPS: f64 = 0.05;

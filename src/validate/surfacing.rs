@@ -115,7 +115,11 @@ fn scores(m: &Mesh, n: usize, p: &Params) -> Scores {
     let r0 = (3.0 * v0 / (4.0 * std::f64::consts::PI)).cbrt();
     let a0 = 4.0 * std::f64::consts::PI * r0 * r0;
     let closed = !m.tris.is_empty() && mesh::check(&m.pos, &m.tris, 1e-6 * p.cube * p.cube).is_closed_manifold();
-    Scores { volume: mesh::volume(&m.pos, &m.tris) / v0 - 1.0, area: mesh::area(&m.pos, &m.tris) / a0 - 1.0, closed }
+    Scores {
+        volume: crate::geometry::mesh::volume(&m.pos, &m.tris) / v0 - 1.0,
+        area: mesh::area(&m.pos, &m.tris) / a0 - 1.0,
+        closed,
+    }
 }
 
 #[derive(Debug, Clone)]

@@ -22,7 +22,8 @@
 pub mod levelset;
 
 use crate::formats::vdb::{AnyGrid, Grid, GridClass};
-use crate::surface::field::{self, FieldInput, Grid as Field, BV};
+use crate::geometry::blocks::{split, vertex, BV};
+use crate::surface::field::{self, FieldInput, Grid as Field};
 use crate::surface::{self, Input};
 
 /// What to make and how.
@@ -77,7 +78,7 @@ pub fn grids(input: &Input, groups: &[(String, Vec<f32>)], p: &Params) -> Vec<An
                         let row = &acc[l * nc..(l + 1) * nc];
                         let d = row[1 + k] / row[0].max(1.0);
                         if d > p.cutoff {
-                            g.set(field::vertex(b, l), d.min(1.0) as f32);
+                            g.set(vertex(b, l), d.min(1.0) as f32);
                         }
                     }
                 }
@@ -91,7 +92,7 @@ pub fn grids(input: &Input, groups: &[(String, Vec<f32>)], p: &Params) -> Vec<An
                     let row = &acc[l * nc..(l + 1) * nc];
                     if row[0] > p.cutoff {
                         let v = [0, 1, 2].map(|a| (row[1 + nf + a] / row[0]) as f32);
-                        g.set(field::vertex(b, l), v);
+                        g.set(vertex(b, l), v);
                     }
                 }
             }
@@ -142,6 +143,6 @@ fn level_set(input: &Input, groups: &[(String, Vec<f32>)], m: usize, name: &str,
 
 /// The marching label of node `v` (0: air, also where no block is).
 fn label(grid: &Field, v: [i32; 3]) -> u8 {
-    let (b, l) = field::split(v);
+    let (b, l) = split(v);
     grid.block(&b).map_or(0, |k| grid.label[k][l])
 }
