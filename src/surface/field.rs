@@ -111,12 +111,19 @@ impl Bins {
 /// columns: material shares for marching, or any per-particle quantity
 /// (mass fractions, velocity components) for the volume stage.
 pub fn sample(input: &FieldInput, cube: f64, radius: f64) -> (Vec<Key>, Vec<Vec<f64>>) {
-    let nm = input.materials;
     let side = cube * B as f64;
     let kernel = Kernel::new(KernelKind::Cubic, radius);
     let bins = Bins::new(input.x, side);
-    // Blocks any particle's support touches, sorted and unique; gathered
-    // per bin first so the list never holds a key per particle.
+    let blocks = touched_blocks(input, &bins, cube, radius);
+    let reach = (radius / side).ceil() as i32;
+    let acc: Vec<Vec<f64>> =
+        blocks.par_iter().map(|b| block_sums(input, &bins, &kernel, b, cube, radius, reach)).collect();
+    (blocks, acc)
+}
+
+/// The blocks any particle's support touches, sorted and unique; gathered
+/// per bin first so the list never holds a key per particle.
+fn touched_blocks(input: &FieldInput, bins: &Bins, cube: f64, radius: f64) -> Vec<Key> {
     let mut blocks: Vec<Key> = (0..bins.keys.len())
         .into_par_iter()
         .flat_map_iter(|b| {
@@ -146,56 +153,64 @@ pub fn sample(input: &FieldInput, cube: f64, radius: f64) -> (Vec<Key>, Vec<Vec<
         .collect();
     blocks.par_sort_unstable();
     blocks.dedup();
-    let reach = (radius / side).ceil() as i32;
+    blocks
+}
+
+/// Block `b`'s `BV * channels` sums, gathered from the particles of the
+/// bins within `reach` bins of it, in the bins' fixed order.
+fn block_sums(
+    input: &FieldInput,
+    bins: &Bins,
+    kernel: &Kernel,
+    b: &Key,
+    cube: f64,
+    radius: f64,
+    reach: i32,
+) -> Vec<f64> {
+    let nm = input.materials;
     let r2 = radius * radius;
     let inv = 1.0 / cube;
-    let acc: Vec<Vec<f64>> = blocks
-        .par_iter()
-        .map(|b| {
-            let mut acc = vec![0.0f64; BV * nm];
-            let o = [b[0] * B, b[1] * B, b[2] * B];
-            for dk in -reach..=reach {
-                for dj in -reach..=reach {
-                    for di in -reach..=reach {
-                        for &pi in bins.get(&[b[0] + di, b[1] + dj, b[2] + dk]) {
-                            let p = &input.x[pi as usize];
-                            let sh = &input.share[pi as usize * nm..(pi as usize + 1) * nm];
-                            let rng = |a: usize| {
-                                let lo = (((p[a] - radius) * inv).ceil() as i32 - o[a]).max(0);
-                                let hi = (((p[a] + radius) * inv).floor() as i32 - o[a]).min(B - 1);
-                                (lo, hi)
-                            };
-                            let (ri, rj, rk) = (rng(0), rng(1), rng(2));
-                            for k in rk.0..=rk.1 {
-                                let dz = (o[2] + k) as f64 * cube - p[2];
-                                for j in rj.0..=rj.1 {
-                                    let dy = (o[1] + j) as f64 * cube - p[1];
-                                    let dyz = dy * dy + dz * dz;
-                                    if dyz >= r2 {
-                                        continue;
-                                    }
-                                    for i in ri.0..=ri.1 {
-                                        let dx = (o[0] + i) as f64 * cube - p[0];
-                                        let d2 = dx * dx + dyz;
-                                        if d2 >= r2 {
-                                            continue;
-                                        }
-                                        let w = kernel.w2(d2) * input.volume;
-                                        let base = local(i, j, k) * nm;
-                                        for m in 0..nm {
-                                            acc[base + m] += w * sh[m] as f64;
-                                        }
-                                    }
+    let mut acc = vec![0.0f64; BV * nm];
+    let o = [b[0] * B, b[1] * B, b[2] * B];
+    for dk in -reach..=reach {
+        for dj in -reach..=reach {
+            for di in -reach..=reach {
+                for &pi in bins.get(&[b[0] + di, b[1] + dj, b[2] + dk]) {
+                    let p = &input.x[pi as usize];
+                    let sh = &input.share[pi as usize * nm..(pi as usize + 1) * nm];
+                    let rng = |a: usize| {
+                        let lo = (((p[a] - radius) * inv).ceil() as i32 - o[a]).max(0);
+                        let hi = (((p[a] + radius) * inv).floor() as i32 - o[a]).min(B - 1);
+                        (lo, hi)
+                    };
+                    let (ri, rj, rk) = (rng(0), rng(1), rng(2));
+                    for k in rk.0..=rk.1 {
+                        let dz = (o[2] + k) as f64 * cube - p[2];
+                        for j in rj.0..=rj.1 {
+                            let dy = (o[1] + j) as f64 * cube - p[1];
+                            let dyz = dy * dy + dz * dz;
+                            if dyz >= r2 {
+                                continue;
+                            }
+                            for i in ri.0..=ri.1 {
+                                let dx = (o[0] + i) as f64 * cube - p[0];
+                                let d2 = dx * dx + dyz;
+                                if d2 >= r2 {
+                                    continue;
+                                }
+                                let w = kernel.w2(d2) * input.volume;
+                                let base = local(i, j, k) * nm;
+                                for m in 0..nm {
+                                    acc[base + m] += w * sh[m] as f64;
                                 }
                             }
                         }
                     }
                 }
             }
-            acc
-        })
-        .collect();
-    (blocks, acc)
+        }
+    }
+    acc
 }
 
 impl Grid {

@@ -214,52 +214,63 @@ fn triangles(
                             edge_id(i, j, k, lo, hi)
                         };
                         let flag = no_air && lowest == m;
-                        let out = &mut tris[m as usize - 1];
-                        let fl = &mut liquid[m as usize - 1];
-                        let ins: Vec<usize> = (0..4).filter(|&c| tl[c] == m).collect();
-                        match inside {
-                            1 | 3 => {
-                                // The lone corner, first in an even permutation.
-                                let lone = if inside == 1 {
-                                    ins[0]
-                                } else {
-                                    (0..4).find(|c| !ins.contains(c)).expect("one outside")
-                                };
-                                let [a, b2, c2, d2] = EVEN_FIRST[lone];
-                                let (x, y, z) = (e(a, b2).0, e(a, c2).0, e(a, d2).0);
-                                out.push(if inside == 1 { [x, y, z] } else { [x, z, y] });
-                                fl.push(flag);
-                            }
-                            _ => {
-                                let (a, b2) = (ins[0], ins[1]);
-                                let mut o: Vec<usize> = (0..4).filter(|c| !ins.contains(c)).collect();
-                                if !is_even([a, b2, o[0], o[1]]) {
-                                    o.swap(0, 1);
-                                }
-                                let (c2, d2) = (o[0], o[1]);
-                                // Outward cycle ac, ad, bd, bc; split along
-                                // the shorter diagonal (ties: lower id), a
-                                // rule both materials' meshes agree on.
-                                let q = [e(a, c2), e(a, d2), e(b2, d2), e(b2, c2)];
-                                let split02 = diag_first(q);
-                                let q = q.map(|v| v.0);
-                                let (t1, t2) = if split02 {
-                                    ([q[0], q[1], q[2]], [q[0], q[2], q[3]])
-                                } else {
-                                    ([q[0], q[1], q[3]], [q[1], q[2], q[3]])
-                                };
-                                out.push(t1);
-                                out.push(t2);
-                                fl.push(flag);
-                                fl.push(flag);
-                            }
-                        }
+                        let (out, fl) = (&mut tris[m as usize - 1], &mut liquid[m as usize - 1]);
+                        tet_triangles(tl, m, inside, e, out, fl, flag);
                     }
                 }
             }
         }
     }
     (tris, liquid)
+}
+
+/// Material `m`'s triangles in one tetrahedron whose corner labels are
+/// `tl`, `inside` (1 to 3) of them `m`, oriented outward, each pushed to
+/// `out` and its `flag` to `fl`; `e(p, q)` is the crossing on the edge
+/// from the tetrahedron's corner `p` to `q`.
+fn tet_triangles(
+    tl: [u8; 4],
+    m: u8,
+    inside: usize,
+    e: impl Fn(usize, usize) -> (u32, [f64; 3]),
+    out: &mut Vec<[u32; 3]>,
+    fl: &mut Vec<bool>,
+    flag: bool,
+) {
+    let ins: Vec<usize> = (0..4).filter(|&c| tl[c] == m).collect();
+    match inside {
+        1 | 3 => {
+            // The lone corner, first in an even permutation.
+            let lone = if inside == 1 { ins[0] } else { (0..4).find(|c| !ins.contains(c)).expect("one outside") };
+            let [a, b2, c2, d2] = EVEN_FIRST[lone];
+            let (x, y, z) = (e(a, b2).0, e(a, c2).0, e(a, d2).0);
+            out.push(if inside == 1 { [x, y, z] } else { [x, z, y] });
+            fl.push(flag);
+        }
+        _ => {
+            let (a, b2) = (ins[0], ins[1]);
+            let mut o: Vec<usize> = (0..4).filter(|c| !ins.contains(c)).collect();
+            if !is_even([a, b2, o[0], o[1]]) {
+                o.swap(0, 1);
+            }
+            let (c2, d2) = (o[0], o[1]);
+            // Outward cycle ac, ad, bd, bc; split along the shorter
+            // diagonal (ties: lower id), a rule both materials' meshes
+            // agree on.
+            let q = [e(a, c2), e(a, d2), e(b2, d2), e(b2, c2)];
+            let split02 = diag_first(q);
+            let q = q.map(|v| v.0);
+            let (t1, t2) = if split02 {
+                ([q[0], q[1], q[2]], [q[0], q[2], q[3]])
+            } else {
+                ([q[0], q[1], q[3]], [q[1], q[2], q[3]])
+            };
+            out.push(t1);
+            out.push(t2);
+            fl.push(flag);
+            fl.push(flag);
+        }
+    }
 }
 
 /// For each corner, an even permutation of (0, 1, 2, 3) that starts with it.
