@@ -138,56 +138,12 @@ pub fn composite(loaded: &Loaded, layers: &[&str], opts: &CompositeOptions) -> R
     let mut summary = CompositeSummary::default();
     let mut progress = Progress::new("composite", first, last);
     for f in first..=last {
-        let beauty = render_path(&opts.out, "beauty", name, f);
-        let id = render_path(&opts.out, "id", name, f);
-        let layer_files: Vec<PathBuf> = ids.iter().map(|l| render_path(&opts.out, l.name(), name, f)).collect();
-        let inputs: Vec<&PathBuf> = [&beauty].into_iter().chain(&layer_files).chain([&id]).collect();
-        if let Some(missing) = inputs.iter().find(|p| !p.exists()) {
-            return Err(StageError::Missing {
-                file: missing.to_path_buf(),
-                what: "render it with povray first (see pipeline/Makefile)".into(),
-            });
-        }
-        let (out, sheet) = (composite_path(&opts.out, name, f), sheet_path(&opts.out, name, f));
-        let newest_input = inputs.iter().filter_map(|p| modified(p)).max();
-        let up_to_date = [&out, &sheet].iter().all(|o| match (modified(o), newest_input) {
-            (Some(o), Some(i)) => o >= i,
-            _ => false,
-        });
-        if up_to_date && !opts.force {
+        let files = FrameFiles::new(&opts.out, name, &ids, f)?;
+        if files.up_to_date() && !opts.force {
             summary.frames_skipped += 1;
             continue;
         }
-
-        let beauty_img = read_png(&beauty)?;
-        let id_img = read_png(&id)?;
-        let mut layer_imgs = Vec::with_capacity(ids.len());
-        for p in &layer_files {
-            layer_imgs.push(read_png(p)?);
-        }
-        // Name the file whose size is off, against the beauty pass.
-        for (p, img) in layer_files.iter().chain([&id]).zip(layer_imgs.iter().chain([&id_img])) {
-            if img.dimensions() != beauty_img.dimensions() {
-                let (w, h) = img.dimensions();
-                let (bw, bh) = beauty_img.dimensions();
-                return Err(invalid(
-                    p,
-                    format!("{w}x{h} pixels, but {} is {bw}x{bh}; render all layers at one size", beauty.display()),
-                ));
-            }
-        }
-        let pairs: Vec<(LayerId, &RgbaImage)> = ids.iter().copied().zip(layer_imgs.iter()).collect();
-        // Sizes were checked above, so these cannot fail; map anyway rather
-        // than unwrap, naming the frame's id mask.
-        let comp = put_together(&id_img, &pairs).map_err(|e| invalid(&id, e.to_string()))?;
-        let diff = difference(&comp, &beauty_img, DIFFERENCE_THRESHOLD).map_err(|e| invalid(&beauty, e.to_string()))?;
-        let mut tiles: Vec<&RgbaImage> = vec![&beauty_img];
-        tiles.extend(layer_imgs.iter());
-        tiles.extend([&id_img, &comp]);
-        let sheet_img = contact_sheet(&tiles).map_err(|e| invalid(&sheet, e.to_string()))?;
-
-        write_png(&out, &comp)?;
-        write_png(&sheet, &sheet_img)?;
+        let diff = composite_frame(&files, &ids)?;
         summary.frames_written += 1;
         if summary.worst.is_none_or(|w| diff.mean > w.difference.mean) {
             summary.worst = Some(FrameDifference { frame: f, difference: diff });
@@ -208,4 +164,84 @@ pub fn composite(loaded: &Loaded, layers: &[&str], opts: &CompositeOptions) -> R
     progress.finish();
     summary.seconds = start.elapsed().as_secs_f64();
     Ok(summary)
+}
+
+/// One frame's renders (beauty, the layers in `ids` order, id mask) and
+/// its two outputs.
+struct FrameFiles {
+    beauty: PathBuf,
+    id: PathBuf,
+    layers: Vec<PathBuf>,
+    out: PathBuf,
+    sheet: PathBuf,
+}
+
+impl FrameFiles {
+    /// Frame `f`'s files; a missing render is an error naming it.
+    fn new(out: &Path, name: &str, ids: &[LayerId], f: u32) -> Result<FrameFiles, StageError> {
+        let files = FrameFiles {
+            beauty: render_path(out, "beauty", name, f),
+            id: render_path(out, "id", name, f),
+            layers: ids.iter().map(|l| render_path(out, l.name(), name, f)).collect(),
+            out: composite_path(out, name, f),
+            sheet: sheet_path(out, name, f),
+        };
+        if let Some(missing) = files.inputs().find(|p| !p.exists()) {
+            return Err(StageError::Missing {
+                file: missing.to_path_buf(),
+                what: "render it with povray first (see pipeline/Makefile)".into(),
+            });
+        }
+        Ok(files)
+    }
+
+    /// The renders, beauty first and the id mask last.
+    fn inputs(&self) -> impl Iterator<Item = &PathBuf> {
+        [&self.beauty].into_iter().chain(&self.layers).chain([&self.id])
+    }
+
+    /// Whether both outputs are newer than every render.
+    fn up_to_date(&self) -> bool {
+        let newest_input = self.inputs().filter_map(|p| modified(p)).max();
+        [&self.out, &self.sheet].iter().all(|o| match (modified(o), newest_input) {
+            (Some(o), Some(i)) => o >= i,
+            _ => false,
+        })
+    }
+}
+
+/// Read a frame's renders, check their sizes against the beauty pass, and
+/// write its composite and contact sheet; returns the composite's
+/// difference from the beauty pass.
+fn composite_frame(files: &FrameFiles, ids: &[LayerId]) -> Result<Difference, StageError> {
+    let FrameFiles { beauty, id, layers: layer_files, out, sheet } = files;
+    let beauty_img = read_png(beauty)?;
+    let id_img = read_png(id)?;
+    let mut layer_imgs = Vec::with_capacity(ids.len());
+    for p in layer_files {
+        layer_imgs.push(read_png(p)?);
+    }
+    // Name the file whose size is off, against the beauty pass.
+    for (p, img) in layer_files.iter().chain([id]).zip(layer_imgs.iter().chain([&id_img])) {
+        if img.dimensions() != beauty_img.dimensions() {
+            let (w, h) = img.dimensions();
+            let (bw, bh) = beauty_img.dimensions();
+            return Err(invalid(
+                p,
+                format!("{w}x{h} pixels, but {} is {bw}x{bh}; render all layers at one size", beauty.display()),
+            ));
+        }
+    }
+    let pairs: Vec<(LayerId, &RgbaImage)> = ids.iter().copied().zip(layer_imgs.iter()).collect();
+    // Sizes were checked above, so these cannot fail; map anyway rather
+    // than unwrap, naming the frame's id mask.
+    let comp = put_together(&id_img, &pairs).map_err(|e| invalid(id, e.to_string()))?;
+    let diff = difference(&comp, &beauty_img, DIFFERENCE_THRESHOLD).map_err(|e| invalid(beauty, e.to_string()))?;
+    let mut tiles: Vec<&RgbaImage> = vec![&beauty_img];
+    tiles.extend(layer_imgs.iter());
+    tiles.extend([&id_img, &comp]);
+    let sheet_img = contact_sheet(&tiles).map_err(|e| invalid(sheet, e.to_string()))?;
+    write_png(out, &comp)?;
+    write_png(sheet, &sheet_img)?;
+    Ok(diff)
 }

@@ -16,7 +16,7 @@ use super::StageError;
 use crate::formats::atomic::write_atomic;
 use crate::formats::particles::read_particle_ply;
 use crate::render::{mesh2, solids};
-use crate::scene::{Loaded, Scene};
+use crate::scene::{Loaded, Scene, Solid};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -144,95 +144,20 @@ pub fn scene(loaded: &Loaded, opts: &SceneOptions) -> Result<SceneSummary, Stage
         let p = dir.join(file);
         write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
     }
-    // The solids, at rest: one closed mesh2 each.
-    let mut solid_points = Vec::new();
-    let mut solid_objects = Vec::new();
-    for s in &scene.solids {
-        let m = solids::solid_mesh_in(scene, s, SEGMENTS);
-        let id = ident("Solid", &s.name);
-        let p = dir.join("solids").join(format!("{}.inc", s.name));
-        mesh2::write_mesh2(&p, &id, &m.vertices, None, &m.triangles).map_err(io(&p))?;
-        solid_points.extend(m.vertices.iter().copied());
-        solid_objects.push((s, id, format!("solids/{}.inc", s.name)));
-    }
-    // The camera frames frame 1's liquid and the solids.
-    let first_cache = super::cache::particles_path(out, 1);
-    let liquid: Vec<[f64; 3]> = match read_particle_ply(&first_cache) {
-        Ok(pf) => pf.x.iter().map(|p| p.map(|c| c as f64)).collect(),
-        Err(_) if scene.render.camera.is_some() && scene.render.look_at.is_some() => Vec::new(),
-        Err(e) => return Err(e.into()),
-    };
-    let (lo, hi) = bounds(liquid.iter().copied().chain(solid_points.iter().copied())).unwrap_or(([-0.5; 3], [0.5; 3]));
-    let (cam, look, key, fill) = rig(scene, lo, hi);
+    let (solid_points, solid_objects) = write_solids(scene, &dir)?;
+    let (lo, hi) = framing(scene, out, &solid_points)?;
+    let shot = Shot { rig: rig(scene, lo, hi), lo, hi };
     let (meshes, _) = super::cache::mesh_names(scene);
-    let bubbles = scene.bubbles.is_some() && layers.iter().any(|l| l == "bubbles");
     let mut env = minijinja::Environment::new();
     env.add_template("scene.pov.j2", SCENE_TEMPLATE).map_err(|e| template_error(&e))?;
     let template = env.get_template("scene.pov.j2").map_err(|e| template_error(&e))?;
-    let fps = scene.scene.fps;
     let mut summary = SceneSummary { layers: layers.clone(), ..Default::default() };
     let mut progress = Progress::new("scene", first, last);
     for f in first..=last {
-        let time = (f - 1) as f64 / fps;
-        let mut includes = Vec::new();
-        let mut objects = Vec::new();
-        if layers.iter().any(|l| l == "liquid") {
-            for m in &meshes {
-                let inc = frame_path(out, "surface", m, f, "inc");
-                if !inc.exists() {
-                    return Err(StageError::Missing {
-                        file: inc,
-                        what: "run `froth surface` for this frame first".into(),
-                    });
-                }
-                includes.push(format!("../surface/{}", inc.file_name().and_then(|n| n.to_str()).unwrap_or_default()));
-                let id = ident("Surface", m);
-                objects.push(minijinja::context! {
-                    object => id.clone(), count => format!("{id}_Triangles"),
-                    material => material(scene, m, mesh_default(m)), id => 1, translate => None::<String>,
-                });
-            }
-        }
-        if bubbles {
-            let inc = frame_path(out, "instance", "bubbles", f, "inc");
-            if !inc.exists() {
-                return Err(StageError::Missing {
-                    file: inc,
-                    what: "run `froth instance` for this frame first".into(),
-                });
-            }
-            includes.push(format!("../instance/{}", inc.file_name().and_then(|n| n.to_str()).unwrap_or_default()));
-            for (obj, key, default) in
-                [("Bubbles_Wet", "bubbles_wet", "bubble_wet"), ("Bubbles_Dry", "bubbles_dry", "bubble_dry")]
-            {
-                objects.push(minijinja::context! {
-                    object => obj, count => format!("{obj}_Count"), material => material(scene, key, default), id => 2,
-                    translate => None::<String>,
-                });
-            }
-        }
-        if layers.iter().any(|l| l == "glass") {
-            for (s, id, inc) in &solid_objects {
-                includes.push(inc.clone());
-                let translate = s.motion.as_ref().map(|m| pov(m.at(time).0));
-                objects.push(minijinja::context! {
-                    object => id, count => format!("{id}_Triangles"), material => material(scene, &s.name, "glass"),
-                    id => 3, translate => translate,
-                });
-            }
-        }
+        let time = (f - 1) as f64 / scene.scene.fps;
+        let (includes, objects) = frame_objects(scene, out, &layers, &meshes, &solid_objects, f, time)?;
         let stem = format!("{name}.{f:04}");
-        let floor_y = scene.render.floor.then(|| format!("{:?}", lo[1]));
-        let text = template
-            .render(minijinja::context! {
-                version => env!("CARGO_PKG_VERSION"), scene => name, frame => f, time => format!("{time:?}"),
-                file => format!("{stem}.pov"), stem => stem.clone(),
-                camera => pov(cam), look_at => pov(look), key => pov(key), fill => pov(fill),
-                width => scene.render.width, height => scene.render.height, angle => scene.render.angle,
-                includes => includes, objects => objects, floor => floor_y,
-                checker => format!("{:?}", (hi[0] - lo[0]).max(hi[2] - lo[2]).max(1e-3) / 8.0),
-            })
-            .map_err(|e| template_error(&e))?;
+        let text = render_frame(&template, scene, &shot, (f, time, &stem), includes, &objects)?;
         let p = dir.join(format!("{stem}.pov"));
         write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
         summary.frames_written += 1;
@@ -248,6 +173,125 @@ pub fn scene(loaded: &Loaded, opts: &SceneOptions) -> Result<SceneSummary, Stage
     let p = dir.join(format!("{name}.mk"));
     write_atomic(&p, mk.as_bytes()).map_err(io(&p))?;
     Ok(summary)
+}
+
+/// A solid's include: the solid, its object's identifier and the include's
+/// path from `povray/`.
+type SolidObject<'a> = (&'a Solid, String, String);
+
+/// The solids, at rest: one closed mesh2 each, written to
+/// `povray/solids/`. Returns their vertices (for the framing) and their
+/// includes.
+fn write_solids<'a>(scene: &'a Scene, dir: &Path) -> Result<(Vec<[f64; 3]>, Vec<SolidObject<'a>>), StageError> {
+    let mut solid_points = Vec::new();
+    let mut solid_objects = Vec::new();
+    for s in &scene.solids {
+        let m = solids::solid_mesh_in(scene, s, SEGMENTS);
+        let id = ident("Solid", &s.name);
+        let p = dir.join("solids").join(format!("{}.inc", s.name));
+        mesh2::write_mesh2(&p, &id, &m.vertices, None, &m.triangles).map_err(io(&p))?;
+        solid_points.extend(m.vertices.iter().copied());
+        solid_objects.push((s, id, format!("solids/{}.inc", s.name)));
+    }
+    Ok((solid_points, solid_objects))
+}
+
+/// The box the camera frames: frame 1's liquid and the solids (the liquid
+/// may be missing when the camera and its target are given).
+fn framing(scene: &Scene, out: &Path, solid_points: &[[f64; 3]]) -> Result<([f64; 3], [f64; 3]), StageError> {
+    let first_cache = super::cache::particles_path(out, 1);
+    let liquid: Vec<[f64; 3]> = match read_particle_ply(&first_cache) {
+        Ok(pf) => pf.x.iter().map(|p| p.map(|c| c as f64)).collect(),
+        Err(_) if scene.render.camera.is_some() && scene.render.look_at.is_some() => Vec::new(),
+        Err(e) => return Err(e.into()),
+    };
+    Ok(bounds(liquid.iter().copied().chain(solid_points.iter().copied())).unwrap_or(([-0.5; 3], [0.5; 3])))
+}
+
+/// What every frame's scene is shot with: the camera, its target and the
+/// two lights ([`rig`]), and the framed box.
+struct Shot {
+    rig: ([f64; 3], [f64; 3], [f64; 3], [f64; 3]),
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+/// Frame `f`'s includes and objects, layer by layer (liquid, bubbles,
+/// glass); a missing surface or bubble include is an error naming it.
+fn frame_objects(
+    scene: &Scene,
+    out: &Path,
+    layers: &[String],
+    meshes: &[String],
+    solid_objects: &[SolidObject],
+    f: u32,
+    time: f64,
+) -> Result<(Vec<String>, Vec<minijinja::Value>), StageError> {
+    let mut includes = Vec::new();
+    let mut objects = Vec::new();
+    let include = |kind: &str, name: &str, run: &str| -> Result<String, StageError> {
+        let inc = frame_path(out, kind, name, f, "inc");
+        if !inc.exists() {
+            return Err(StageError::Missing { file: inc, what: format!("run `froth {run}` for this frame first") });
+        }
+        Ok(format!("../{kind}/{}", inc.file_name().and_then(|n| n.to_str()).unwrap_or_default()))
+    };
+    if layers.iter().any(|l| l == "liquid") {
+        for m in meshes {
+            includes.push(include("surface", m, "surface")?);
+            let id = ident("Surface", m);
+            objects.push(minijinja::context! {
+                object => id.clone(), count => format!("{id}_Triangles"),
+                material => material(scene, m, mesh_default(m)), id => 1, translate => None::<String>,
+            });
+        }
+    }
+    if scene.bubbles.is_some() && layers.iter().any(|l| l == "bubbles") {
+        includes.push(include("instance", "bubbles", "instance")?);
+        for (obj, key, default) in
+            [("Bubbles_Wet", "bubbles_wet", "bubble_wet"), ("Bubbles_Dry", "bubbles_dry", "bubble_dry")]
+        {
+            objects.push(minijinja::context! {
+                object => obj, count => format!("{obj}_Count"), material => material(scene, key, default), id => 2,
+                translate => None::<String>,
+            });
+        }
+    }
+    if layers.iter().any(|l| l == "glass") {
+        for (s, id, inc) in solid_objects {
+            includes.push(inc.clone());
+            let translate = s.motion.as_ref().map(|m| pov(m.at(time).0));
+            objects.push(minijinja::context! {
+                object => id, count => format!("{id}_Triangles"), material => material(scene, &s.name, "glass"),
+                id => 3, translate => translate,
+            });
+        }
+    }
+    Ok((includes, objects))
+}
+
+/// Frame `f`'s scene file (at `time`, named `stem`), from the template.
+fn render_frame(
+    template: &minijinja::Template,
+    scene: &Scene,
+    shot: &Shot,
+    (f, time, stem): (u32, f64, &str),
+    includes: Vec<String>,
+    objects: &[minijinja::Value],
+) -> Result<String, StageError> {
+    let (cam, look, key, fill) = shot.rig;
+    let (lo, hi) = (shot.lo, shot.hi);
+    let floor_y = scene.render.floor.then(|| format!("{:?}", lo[1]));
+    template
+        .render(minijinja::context! {
+            version => env!("CARGO_PKG_VERSION"), scene => &scene.scene.name, frame => f, time => format!("{time:?}"),
+            file => format!("{stem}.pov"), stem => stem,
+            camera => pov(cam), look_at => pov(look), key => pov(key), fill => pov(fill),
+            width => scene.render.width, height => scene.render.height, angle => scene.render.angle,
+            includes => includes, objects => objects, floor => floor_y,
+            checker => format!("{:?}", (hi[0] - lo[0]).max(hi[2] - lo[2]).max(1e-3) / 8.0),
+        })
+        .map_err(|e| template_error(&e))
 }
 
 fn template_error(e: &minijinja::Error) -> StageError {
