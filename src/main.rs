@@ -140,100 +140,121 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let loaded = froth::scene::load(&scene.scene, scene.variant.as_deref(), &scene.sets)?;
             print!("{}", stages::check::check_report(&loaded)?);
         }
-        Cmd::Simulate { scene, frames: fa, restart_stale, strict } => {
-            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
-            let force = fa.force;
-            let opts = SimulateOptions { out: out.clone(), frames, force, restart_stale, strict, quiet: false };
-            let s = stages::simulate::simulate(&loaded, &opts)?;
-            if s.frames_written > 0 {
-                eprintln!(
-                    "simulate: wrote {} frames to {} ({} steps, {} particles, {} removed, {:.1} s)",
-                    s.frames_written,
-                    out.display(),
-                    s.steps,
-                    s.particles,
-                    s.removed,
-                    s.seconds
-                );
-                eprintln!("simulate: time in {}", s.phases);
-            }
-        }
-        Cmd::Surface { scene, frames: fa } => {
-            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
-            let force = fa.force;
-            let opts = SurfaceOptions { out: out.clone(), frames, force, quiet: false };
-            let s = stages::surface::surface(&loaded, &opts)?;
-            eprintln!(
-                "surface: wrote {} frames to {} ({} up to date, {} triangles, {} meshes not closed, {:.1} s)",
-                s.frames_written,
-                out.join("surface").display(),
-                s.frames_skipped,
-                s.triangles,
-                s.open.len(),
-                s.seconds
-            );
-        }
-        Cmd::Volume { scene, frames: fa } => {
-            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
-            let opts = VolumeOptions { out: out.clone(), frames, force: fa.force, quiet: false };
-            let s = stages::volume::volume(&loaded, &opts)?;
-            eprintln!(
-                "volume: wrote {} frames to {} ({} up to date, {} active voxels, {:.1} MB, {:.1} s)",
-                s.frames_written,
-                out.join("volume").display(),
-                s.frames_skipped,
-                s.voxels,
-                s.bytes as f64 / 1e6,
-                s.seconds
-            );
-        }
-        Cmd::Instance { scene, frames: fa } => {
-            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
-            let opts = InstanceOptions { out: out.clone(), frames, force: fa.force, quiet: false };
-            let s = stages::instance::instance(&loaded, &opts)?;
-            eprintln!(
-                "instance: wrote {} frames to {} ({} up to date, {} bubbles)",
-                s.frames_written,
-                out.join("instance").display(),
-                s.frames_skipped,
-                s.bubbles
-            );
-        }
-        Cmd::Scene { scene, frames: fa } => {
-            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
-            let s = stages::scene::scene(&loaded, &SceneOptions { out: out.clone(), frames, quiet: false })?;
-            let name = &loaded.scene.scene.name;
-            eprintln!(
-                "scene: wrote {} frames to {} (layers {}); render them with `make -C {} -f povray/{name}.mk all`",
-                s.frames_written,
-                out.join("povray").display(),
-                s.layers.join(", "),
-                out.display()
-            );
-        }
-        Cmd::Composite { scene, frames: fa } => {
-            let (loaded, frames, out) = frame_stage(&scene, &fa)?;
-            let layers = stages::scene::layers(&loaded.scene);
-            let layers: Vec<&str> = layers.iter().map(String::as_str).collect();
-            let opts = CompositeOptions { out: out.clone(), frames, force: fa.force, quiet: false };
-            let s = stages::composite::composite(&loaded, &layers, &opts)?;
-            eprintln!(
-                "composite: wrote {} frames to {} ({} up to date, {:.1} s)",
-                s.frames_written,
-                out.join("composite").display(),
-                s.frames_skipped,
-                s.seconds
-            );
-            if let Some(w) = s.worst {
-                eprintln!(
-                    "composite: largest difference from the beauty pass at frame {}: {:?}",
-                    w.frame, w.difference
-                );
-            }
-        }
+        Cmd::Simulate { scene, frames, restart_stale, strict } => simulate(&scene, &frames, restart_stale, strict)?,
+        Cmd::Surface { scene, frames } => surface(&scene, &frames)?,
+        Cmd::Volume { scene, frames } => volume(&scene, &frames)?,
+        Cmd::Instance { scene, frames } => instance(&scene, &frames)?,
+        Cmd::Scene { scene, frames } => povray_scene(&scene, &frames)?,
+        Cmd::Composite { scene, frames } => composite(&scene, &frames)?,
         Cmd::Validate { cases, report, quick, doc } => {
             froth::validate::run(&cases, &report, quick, doc.as_deref())?;
         }
+    }
+    Ok(())
+}
+
+/// `froth simulate`, then its summary on stderr.
+fn simulate(scene: &SceneArgs, fa: &FrameArgs, restart_stale: bool, strict: bool) -> anyhow::Result<()> {
+    let (loaded, frames, out) = frame_stage(scene, fa)?;
+    let force = fa.force;
+    let opts = SimulateOptions { out: out.clone(), frames, force, restart_stale, strict, quiet: false };
+    let s = stages::simulate::simulate(&loaded, &opts)?;
+    if s.frames_written > 0 {
+        eprintln!(
+            "simulate: wrote {} frames to {} ({} steps, {} particles, {} removed, {:.1} s)",
+            s.frames_written,
+            out.display(),
+            s.steps,
+            s.particles,
+            s.removed,
+            s.seconds
+        );
+        eprintln!("simulate: time in {}", s.phases);
+    }
+    Ok(())
+}
+
+/// `froth surface`, then its summary on stderr.
+fn surface(scene: &SceneArgs, fa: &FrameArgs) -> anyhow::Result<()> {
+    let (loaded, frames, out) = frame_stage(scene, fa)?;
+    let force = fa.force;
+    let opts = SurfaceOptions { out: out.clone(), frames, force, quiet: false };
+    let s = stages::surface::surface(&loaded, &opts)?;
+    eprintln!(
+        "surface: wrote {} frames to {} ({} up to date, {} triangles, {} meshes not closed, {:.1} s)",
+        s.frames_written,
+        out.join("surface").display(),
+        s.frames_skipped,
+        s.triangles,
+        s.open.len(),
+        s.seconds
+    );
+    Ok(())
+}
+
+/// `froth volume`, then its summary on stderr.
+fn volume(scene: &SceneArgs, fa: &FrameArgs) -> anyhow::Result<()> {
+    let (loaded, frames, out) = frame_stage(scene, fa)?;
+    let opts = VolumeOptions { out: out.clone(), frames, force: fa.force, quiet: false };
+    let s = stages::volume::volume(&loaded, &opts)?;
+    eprintln!(
+        "volume: wrote {} frames to {} ({} up to date, {} active voxels, {:.1} MB, {:.1} s)",
+        s.frames_written,
+        out.join("volume").display(),
+        s.frames_skipped,
+        s.voxels,
+        s.bytes as f64 / 1e6,
+        s.seconds
+    );
+    Ok(())
+}
+
+/// `froth instance`, then its summary on stderr.
+fn instance(scene: &SceneArgs, fa: &FrameArgs) -> anyhow::Result<()> {
+    let (loaded, frames, out) = frame_stage(scene, fa)?;
+    let opts = InstanceOptions { out: out.clone(), frames, force: fa.force, quiet: false };
+    let s = stages::instance::instance(&loaded, &opts)?;
+    eprintln!(
+        "instance: wrote {} frames to {} ({} up to date, {} bubbles)",
+        s.frames_written,
+        out.join("instance").display(),
+        s.frames_skipped,
+        s.bubbles
+    );
+    Ok(())
+}
+
+/// `froth scene`, then its summary on stderr.
+fn povray_scene(scene: &SceneArgs, fa: &FrameArgs) -> anyhow::Result<()> {
+    let (loaded, frames, out) = frame_stage(scene, fa)?;
+    let s = stages::scene::scene(&loaded, &SceneOptions { out: out.clone(), frames, quiet: false })?;
+    let name = &loaded.scene.scene.name;
+    eprintln!(
+        "scene: wrote {} frames to {} (layers {}); render them with `make -C {} -f povray/{name}.mk all`",
+        s.frames_written,
+        out.join("povray").display(),
+        s.layers.join(", "),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `froth composite`, then its summary on stderr.
+fn composite(scene: &SceneArgs, fa: &FrameArgs) -> anyhow::Result<()> {
+    let (loaded, frames, out) = frame_stage(scene, fa)?;
+    let layers = stages::scene::layers(&loaded.scene);
+    let layers: Vec<&str> = layers.iter().map(String::as_str).collect();
+    let opts = CompositeOptions { out: out.clone(), frames, force: fa.force, quiet: false };
+    let s = stages::composite::composite(&loaded, &layers, &opts)?;
+    eprintln!(
+        "composite: wrote {} frames to {} ({} up to date, {:.1} s)",
+        s.frames_written,
+        out.join("composite").display(),
+        s.frames_skipped,
+        s.seconds
+    );
+    if let Some(w) = s.worst {
+        eprintln!("composite: largest difference from the beauty pass at frame {}: {:?}", w.frame, w.difference);
     }
     Ok(())
 }

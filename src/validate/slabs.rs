@@ -104,6 +104,35 @@ pub fn run(ratio: f64, cells: usize, mean: Mean) -> SlabResult {
     let m = rho / k.lattice_sum(dx);
     let periodic = crate::scene::Periodic { min: [0.0; 3], max: [lx, ly, ly], axes: [true; 3] };
     let dom = Domain::new(Some(&periodic));
+    let x = lattice(nx, ny, dx);
+    let half = 0.5 * lx;
+    let left: Vec<bool> = x.iter().map(|p| p.x < half).collect();
+    let d: Vec<f64> = left.iter().map(|&l| if l { d1 } else { d2 }).collect();
+    let mut c: Vec<f64> = left.iter().map(|&l| if l { 1.0 } else { 0.0 }).collect();
+    let weights = pair_weights(&x, &d, &dom, &k, (m, 1.0 / rho), mean);
+    let wmax = weights.iter().map(|w| w.iter().map(|p| p.1).sum::<f64>()).fold(0.0, f64::max);
+    let t_end = (0.1 * lx / 2.0).powi(2) / a2;
+    let steps = (t_end * wmax / 0.5).ceil() as u64;
+    let dt = t_end / steps as f64;
+    let t0 = Instant::now();
+    diffuse(&mut c, &weights, steps, dt);
+    let case = Case { dx, lx, ly, a1, a2, t_end };
+    let (flux_error, l2_error, c_star) = scores(&case, &x, &c);
+    SlabResult {
+        ratio,
+        particles: x.len(),
+        steps,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        flux_error,
+        l2_error,
+        c_star,
+        c_star_expected: case.c_star(),
+    }
+}
+
+/// Particles at the centres of an `nx` by `ny` by `ny` lattice of spacing
+/// `dx`.
+fn lattice(nx: usize, ny: usize, dx: f64) -> Vec<Vector3<f64>> {
     let mut x = Vec::new();
     for i in 0..nx {
         for j in 0..ny {
@@ -112,18 +141,26 @@ pub fn run(ratio: f64, cells: usize, mean: Mean) -> SlabResult {
             }
         }
     }
-    let half = 0.5 * lx;
-    let left: Vec<bool> = x.iter().map(|p| p.x < half).collect();
-    let d: Vec<f64> = left.iter().map(|&l| if l { d1 } else { d2 }).collect();
-    let mut c: Vec<f64> = left.iter().map(|&l| if l { 1.0 } else { 0.0 }).collect();
-    let mut grid = SpatialHash::with_domain(k.s, dom);
-    grid.build(&x);
+    x
+}
+
+/// Every particle's neighbours and pair weights (of mass and inverse
+/// density `(m, inv_rho)`, the pair's coefficient by `mean`), built once:
+/// nothing moves.
+fn pair_weights(
+    x: &[Vector3<f64>],
+    d: &[f64],
+    dom: &Domain,
+    k: &Kernel,
+    (m, inv_rho): (f64, f64),
+    mean: Mean,
+) -> Vec<Vec<(u32, f64)>> {
+    let mut grid = SpatialHash::with_domain(k.s, *dom);
+    grid.build(x);
     let mut nbr = NeighborLists::default();
-    nbr.build(&grid, &x);
-    let inv_rho = 1.0 / rho;
+    nbr.build(&grid, x);
     let h = k.h;
-    // Pair weights are fixed (nothing moves): build them once.
-    let weights: Vec<Vec<(u32, f64)>> = (0..x.len())
+    (0..x.len())
         .into_par_iter()
         .map(|i| {
             nbr.of(i)
@@ -143,41 +180,68 @@ pub fn run(ratio: f64, cells: usize, mean: Mean) -> SlabResult {
                 })
                 .collect()
         })
-        .collect();
-    let wmax = weights.iter().map(|w| w.iter().map(|p| p.1).sum::<f64>()).fold(0.0, f64::max);
-    let t_end = (0.1 * lx / 2.0).powi(2) / a2;
-    let steps = (t_end * wmax / 0.5).ceil() as u64;
-    let dt = t_end / steps as f64;
-    let t0 = Instant::now();
+        .collect()
+}
+
+/// `steps` explicit Euler steps of `dt` of the operator.
+fn diffuse(c: &mut Vec<f64>, weights: &[Vec<(u32, f64)>], steps: u64, dt: f64) {
     let mut next = vec![0.0; c.len()];
     for _ in 0..steps {
         next.par_iter_mut().enumerate().for_each(|(i, n)| {
             let ci = c[i];
             *n = ci + dt * weights[i].iter().map(|&(j, w)| w * (c[j as usize] - ci)).sum::<f64>();
         });
-        std::mem::swap(&mut c, &mut next);
+        std::mem::swap(c, &mut next);
     }
-    let cs = a1.sqrt() / (a1.sqrt() + a2.sqrt());
-    let exact = |xp: f64| -> f64 {
+}
+
+/// The case the profile is scored against: spacing, box, the two sides'
+/// `a = D / rho` and the end time.
+struct Case {
+    dx: f64,
+    lx: f64,
+    ly: f64,
+    a1: f64,
+    a2: f64,
+    t_end: f64,
+}
+
+impl Case {
+    /// The interface's value `C*`.
+    fn c_star(&self) -> f64 {
+        self.a1.sqrt() / (self.a1.sqrt() + self.a2.sqrt())
+    }
+
+    /// The exact profile at `xp` at the end time.
+    fn exact(&self, xp: f64) -> f64 {
+        let (cs, half) = (self.c_star(), 0.5 * self.lx);
         let s = xp - half;
         if s < 0.0 {
-            cs + (1.0 - cs) * erf(-s / (2.0 * (a1 * t_end).sqrt()))
+            cs + (1.0 - cs) * erf(-s / (2.0 * (self.a1 * self.t_end).sqrt()))
         } else {
-            cs * (1.0 - erf(s / (2.0 * (a2 * t_end).sqrt())))
+            cs * (1.0 - erf(s / (2.0 * (self.a2 * self.t_end).sqrt())))
         }
-    };
+    }
+}
+
+/// The relative error of the carried matter, the relative L2 error of the
+/// profile near the interface and the interface value, of the profile `c`.
+fn scores(case: &Case, x: &[Vector3<f64>], c: &[f64]) -> (f64, f64, f64) {
+    let Case { dx, lx, ly, a1, a2, t_end } = *case;
+    let (cs, half) = (case.c_star(), 0.5 * lx);
+    let exact = |xp: f64| case.exact(xp);
     // Matter carried into the right slab near the middle interface (the
     // half nearer to it: the other interface at x = 0 feeds the far half).
     let area = ly * ly;
     let carried: f64 =
-        x.iter().zip(&c).filter(|(p, _)| p.x > half && p.x < half + 0.25 * lx).map(|(_, c)| c).sum::<f64>()
+        x.iter().zip(c).filter(|(p, _)| p.x > half && p.x < half + 0.25 * lx).map(|(_, c)| c).sum::<f64>()
             * dx
             * dx
             * dx
             / area;
     let carried_exact = 2.0 * cs * (a2 * t_end / std::f64::consts::PI).sqrt();
     let (mut num, mut den) = (0.0, 0.0);
-    for (p, ci) in x.iter().zip(&c) {
+    for (p, ci) in x.iter().zip(c) {
         let s = p.x - half;
         let len = 2.0 * if s < 0.0 { a1 } else { a2 }.sqrt() * t_end.sqrt();
         if s.abs() < 3.0 * len {
@@ -189,22 +253,13 @@ pub fn run(ratio: f64, cells: usize, mean: Mean) -> SlabResult {
     // The two rows beside the interface, each extrapolated to it with the
     // exact slope of its side.
     let row = |xc: f64| -> f64 {
-        let v: Vec<f64> = x.iter().zip(&c).filter(|(p, _)| (p.x - xc).abs() < 0.1 * dx).map(|(_, c)| *c).collect();
+        let v: Vec<f64> = x.iter().zip(c).filter(|(p, _)| (p.x - xc).abs() < 0.1 * dx).map(|(_, c)| *c).collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
     let (xl, xr) = (half - 0.5 * dx, half + 0.5 * dx);
     let slope = |xp: f64| (exact(xp + 1e-6 * dx) - exact(xp - 1e-6 * dx)) / (2e-6 * dx);
     let c_star = 0.5 * ((row(xl) + slope(xl) * 0.5 * dx) + (row(xr) - slope(xr) * 0.5 * dx));
-    SlabResult {
-        ratio,
-        particles: x.len(),
-        steps,
-        wall_seconds: t0.elapsed().as_secs_f64(),
-        flux_error: carried / carried_exact - 1.0,
-        l2_error: (num / den).sqrt(),
-        c_star,
-        c_star_expected: cs,
-    }
+    (carried / carried_exact - 1.0, (num / den).sqrt(), c_star)
 }
 
 #[cfg(test)]
