@@ -81,31 +81,71 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>], tolerance: f64) -> usize {
         .par_iter()
         .map(|r| r.diagonal.try_inverse().unwrap_or_else(|| Matrix3::identity() / r.diagonal.trace().max(1e-300)))
         .collect();
-    // The matrix once more, flat: the diagonal blocks in one array and the
-    // couplings of every row after each other (the partner, and the normal
-    // with the weight), so each product streams through memory instead of
-    // following a pointer to each row's own list (frame 40 of the ale,
-    // 138,000 rows and 41 iterations a step: the product was 36% of the
-    // bubble step, and this made the step 0.85x as long). The couplings'
-    // normals and weights are read in single precision, half the memory a
-    // product streams (0.87-0.96x the step again): the matrix stays exactly
-    // symmetric (a pair's two copies round alike) and positive definite
-    // (the rows' masses outweigh a rounding of a part in 1e7), and it moves
-    // the solution by about that much, far below the solve's tolerance (the
-    // head's bubbles after six steps: a median 3e-7 radii).
-    let diagonal: Vec<Matrix3<f64>> = rows.par_iter().map(|r| r.diagonal).collect();
-    let mut start = Vec::with_capacity(n + 1);
-    start.push(0usize);
-    for r in rows {
-        start.push(start[start.len() - 1] + r.couplings.len());
+    let a = Flat::new(rows);
+    let mut ap = vec![Vector3::zeros(); n];
+    a.apply(v, &mut ap);
+    let mut r: Vec<Vector3<f64>> = rows.par_iter().zip(&ap).map(|(row, a)| row.rhs - a).collect();
+    let mut z: Vec<Vector3<f64>> = inverse.par_iter().zip(&r).map(|(m, r)| m * r).collect();
+    let b_norm = chunked_sum(n, |i| (inverse[i] * rows[i].rhs).dot(&rows[i].rhs));
+    let mut rz = dot(&r, &z);
+    let mut p = z.clone();
+    let goal = tolerance * tolerance * b_norm;
+    let mut k = 0;
+    while k < MAX_ITERATIONS && rz > goal && rz > 0.0 {
+        let pap = a.apply(&p, &mut ap);
+        if pap.is_nan() || pap <= 0.0 {
+            break;
+        }
+        let alpha = rz / pap;
+        let rz_new = step(v, &mut r, &mut z, (&p, &ap), &inverse, alpha);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + *pi * beta);
+        k += 1;
     }
-    let partner: Vec<u32> = rows.par_iter().flat_map_iter(|r| r.couplings.iter().map(|c| c.j)).collect();
-    let coupling: Vec<[f32; 4]> = rows
-        .par_iter()
-        .flat_map_iter(|r| r.couplings.iter().map(|c| [c.n.x as f32, c.n.y as f32, c.n.z as f32, c.w as f32]))
-        .collect();
-    // `A p` into `out`, and `p . A p` summed in the chunks of `dot`.
-    let apply = |p: &[Vector3<f64>], out: &mut [Vector3<f64>]| -> f64 {
+    k
+}
+
+/// The matrix once more, flat: the diagonal blocks in one array and the
+/// couplings of every row after each other (the partner, and the normal
+/// with the weight), so each product streams through memory instead of
+/// following a pointer to each row's own list (frame 40 of the ale,
+/// 138,000 rows and 41 iterations a step: the product was 36% of the
+/// bubble step, and this made the step 0.85x as long). The couplings'
+/// normals and weights are read in single precision, half the memory a
+/// product streams (0.87-0.96x the step again): the matrix stays exactly
+/// symmetric (a pair's two copies round alike) and positive definite
+/// (the rows' masses outweigh a rounding of a part in 1e7), and it moves
+/// the solution by about that much, far below the solve's tolerance (the
+/// head's bubbles after six steps: a median 3e-7 radii).
+struct Flat {
+    diagonal: Vec<Matrix3<f64>>,
+    /// Row `i`'s couplings are `start[i]..start[i + 1]`.
+    start: Vec<usize>,
+    partner: Vec<u32>,
+    /// The normal and the weight.
+    coupling: Vec<[f32; 4]>,
+}
+
+impl Flat {
+    fn new(rows: &[Row]) -> Flat {
+        let diagonal: Vec<Matrix3<f64>> = rows.par_iter().map(|r| r.diagonal).collect();
+        let mut start = Vec::with_capacity(rows.len() + 1);
+        start.push(0usize);
+        for r in rows {
+            start.push(start[start.len() - 1] + r.couplings.len());
+        }
+        let partner: Vec<u32> = rows.par_iter().flat_map_iter(|r| r.couplings.iter().map(|c| c.j)).collect();
+        let coupling: Vec<[f32; 4]> = rows
+            .par_iter()
+            .flat_map_iter(|r| r.couplings.iter().map(|c| [c.n.x as f32, c.n.y as f32, c.n.z as f32, c.w as f32]))
+            .collect();
+        Flat { diagonal, start, partner, coupling }
+    }
+
+    /// `A p` into `out`, and `p . A p` summed in the chunks of `dot`.
+    fn apply(&self, p: &[Vector3<f64>], out: &mut [Vector3<f64>]) -> f64 {
+        let Flat { diagonal, start, partner, coupling } = self;
         let parts: Vec<f64> = out
             .par_chunks_mut(CHUNK)
             .enumerate()
@@ -126,47 +166,36 @@ pub fn solve(rows: &[Row], v: &mut [Vector3<f64>], tolerance: f64) -> usize {
             })
             .collect();
         parts.iter().sum()
-    };
-    let mut ap = vec![Vector3::zeros(); n];
-    apply(v, &mut ap);
-    let mut r: Vec<Vector3<f64>> = rows.par_iter().zip(&ap).map(|(row, a)| row.rhs - a).collect();
-    let mut z: Vec<Vector3<f64>> = inverse.par_iter().zip(&r).map(|(m, r)| m * r).collect();
-    let b_norm = chunked_sum(n, |i| (inverse[i] * rows[i].rhs).dot(&rows[i].rhs));
-    let mut rz = dot(&r, &z);
-    let mut p = z.clone();
-    let goal = tolerance * tolerance * b_norm;
-    let mut k = 0;
-    while k < MAX_ITERATIONS && rz > goal && rz > 0.0 {
-        let pap = apply(&p, &mut ap);
-        if pap.is_nan() || pap <= 0.0 {
-            break;
-        }
-        let alpha = rz / pap;
-        // One pass for `v += alpha p`, `r -= alpha A p`, `z = M^-1 r` and
-        // `r . z` (summed in the chunks of `dot`).
-        let parts: Vec<f64> = v
-            .par_chunks_mut(CHUNK)
-            .zip(r.par_chunks_mut(CHUNK))
-            .zip(z.par_chunks_mut(CHUNK))
-            .zip(p.par_chunks(CHUNK).zip(ap.par_chunks(CHUNK)).zip(inverse.par_chunks(CHUNK)))
-            .map(|(((vc, rc), zc), ((pc, ac), mc))| {
-                let mut sum = 0.0;
-                for k in 0..vc.len() {
-                    vc[k] += pc[k] * alpha;
-                    rc[k] -= ac[k] * alpha;
-                    zc[k] = mc[k] * rc[k];
-                    sum += rc[k].dot(&zc[k]);
-                }
-                sum
-            })
-            .collect();
-        let rz_new: f64 = parts.iter().sum();
-        let beta = rz_new / rz;
-        rz = rz_new;
-        p.par_iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + *pi * beta);
-        k += 1;
     }
-    k
+}
+
+/// One pass for `v += alpha p`, `r -= alpha A p`, `z = M^-1 r` and `r . z`
+/// (summed in the chunks of `dot`), which it returns.
+fn step(
+    v: &mut [Vector3<f64>],
+    r: &mut [Vector3<f64>],
+    z: &mut [Vector3<f64>],
+    (p, ap): (&[Vector3<f64>], &[Vector3<f64>]),
+    inverse: &[Matrix3<f64>],
+    alpha: f64,
+) -> f64 {
+    let parts: Vec<f64> = v
+        .par_chunks_mut(CHUNK)
+        .zip(r.par_chunks_mut(CHUNK))
+        .zip(z.par_chunks_mut(CHUNK))
+        .zip(p.par_chunks(CHUNK).zip(ap.par_chunks(CHUNK)).zip(inverse.par_chunks(CHUNK)))
+        .map(|(((vc, rc), zc), ((pc, ac), mc))| {
+            let mut sum = 0.0;
+            for k in 0..vc.len() {
+                vc[k] += pc[k] * alpha;
+                rc[k] -= ac[k] * alpha;
+                zc[k] = mc[k] * rc[k];
+                sum += rc[k].dot(&zc[k]);
+            }
+            sum
+        })
+        .collect();
+    parts.iter().sum()
 }
 
 /// `sum a_i . b_i`, in fixed chunks combined in order.

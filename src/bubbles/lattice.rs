@@ -61,27 +61,28 @@ fn weight(o: [i32; 3], t: &[f64; 3]) -> f64 {
 
 const OFFSETS: [[i32; 3]; 8] = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1]];
 
-impl Lattice {
-    /// Spread `vals[j]` (already multiplied by what each particle carries)
-    /// from the particles at `x` onto nodes of spacing `cube`.
-    pub fn build(cube: f64, x: &[Vector3<f64>], vals: &[[f64; CHANNELS]]) -> Lattice {
-        Self::build_in(cube, x, vals, Vec::new())
-    }
+/// The particles binned by the block of their lower corner node; those on
+/// a block's last layer of cells (`border`) also reach the next block.
+struct Binned {
+    /// Per particle, its cell's lower corner node and its place in the cell.
+    cells: Vec<([i32; 3], [f64; 3])>,
+    /// (block, particle), sorted.
+    kv: Vec<(Key, u32)>,
+    /// The border particles, in `kv`'s order.
+    edge: Vec<u32>,
+    /// Per bin: its key, its particles in `kv`, its border ones in `edge`.
+    bins: Vec<(Key, [usize; 2], [usize; 2])>,
+    bin_of: KeyMap,
+}
 
-    /// [`Lattice::build`] into the storage of an earlier lattice's `values`
-    /// (every step builds one: reusing it saves mapping and zeroing fresh
-    /// pages each time).
-    pub fn build_in(cube: f64, x: &[Vector3<f64>], vals: &[[f64; CHANNELS]], mut values: Vec<f64>) -> Lattice {
-        let inv = 1.0 / cube;
+impl Binned {
+    fn new(x: &[Vector3<f64>], inv: f64) -> Binned {
         let cells: Vec<([i32; 3], [f64; 3])> = x.par_iter().map(|p| cell(p, inv)).collect();
-        // Particles binned by the block of their lower corner node; those on
-        // a block's last layer of cells (`border`) also reach the next block.
         let mut kv: Vec<(Key, u32)> =
             cells.par_iter().enumerate().map(|(j, c)| (c.0.map(|v| v.div_euclid(B)), j as u32)).collect();
         kv.par_sort_unstable();
         let border = |j: u32| cells[j as usize].0.iter().any(|&v| v.rem_euclid(B) == B - 1);
         let edge: Vec<u32> = kv.iter().map(|e| e.1).filter(|&j| border(j)).collect();
-        // Per bin: its key, its particles in `kv`, its border ones in `edge`.
         let mut bins: Vec<(Key, [usize; 2], [usize; 2])> = Vec::new();
         let mut e = 0;
         for (n, &(k, j)) in kv.iter().enumerate() {
@@ -95,17 +96,23 @@ impl Lattice {
             }
         }
         let bin_of: KeyMap = bins.iter().enumerate().map(|(n, b)| (b.0, n as u32)).collect();
-        // The blocks each bin's particles reach: its own, and the next along
-        // the axes where a border particle sits on the last layer.
+        Binned { cells, kv, edge, bins, bin_of }
+    }
+
+    /// The blocks the bins' particles reach, sorted: each bin's own, and
+    /// the next along the axes where a border particle sits on the last
+    /// layer.
+    fn blocks(&self) -> Vec<Key> {
         let axes = |j: u32| {
-            let b = cells[j as usize].0;
+            let b = self.cells[j as usize].0;
             (0..3).fold(0u8, |m, a| m | (((b[a].rem_euclid(B) == B - 1) as u8) << a))
         };
-        let mut blocks: Vec<Key> = bins
+        let mut blocks: Vec<Key> = self
+            .bins
             .iter()
             .flat_map(|b| {
                 let mut reach = 1u8 << 0; // offset [0, 0, 0]
-                for &j in &edge[b.2[0]..b.2[1]] {
+                for &j in &self.edge[b.2[0]..b.2[1]] {
                     let m = axes(j);
                     for (k, o) in OFFSETS.iter().enumerate() {
                         let need = (o[0] as u8) | ((o[1] as u8) << 1) | ((o[2] as u8) << 2);
@@ -124,35 +131,56 @@ impl Lattice {
             .collect();
         blocks.sort_unstable();
         blocks.dedup();
+        blocks
+    }
+
+    /// Add into `acc` (block `b`'s `BV * CHANNELS` values) the share of
+    /// every particle that reaches it, bin by bin in a fixed order.
+    fn spread(&self, b: &Key, vals: &[[f64; CHANNELS]], acc: &mut [f64]) {
+        let o = [b[0] * B, b[1] * B, b[2] * B];
+        let mut add = |j: u32| {
+            let (base, t) = &self.cells[j as usize];
+            for c in &OFFSETS {
+                let l = [0, 1, 2].map(|a| base[a] + c[a] - o[a]);
+                if l.iter().all(|&v| (0..B).contains(&v)) {
+                    let w = weight(*c, t);
+                    let at = local(l[0], l[1], l[2]) * CHANNELS;
+                    for (a, v) in acc[at..at + CHANNELS].iter_mut().zip(&vals[j as usize]) {
+                        *a += w * v;
+                    }
+                }
+            }
+        };
+        for off in OFFSETS.iter().rev() {
+            let from = [b[0] - off[0], b[1] - off[1], b[2] - off[2]];
+            let Some(&n) = self.bin_of.get(&from) else { continue };
+            let (_, all, rim) = self.bins[n as usize];
+            if *off == [0, 0, 0] {
+                self.kv[all[0]..all[1]].iter().for_each(|e| add(e.1));
+            } else {
+                self.edge[rim[0]..rim[1]].iter().for_each(|&j| add(j));
+            }
+        }
+    }
+}
+
+impl Lattice {
+    /// Spread `vals[j]` (already multiplied by what each particle carries)
+    /// from the particles at `x` onto nodes of spacing `cube`.
+    pub fn build(cube: f64, x: &[Vector3<f64>], vals: &[[f64; CHANNELS]]) -> Lattice {
+        Self::build_in(cube, x, vals, Vec::new())
+    }
+
+    /// [`Lattice::build`] into the storage of an earlier lattice's `values`
+    /// (every step builds one: reusing it saves mapping and zeroing fresh
+    /// pages each time).
+    pub fn build_in(cube: f64, x: &[Vector3<f64>], vals: &[[f64; CHANNELS]], mut values: Vec<f64>) -> Lattice {
+        let binned = Binned::new(x, 1.0 / cube);
+        let blocks = binned.blocks();
         let index: KeyMap = blocks.iter().enumerate().map(|(n, k)| (*k, n as u32)).collect();
         values.clear();
         values.resize(blocks.len() * BV * CHANNELS, 0.0);
-        values.par_chunks_mut(BV * CHANNELS).zip(blocks.par_iter()).for_each(|(acc, b)| {
-            let o = [b[0] * B, b[1] * B, b[2] * B];
-            let mut add = |j: u32| {
-                let (base, t) = &cells[j as usize];
-                for c in &OFFSETS {
-                    let l = [0, 1, 2].map(|a| base[a] + c[a] - o[a]);
-                    if l.iter().all(|&v| (0..B).contains(&v)) {
-                        let w = weight(*c, t);
-                        let at = local(l[0], l[1], l[2]) * CHANNELS;
-                        for (a, v) in acc[at..at + CHANNELS].iter_mut().zip(&vals[j as usize]) {
-                            *a += w * v;
-                        }
-                    }
-                }
-            };
-            for off in OFFSETS.iter().rev() {
-                let from = [b[0] - off[0], b[1] - off[1], b[2] - off[2]];
-                let Some(&n) = bin_of.get(&from) else { continue };
-                let (_, all, rim) = bins[n as usize];
-                if *off == [0, 0, 0] {
-                    kv[all[0]..all[1]].iter().for_each(|e| add(e.1));
-                } else {
-                    edge[rim[0]..rim[1]].iter().for_each(|&j| add(j));
-                }
-            }
-        });
+        values.par_chunks_mut(BV * CHANNELS).zip(blocks.par_iter()).for_each(|(acc, b)| binned.spread(b, vals, acc));
         Lattice { cube, index, values }
     }
 

@@ -55,75 +55,9 @@ impl MeshSdf {
         let pad = band + 2.0 * h;
         let origin = lo - Vector3::repeat(pad);
         let n = [0, 1, 2].map(|a| ((hi[a] - lo[a] + 2.0 * pad) / h).ceil() as usize + 1);
-        let node = |i: usize, j: usize, k: usize| origin + Vector3::new(i as f64, j as f64, k as f64) * h;
-        // Unsigned distances within the band, by z-slab so slabs fill in
-        // parallel; each slab takes the triangles that reach it, in order.
-        let reach = (band / h).ceil() as i64 + 1;
-        let range = |t: &[u32; 3], a: usize| {
-            let (mut l, mut u) = (f64::INFINITY, f64::NEG_INFINITY);
-            for &v in t {
-                l = l.min(vs[v as usize][a]);
-                u = u.max(vs[v as usize][a]);
-            }
-            let l = (((l - origin[a]) / h).floor() as i64 - reach).max(0) as usize;
-            let u = ((((u - origin[a]) / h).ceil() as i64 + reach).max(0) as usize).min(n[a] - 1);
-            (l, u)
-        };
-        let ranges: Vec<[(usize, usize); 3]> = mesh.triangles.iter().map(|t| [0, 1, 2].map(|a| range(t, a))).collect();
-        let slab = n[0] * n[1];
-        let mut d = vec![band; slab * n[2]];
-        d.par_chunks_mut(slab).enumerate().for_each(|(k, plane)| {
-            for (t, r) in mesh.triangles.iter().zip(&ranges) {
-                if k < r[2].0 || k > r[2].1 {
-                    continue;
-                }
-                let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
-                for j in r[1].0..=r[1].1 {
-                    for i in r[0].0..=r[0].1 {
-                        let e = &mut plane[i + n[0] * j];
-                        *e = e.min(point_triangle_distance(node(i, j, k).into(), a, b, c));
-                    }
-                }
-            }
-        });
-        // Signs: crossings of each row (y_j, z_k) along x.
-        let jitter = [std::f64::consts::SQRT_2 * 1e-7 * h, std::f64::consts::PI * 1e-7 * h];
-        d.par_chunks_mut(slab).enumerate().for_each(|(k, plane)| {
-            let z = origin.z + k as f64 * h + jitter[1];
-            let mut xs: Vec<f64> = Vec::new();
-            let tris: Vec<&[u32; 3]> = mesh
-                .triangles
-                .iter()
-                .filter(|t| {
-                    let (l, u) = t
-                        .iter()
-                        .map(|&v| vs[v as usize].z)
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |m, v| (m.0.min(v), m.1.max(v)));
-                    l <= z && z <= u
-                })
-                .collect();
-            for j in 0..n[1] {
-                let y = origin.y + j as f64 * h + jitter[0];
-                xs.clear();
-                for t in &tris {
-                    if let Some(x) = row_crossing(&vs[t[0] as usize], &vs[t[1] as usize], &vs[t[2] as usize], y, z) {
-                        xs.push(x);
-                    }
-                }
-                xs.sort_by(f64::total_cmp);
-                let mut c = 0;
-                for i in 0..n[0] {
-                    let x = origin.x + i as f64 * h;
-                    while c < xs.len() && xs[c] < x {
-                        c += 1;
-                    }
-                    if c % 2 == 1 {
-                        let e = &mut plane[i + n[0] * j];
-                        *e = -*e;
-                    }
-                }
-            }
-        });
+        let grid = Nodes { origin, h, n };
+        let mut d = unsigned_distances(mesh, &vs, &grid, band);
+        sign_by_rows(&mut d, mesh, &vs, &grid);
         MeshSdf { origin, h, n, d, band, lo, hi }
     }
 
@@ -149,6 +83,95 @@ impl MeshSdf {
         }
         v
     }
+}
+
+/// The grid's nodes: `origin + (i, j, k) h` for `i < n[0]`, `j < n[1]`,
+/// `k < n[2]`.
+struct Nodes {
+    origin: Vector3<f64>,
+    h: f64,
+    n: [usize; 3],
+}
+
+/// Unsigned distances to `mesh` (vertices `vs`) within `band` of it, the
+/// band beyond, by z-slab so slabs fill in parallel; each slab takes the
+/// triangles that reach it, in order.
+fn unsigned_distances(mesh: &TriMesh, vs: &[Vector3<f64>], grid: &Nodes, band: f64) -> Vec<f64> {
+    let Nodes { origin, h, n } = *grid;
+    let node = |i: usize, j: usize, k: usize| origin + Vector3::new(i as f64, j as f64, k as f64) * h;
+    let reach = (band / h).ceil() as i64 + 1;
+    let range = |t: &[u32; 3], a: usize| {
+        let (mut l, mut u) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &v in t {
+            l = l.min(vs[v as usize][a]);
+            u = u.max(vs[v as usize][a]);
+        }
+        let l = (((l - origin[a]) / h).floor() as i64 - reach).max(0) as usize;
+        let u = ((((u - origin[a]) / h).ceil() as i64 + reach).max(0) as usize).min(n[a] - 1);
+        (l, u)
+    };
+    let ranges: Vec<[(usize, usize); 3]> = mesh.triangles.iter().map(|t| [0, 1, 2].map(|a| range(t, a))).collect();
+    let slab = n[0] * n[1];
+    let mut d = vec![band; slab * n[2]];
+    d.par_chunks_mut(slab).enumerate().for_each(|(k, plane)| {
+        for (t, r) in mesh.triangles.iter().zip(&ranges) {
+            if k < r[2].0 || k > r[2].1 {
+                continue;
+            }
+            let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
+            for j in r[1].0..=r[1].1 {
+                for i in r[0].0..=r[0].1 {
+                    let e = &mut plane[i + n[0] * j];
+                    *e = e.min(point_triangle_distance(node(i, j, k).into(), a, b, c));
+                }
+            }
+        }
+    });
+    d
+}
+
+/// Negate the distances inside the mesh: by the parity of the crossings
+/// of each row `(y_j, z_k)` along x.
+fn sign_by_rows(d: &mut [f64], mesh: &TriMesh, vs: &[Vector3<f64>], grid: &Nodes) {
+    let Nodes { origin, h, n } = *grid;
+    let slab = n[0] * n[1];
+    let jitter = [std::f64::consts::SQRT_2 * 1e-7 * h, std::f64::consts::PI * 1e-7 * h];
+    d.par_chunks_mut(slab).enumerate().for_each(|(k, plane)| {
+        let z = origin.z + k as f64 * h + jitter[1];
+        let mut xs: Vec<f64> = Vec::new();
+        let tris: Vec<&[u32; 3]> = mesh
+            .triangles
+            .iter()
+            .filter(|t| {
+                let (l, u) = t
+                    .iter()
+                    .map(|&v| vs[v as usize].z)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |m, v| (m.0.min(v), m.1.max(v)));
+                l <= z && z <= u
+            })
+            .collect();
+        for j in 0..n[1] {
+            let y = origin.y + j as f64 * h + jitter[0];
+            xs.clear();
+            for t in &tris {
+                if let Some(x) = row_crossing(&vs[t[0] as usize], &vs[t[1] as usize], &vs[t[2] as usize], y, z) {
+                    xs.push(x);
+                }
+            }
+            xs.sort_by(f64::total_cmp);
+            let mut c = 0;
+            for i in 0..n[0] {
+                let x = origin.x + i as f64 * h;
+                while c < xs.len() && xs[c] < x {
+                    c += 1;
+                }
+                if c % 2 == 1 {
+                    let e = &mut plane[i + n[0] * j];
+                    *e = -*e;
+                }
+            }
+        }
+    });
 }
 
 /// Where the line `(*, y, z)` crosses triangle `abc`, if it does.
