@@ -7,7 +7,7 @@
 //! particle carries a volume `V_b`; it stands for fluid of the neighbour's
 //! own density in the density sum (`rho_i = rho_f / (1 - sum_b V_b W_ib)`)
 //! and carries a pressure extrapolated from the fluid around it (Adami et
-//! al. 2012) in the symmetric pressure force (see `forces.rs`). Lattice-sampled shells use the lattice volume
+//! al. 2012) in the symmetric pressure force (see `forces::boundary`). Lattice-sampled shells use the lattice volume
 //! `1 / sum W`; a later sampler for thin or irregular surfaces (meshes) can
 //! use Akinci's `V_b = 1 / sum_k W_bk` over its own neighbours instead.
 //! Boundary particles carry a velocity so moving solids can be added

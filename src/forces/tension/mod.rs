@@ -160,7 +160,7 @@ impl Tension {
 
     /// Each particle's mixture tension, then the `paper` model's
     /// accelerations into `self.acc`. The `pairwise` model's pair sums run
-    /// inside the force loop (`Solver::particle_accel`), which already visits
+    /// inside the force loop (`solver::accel`), which already visits
     /// every pair with its distance: it gets them from the returned
     /// [`PairSum`] (a separate pass cost as much as the forces themselves).
     pub fn compute(&mut self, inp: &Inputs) -> Option<PairSum<'_>> {
