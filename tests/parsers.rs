@@ -347,10 +347,10 @@ fn obj_reader() {
     // Only the last newline can go: every line before it is a vertex or
     // a face the closed surface needs.
     let cup = glass_obj();
-    feed(&dir, "cup.obj", (&cup, cup.len() - 1), 8, obj_mesh::read_obj);
+    feed(&dir, "cup.obj", (&cup, cup.len() - 1), 8, froth::geometry::obj::read_obj);
     // The surface stage's OBJ, normals and all, read as a solid.
     let valid = std::fs::read(fixture().join("surface").join("soda.0002.obj")).unwrap();
-    feed(&dir, "soda.0002.obj", (&valid, valid.len() - 1), 9, obj_mesh::read_obj);
+    feed(&dir, "soda.0002.obj", (&valid, valid.len() - 1), 9, froth::geometry::obj::read_obj);
 }
 
 /// A damaged OBJ behind a scene's mesh solid: the loader's error names the

@@ -1,5 +1,5 @@
-//! Closed triangle meshes of solids (such as a glass) in OBJ files: read
-//! through the `tobj` crate into a [`TriMesh`], and written.
+//! Closed triangle meshes of solids (such as a glass) written as OBJ files,
+//! positions and faces, which `geometry::obj` reads back.
 
 use std::path::Path;
 
@@ -18,43 +18,11 @@ pub fn write_obj(mesh: &TriMesh, path: &Path) -> std::io::Result<()> {
     super::atomic::write_atomic(path, s.as_bytes())
 }
 
-/// Read every object of an OBJ file as one mesh (faces triangulated,
-/// positions only), and check it is closed, consistently wound and finite.
-pub fn read_obj(path: &Path) -> Result<TriMesh, String> {
-    let opts = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
-    let (models, _) = tobj::load_obj(path, &opts).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-    let mut mesh = TriMesh::default();
-    for m in &models {
-        let base = mesh.vertices.len() as u32;
-        let p = &m.mesh.positions;
-        mesh.vertices.extend(p.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
-        mesh.triangles.extend(m.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
-    }
-    let name = path.display();
-    if mesh.triangles.is_empty() {
-        return Err(format!("`{name}` holds no faces"));
-    }
-    if mesh.vertices.iter().flatten().any(|c| !c.is_finite()) {
-        return Err(format!("`{name}` has a vertex that is not a finite number"));
-    }
-    let nv = mesh.vertices.len() as u32;
-    if mesh.triangles.iter().flatten().any(|&i| i >= nv) {
-        return Err(format!("`{name}` has a face that refers to a missing vertex"));
-    }
-    let open = mesh.open_edges();
-    if open > 0 {
-        return Err(format!(
-            "`{name}` is not a closed, consistently wound surface ({open} edges not shared by exactly two faces \
-             in opposite directions): a solid needs an inside"
-        ));
-    }
-    Ok(mesh)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::lathe;
+    use crate::geometry::obj::read_obj;
 
     #[test]
     fn a_lathed_cup_is_closed_and_round_trips() {

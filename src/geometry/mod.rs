@@ -5,10 +5,12 @@
 //! upright cylinder, open glass), `triangle` the distance from a point to a
 //! triangle, `trimesh` the closed triangle meshes of solids (and the boxes
 //! and lathed profiles they are built from), `mesh` the attributed meshes
-//! the surface stage makes and the formats write.
+//! the surface stage makes and the formats write, `obj` the solids' OBJ
+//! files read into triangle meshes.
 
 pub mod distance;
 pub mod mesh;
+pub mod obj;
 pub mod triangle;
 pub mod trimesh;
 

@@ -209,7 +209,7 @@ fn read_meshes(l: &mut Loaded) -> Result<(), SceneError> {
         let fail = |m: String| SceneError::Invalid { at: l.origin(&key), message: format!("{key}: {m}") };
         let path = dir.join(&name);
         let bytes = std::fs::read(&path).map_err(|e| fail(format!("cannot read `{}`: {e}", path.display())))?;
-        let mesh = crate::formats::obj_mesh::read_obj(&path).map_err(fail)?;
+        let mesh = crate::geometry::obj::read_obj(&path).map_err(fail)?;
         let mesh = mesh.transformed(so.scale.unwrap_or(1.0), so.translate.unwrap_or_default());
         let sha: String = sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
         let so = &mut l.scene.solids[k];
