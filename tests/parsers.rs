@@ -253,7 +253,9 @@ fn bubble_cache_reader() {
     let valid = std::fs::read(cache::bubbles_path(fixture(), 2)).unwrap();
     let n = bubbles::read(&cache::bubbles_path(fixture(), 2)).unwrap().x.len();
     assert!(n > 0, "the valid bubble frame holds bubbles");
-    feed(&scratch("bubbles"), "bubbles.0002.ply", (&valid, valid.len()), 3, bubbles::read);
+    feed(&scratch("bubbles"), "bubbles.0002.ply", (&valid, valid.len()), 3, |p| {
+        bubbles::read(p).map_err(|e| e.to_string())
+    });
 }
 
 #[test]

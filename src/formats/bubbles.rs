@@ -1,14 +1,18 @@
 //! Bubble cache frames `bubbles.<frame:04>.ply`: binary little-endian PLY
-//! through ply-rs, element `vertex` with `x y z radius vx vy vz` (float),
-//! `state` (uchar: 0 wet, 1 dry foam), `id` (uint), `age` (float, s).
-//! Header comments: `froth <version>`, `frame <f>`, `time <t>`,
+//! through `formats::ply`, element `vertex` with `x y z radius vx vy vz`
+//! (float), `state` (uchar: 0 wet, 1 dry foam), `id` (uint), `age` (float,
+//! s). Header comments: `froth <version>`, `frame <f>`, `time <t>`,
 //! `scene_hash <64 hex>`, `gas <dissolved> <sites> <bubbles> <burst>` (m^3 of
 //! free gas, the balance the tests check).
 
 use std::path::Path;
 
-use ply_rs::ply::{Addable, ElementDef, Encoding, Ply, PropertyAccess, PropertyDef, PropertyType, ScalarType};
-use ply_rs::writer::Writer;
+use super::ply::{self, zip3, Column, Data, ElementOut, Header, PlyError, PropType, PropertyDef, Scalar};
+
+/// What read errors call a bubble frame file.
+const FILE: &str = "froth bubble PLY";
+/// What write errors call a bubble frame.
+const ITEM: &str = "bubble frame";
 
 /// One frame of bubbles.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -25,160 +29,107 @@ pub struct BubbleFrame {
     pub age: Vec<f32>,
 }
 
-struct Row<'a> {
-    f: Option<&'a BubbleFrame>,
-    i: usize,
+/// The `vertex` properties, in file order.
+const PROPS: [(&str, Scalar); 10] = [
+    ("x", Scalar::Float),
+    ("y", Scalar::Float),
+    ("z", Scalar::Float),
+    ("radius", Scalar::Float),
+    ("vx", Scalar::Float),
+    ("vy", Scalar::Float),
+    ("vz", Scalar::Float),
+    ("state", Scalar::UChar),
+    ("id", Scalar::UInt),
+    ("age", Scalar::Float),
+];
+
+/// The `vertex` element of a frame whose arrays are checked.
+fn vertex_element(f: &BubbleFrame) -> ElementOut<'_> {
+    let columns = vec![
+        Column::float("x", |i| f.x[i][0]),
+        Column::float("y", |i| f.x[i][1]),
+        Column::float("z", |i| f.x[i][2]),
+        Column::float("radius", |i| f.radius[i]),
+        Column::float("vx", |i| f.v[i][0]),
+        Column::float("vy", |i| f.v[i][1]),
+        Column::float("vz", |i| f.v[i][2]),
+        Column::uchar("state", |i| f.dry[i] as u8),
+        Column::uint("id", |i| f.id[i]),
+        Column::float("age", |i| f.age[i]),
+    ];
+    ElementOut { name: "vertex", count: f.x.len(), columns }
 }
 
-impl PropertyAccess for Row<'_> {
-    fn new() -> Self {
-        Row { f: None, i: 0 }
-    }
-    fn get_float(&self, name: &String) -> Option<f32> {
-        let (f, i) = (self.f?, self.i);
-        Some(match name.as_str() {
-            "x" => f.x[i][0],
-            "y" => f.x[i][1],
-            "z" => f.x[i][2],
-            "radius" => f.radius[i],
-            "vx" => f.v[i][0],
-            "vy" => f.v[i][1],
-            "vz" => f.v[i][2],
-            "age" => f.age[i],
-            _ => return None,
-        })
-    }
-    fn get_uchar(&self, name: &String) -> Option<u8> {
-        (name == "state").then(|| self.f.map(|f| f.dry[self.i] as u8))?
-    }
-    fn get_uint(&self, name: &String) -> Option<u32> {
-        (name == "id").then(|| self.f.map(|f| f.id[self.i]))?
-    }
-}
-
-/// Encode a frame (deterministic bytes).
-pub fn encode(f: &BubbleFrame) -> Result<Vec<u8>, String> {
+/// Encode a frame (deterministic bytes). Errors name `<memory>` as path.
+pub fn encode(f: &BubbleFrame) -> Result<Vec<u8>, PlyError> {
     let n = f.x.len();
     if [f.radius.len(), f.v.len(), f.dry.len(), f.id.len(), f.age.len()].iter().any(|&l| l != n) {
-        return Err("bubble arrays differ in length".into());
+        return Err(PlyError::invalid(ITEM, "bubble arrays differ in length"));
     }
-    if f.x.iter().chain(&f.v).flatten().chain(&f.radius).chain(&f.age).any(|c| !c.is_finite()) {
-        return Err("a bubble value is not finite".into());
+    let vertex = vertex_element(f);
+    if let Some(at) = vertex.first_non_finite() {
+        return Err(PlyError::non_finite(ITEM, at));
     }
-    let mut ply = Ply::<Row>::new();
-    ply.header.encoding = Encoding::BinaryLittleEndian;
-    let c = &mut ply.header.comments;
-    c.push(format!("froth {}", env!("CARGO_PKG_VERSION")));
-    c.push(format!("frame {}", f.frame));
-    c.push(format!("time {:?}", f.time));
-    c.push(format!("scene_hash {}", f.scene_hash));
-    c.push(format!("gas {:?} {:?} {:?} {:?}", f.ledger[0], f.ledger[1], f.ledger[2], f.ledger[3]));
-    let mut el = ElementDef::new("vertex".to_string());
-    for (name, t) in [
-        ("x", ScalarType::Float),
-        ("y", ScalarType::Float),
-        ("z", ScalarType::Float),
-        ("radius", ScalarType::Float),
-        ("vx", ScalarType::Float),
-        ("vy", ScalarType::Float),
-        ("vz", ScalarType::Float),
-        ("state", ScalarType::UChar),
-        ("id", ScalarType::UInt),
-        ("age", ScalarType::Float),
-    ] {
-        el.properties.add(PropertyDef::new(name.to_string(), PropertyType::Scalar(t)));
-    }
-    ply.header.elements.add(el);
-    ply.payload.insert("vertex".to_string(), (0..n).map(|i| Row { f: Some(f), i }).collect());
-    let mut out = Vec::new();
-    Writer::new().write_ply(&mut out, &mut ply).map_err(|e| format!("ply-rs: {e}"))?;
-    Ok(out)
+    let comments = [
+        format!("froth {}", env!("CARGO_PKG_VERSION")),
+        format!("frame {}", f.frame),
+        format!("time {:?}", f.time),
+        format!("scene_hash {}", f.scene_hash),
+        format!("gas {:?} {:?} {:?} {:?}", f.ledger[0], f.ledger[1], f.ledger[2], f.ledger[3]),
+    ];
+    ply::encode(&comments, &[vertex]).map_err(|r| PlyError::invalid(ITEM, r))
 }
 
-/// Write a frame atomically.
+/// Write a frame atomically. The error is an I/O error (the caller names
+/// the file): the write's own, or one of kind `InvalidData` saying what in
+/// the frame cannot be written.
 pub fn write(path: &Path, f: &BubbleFrame) -> std::io::Result<()> {
-    let bytes = encode(f).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))?;
+    let bytes = encode(f).map_err(PlyError::into_io)?;
     super::atomic::write_atomic(path, &bytes)
 }
 
-/// Owned row for the reader (fixed layout, no allocation per bubble).
-#[derive(Default)]
-struct ReadRow {
-    x: [f32; 3],
-    r: f32,
-    v: [f32; 3],
-    state: u8,
-    id: u32,
-    age: f32,
-}
-
-impl PropertyAccess for ReadRow {
-    fn new() -> Self {
-        ReadRow::default()
-    }
-    fn set_property(&mut self, name: String, p: ply_rs::ply::Property) {
-        use ply_rs::ply::Property::*;
-        match (name.as_str(), p) {
-            ("x", Float(a)) => self.x[0] = a,
-            ("y", Float(a)) => self.x[1] = a,
-            ("z", Float(a)) => self.x[2] = a,
-            ("radius", Float(a)) => self.r = a,
-            ("vx", Float(a)) => self.v[0] = a,
-            ("vy", Float(a)) => self.v[1] = a,
-            ("vz", Float(a)) => self.v[2] = a,
-            ("state", UChar(a)) => self.state = a,
-            ("id", UInt(a)) => self.id = a,
-            ("age", Float(a)) => self.age = a,
-            _ => {}
-        }
+/// The header of a bubble frame file and where its body starts, checked to
+/// be froth's layout: one `vertex` element with `PROPS`.
+fn read_layout(path: &Path, bytes: &[u8]) -> Result<(Header, usize), PlyError> {
+    let bad = |why: String| PlyError::format(path, FILE, why);
+    let (header, body) = ply::parse_header(bytes).map_err(bad)?;
+    let want: Vec<PropertyDef> =
+        PROPS.iter().map(|(n, t)| PropertyDef { name: n.to_string(), ty: PropType::Scalar(*t) }).collect();
+    match header.elements.as_slice() {
+        [e] if e.name == "vertex" && e.props == want => Ok((header, body)),
+        _ => Err(bad("not froth's layout (one `vertex` element of x y z radius vx vy vz state id age)".into())),
     }
 }
 
-/// The header froth writes, up to the vertex count.
-const PROPS: &str = "property float x\nproperty float y\nproperty float z\nproperty float radius\n\
-property float vx\nproperty float vy\nproperty float vz\nproperty uchar state\nproperty uint id\n\
-property float age\nend_header\n";
+/// The header's frame, time, scene hash and gas ledger.
+fn read_comments(path: &Path, header: &Header) -> Result<(u32, f64, String, [f64; 4]), PlyError> {
+    let bad = |why: &str| PlyError::format(path, FILE, why);
+    let frame = header.comment("frame").and_then(|v| v.parse().ok()).ok_or_else(|| bad("no frame"))?;
+    let time = header.comment("time").and_then(|v| v.parse().ok()).ok_or_else(|| bad("no time"))?;
+    let scene_hash = header.comment("scene_hash").ok_or_else(|| bad("no scene_hash"))?.to_string();
+    let g: Vec<f64> = header.comment("gas").unwrap_or_default().split(' ').filter_map(|v| v.parse().ok()).collect();
+    let ledger = <[f64; 4]>::try_from(g).map_err(|_| bad("no gas ledger"))?;
+    Ok((frame, time, scene_hash, ledger))
+}
 
 /// Read a bubble frame; a truncated or foreign file is an error naming it.
-pub fn read(path: &Path) -> Result<BubbleFrame, String> {
-    let name = path.display();
-    let bytes = std::fs::read(path).map_err(|e| format!("{name}: {e}"))?;
-    let bad = |why: &str| format!("{name}: not a froth bubble PLY: {why}");
-    let end = bytes.windows(11).position(|w| w == b"end_header\n").ok_or_else(|| bad("no end_header"))? + 11;
-    let head = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("header is not text"))?;
-    let count: usize = head
-        .lines()
-        .find_map(|l| l.strip_prefix("element vertex "))
-        .and_then(|n| n.parse().ok())
-        .ok_or_else(|| bad("no vertex count"))?;
-    if !head.starts_with("ply\nformat binary_little_endian 1.0\n") || !head.ends_with(PROPS) {
-        return Err(bad("not froth's layout"));
-    }
-    if count.checked_mul(37) != Some(bytes.len() - end) {
-        return Err(bad(&format!("truncated: {count} bubbles need {} bytes", count.saturating_mul(37))));
-    }
-    let comment = |k: &str| head.lines().find_map(|l| l.strip_prefix(&format!("comment {k} "))).map(str::to_string);
-    let frame = comment("frame").and_then(|v| v.parse().ok()).ok_or_else(|| bad("no frame"))?;
-    let time = comment("time").and_then(|v| v.parse().ok()).ok_or_else(|| bad("no time"))?;
-    let scene_hash = comment("scene_hash").ok_or_else(|| bad("no scene_hash"))?;
-    let g: Vec<f64> = comment("gas").unwrap_or_default().split(' ').filter_map(|v| v.parse().ok()).collect();
-    let ledger = <[f64; 4]>::try_from(g).map_err(|_| bad("no gas ledger"))?;
-    let ply =
-        ply_rs::parser::Parser::<ReadRow>::new().read_ply(&mut &bytes[..]).map_err(|e| bad(&format!("ply-rs: {e}")))?;
-    let rows = ply.payload.get("vertex").map(Vec::as_slice).unwrap_or(&[]);
-    if rows.len() != count {
-        return Err(bad("ply-rs read fewer bubbles than the header holds"));
-    }
-    Ok(BubbleFrame {
-        frame,
-        time,
-        scene_hash,
-        ledger,
-        x: rows.iter().map(|r| r.x).collect(),
-        radius: rows.iter().map(|r| r.r).collect(),
-        v: rows.iter().map(|r| r.v).collect(),
-        dry: rows.iter().map(|r| r.state != 0).collect(),
-        id: rows.iter().map(|r| r.id).collect(),
-        age: rows.iter().map(|r| r.age).collect(),
-    })
+pub fn read(path: &Path) -> Result<BubbleFrame, PlyError> {
+    let bytes = ply::read_file(path)?;
+    let bad = |r: String| PlyError::format(path, FILE, r);
+    let (header, body) = read_layout(path, &bytes)?;
+    let mut elements = ply::decode(&header, &bytes[body..]).map_err(bad)?;
+    let (frame, time, scene_hash, ledger) = read_comments(path, &header)?;
+    let vertex = &mut elements[0];
+    let mut f = |k: &str| vertex.take_floats(k).map_err(bad);
+    let x = zip3(f("x")?, f("y")?, f("z")?);
+    let radius = f("radius")?;
+    let v = zip3(f("vx")?, f("vy")?, f("vz")?);
+    let age = f("age")?;
+    let (Some(Data::UChar(state)), Some(Data::UInt(id))) =
+        (vertex.take("state").map(|p| p.values), vertex.take("id").map(|p| p.values))
+    else {
+        return Err(bad("vertex property `state` or `id` missing".into()));
+    };
+    let dry = state.into_iter().map(|s| s != 0).collect();
+    Ok(BubbleFrame { frame, time, scene_hash, ledger, x, radius, v, dry, id, age })
 }

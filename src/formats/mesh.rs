@@ -1,7 +1,7 @@
 //! Mesh frame files: OBJ through `obj-exporter` (positions and normals,
-//! six decimals: keep scenes in metres) and its PLY twin through `ply-rs`
-//! (binary little-endian; positions, normals, velocity and every fluid's
-//! mass fraction per vertex, which OBJ has no slot for).
+//! six decimals: keep scenes in metres) and its PLY twin through
+//! `formats::ply` (binary little-endian; positions, normals, velocity and
+//! every fluid's mass fraction per vertex, which OBJ has no slot for).
 //!
 //! PLY layout: `element vertex` with `x y z nx ny nz vx vy vz` and one
 //! `c_<fluid>` per fluid (float), `element face` with `list uchar uint
@@ -9,32 +9,18 @@
 //! `time <t>`, `mesh <name>`, `surface_hash <64 hex>` (scene and surface
 //! settings it was made from).
 
-use std::collections::HashMap;
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use obj_exporter::{Geometry, ObjSet, Object, Primitive, Shape, Vertex};
-use ply_rs::parser::Parser;
-use ply_rs::ply::{
-    Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyAccess, PropertyDef, PropertyType, ScalarType,
-};
-use ply_rs::writer::Writer;
 
+use super::ply::{self, zip3, Column, Data, ElementData, ElementOut, Header, PlyError, PropType, Scalar};
 use crate::geometry::Mesh;
 
-#[derive(Debug, thiserror::Error)]
-pub enum MeshFileError {
-    #[error("{}: I/O error: {source}", .path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{}: not a valid froth mesh PLY: {reason}", .path.display())]
-    Format { path: PathBuf, reason: String },
-    #[error("{}: cannot write mesh: {reason}", .path.display())]
-    Invalid { path: PathBuf, reason: String },
-}
+/// What read errors call a mesh PLY.
+const FILE: &str = "froth mesh PLY";
+/// What write errors call a mesh.
+const ITEM: &str = "mesh";
 
 /// Header facts of a mesh frame.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -46,8 +32,8 @@ pub struct MeshHeader {
     pub surface_hash: String,
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> MeshFileError + '_ {
-    move |source| MeshFileError::Io { path: path.to_path_buf(), source }
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PlyError + '_ {
+    move |source| PlyError::io(path, source)
 }
 
 /// OBJ text of `mesh` as object `name`: `v`, `vn`, `f v//n`.
@@ -116,111 +102,76 @@ pub fn write_obj_after(name: &str, mesh: &Mesh, before: usize, out: &mut impl st
     Ok(())
 }
 
-/// Row view for the ply-rs writer: a vertex or a face of one mesh.
-struct Row<'a> {
-    mesh: Option<&'a Mesh>,
-    i: usize,
+/// The vertex and face elements of a mesh whose arrays are checked.
+fn elements(mesh: &Mesh) -> [ElementOut<'_>; 2] {
+    let m = mesh;
+    let mut columns = Vec::with_capacity(9 + m.fractions.len());
+    for (k, name) in ["x", "y", "z"].into_iter().enumerate() {
+        columns.push(Column::float(name, move |i| m.pos[i][k] as f32));
+    }
+    for (k, name) in ["nx", "ny", "nz"].into_iter().enumerate() {
+        columns.push(Column::float(name, move |i| m.normal[i][k]));
+    }
+    for (k, name) in ["vx", "vy", "vz"].into_iter().enumerate() {
+        columns.push(Column::float(name, move |i| m.velocity[i][k]));
+    }
+    columns.extend(m.fractions.iter().map(|(f, c)| Column::float(format!("c_{f}"), |i| c[i])));
+    let vertex = ElementOut { name: "vertex", count: m.pos.len(), columns };
+    let indices = Column::list_uint("vertex_indices", |i| &m.tris[i][..]);
+    [vertex, ElementOut { name: "face", count: m.tris.len(), columns: vec![indices] }]
 }
 
-impl PropertyAccess for Row<'_> {
-    fn new() -> Self {
-        Row { mesh: None, i: 0 }
-    }
-    fn get_float(&self, name: &String) -> Option<f32> {
-        let (m, i) = (self.mesh?, self.i);
-        Some(match name.as_str() {
-            "x" => m.pos[i][0] as f32,
-            "y" => m.pos[i][1] as f32,
-            "z" => m.pos[i][2] as f32,
-            "nx" => m.normal[i][0],
-            "ny" => m.normal[i][1],
-            "nz" => m.normal[i][2],
-            "vx" => m.velocity[i][0],
-            "vy" => m.velocity[i][1],
-            "vz" => m.velocity[i][2],
-            n => m.fractions.iter().find(|(f, _)| n.strip_prefix("c_") == Some(f.as_str()))?.1[i],
-        })
-    }
-    fn get_list_uint(&self, name: &String) -> Option<&[u32]> {
-        (name == "vertex_indices").then(|| self.mesh.map(|m| &m.tris[self.i][..]))?
-    }
-}
-
-/// Binary PLY of `mesh` with its header facts.
-pub fn encode_ply(h: &MeshHeader, mesh: &Mesh) -> Result<Vec<u8>, String> {
+/// Binary PLY of `mesh` with its header facts. Errors name `<memory>` as
+/// path.
+pub fn encode_ply(h: &MeshHeader, mesh: &Mesh) -> Result<Vec<u8>, PlyError> {
     let n = mesh.pos.len();
     if mesh.normal.len() != n || mesh.velocity.len() != n || mesh.fractions.iter().any(|(_, c)| c.len() != n) {
-        return Err("vertex attribute arrays differ in length".into());
+        return Err(PlyError::invalid(ITEM, "vertex attribute arrays differ in length"));
     }
     if let Some(t) = mesh.tris.iter().find(|t| t.iter().any(|&v| v as usize >= n)) {
-        return Err(format!("triangle {t:?} refers past the {n} vertices"));
+        return Err(PlyError::invalid(ITEM, format!("triangle {t:?} refers past the {n} vertices")));
     }
-    let mut ply = Ply::<Row>::new();
-    ply.header.encoding = Encoding::BinaryLittleEndian;
-    let c = &mut ply.header.comments;
-    c.push(format!("froth {}", h.version));
-    c.push(format!("frame {}", h.frame));
-    c.push(format!("time {:?}", h.time));
-    c.push(format!("mesh {}", h.name));
-    c.push(format!("surface_hash {}", h.surface_hash));
-    let mut vertex = ElementDef::new("vertex".to_string());
-    let names = ["x", "y", "z", "nx", "ny", "nz", "vx", "vy", "vz"].map(String::from);
-    for name in names.into_iter().chain(mesh.fractions.iter().map(|(f, _)| format!("c_{f}"))) {
-        vertex.properties.add(PropertyDef::new(name, PropertyType::Scalar(ScalarType::Float)));
-    }
-    ply.header.elements.add(vertex);
-    let mut face = ElementDef::new("face".to_string());
-    face.properties
-        .add(PropertyDef::new("vertex_indices".to_string(), PropertyType::List(ScalarType::UChar, ScalarType::UInt)));
-    ply.header.elements.add(face);
-    ply.payload.insert("vertex".to_string(), (0..n).map(|i| Row { mesh: Some(mesh), i }).collect());
-    ply.payload.insert("face".to_string(), (0..mesh.tris.len()).map(|i| Row { mesh: Some(mesh), i }).collect());
-    let mut out = Vec::new();
-    Writer::new().write_ply(&mut out, &mut ply).map_err(|e| format!("ply-rs: {e}"))?;
-    // ply-rs 0.1.3 writes a binary list's count as the element count (`as
-    // u8`), not the list's length; every face here is a triangle, so each
-    // 13-byte face record starts with 3.
-    let end = out.windows(11).position(|w| w == b"end_header\n").ok_or("ply-rs wrote no header")? + 11;
-    let faces = end + n * 4 * (9 + mesh.fractions.len());
-    for rec in out[faces..].chunks_mut(13) {
-        rec[0] = 3;
-    }
-    Ok(out)
+    let comments = [
+        format!("froth {}", h.version),
+        format!("frame {}", h.frame),
+        format!("time {:?}", h.time),
+        format!("mesh {}", h.name),
+        format!("surface_hash {}", h.surface_hash),
+    ];
+    ply::encode(&comments, &elements(mesh)).map_err(|r| PlyError::invalid(ITEM, r))
 }
 
 /// Write `name`'s OBJ and PLY atomically (OBJ first: the PLY's header is
 /// what says a frame is done).
-pub fn write_mesh(obj: &Path, ply: &Path, h: &MeshHeader, mesh: &Mesh) -> Result<(), MeshFileError> {
+pub fn write_mesh(obj: &Path, ply: &Path, h: &MeshHeader, mesh: &Mesh) -> Result<(), PlyError> {
     super::atomic::write_atomic_with(obj, |w| write_obj(&h.name, mesh, w)).map_err(io(obj))?;
-    let p = encode_ply(h, mesh).map_err(|reason| MeshFileError::Invalid { path: ply.to_path_buf(), reason })?;
+    let p = encode_ply(h, mesh).map_err(|e| e.with_path(ply))?;
     super::atomic::write_atomic(ply, &p).map_err(io(ply))
 }
 
-/// Parse the header at the start of `bytes`: its facts and where the body
-/// starts.
-fn parse_header(path: &Path, bytes: &[u8]) -> Result<(MeshHeader, usize), MeshFileError> {
-    let bad = |reason: &str| MeshFileError::Format { path: path.to_path_buf(), reason: reason.to_string() };
-    let end = bytes.windows(11).position(|w| w == b"end_header\n").ok_or_else(|| bad("no end_header"))?;
-    let text = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("header is not text"))?;
-    if !text.starts_with("ply\n") {
-        return Err(bad("does not start with `ply`"));
-    }
-    let kv: HashMap<&str, &str> =
-        text.lines().filter_map(|l| l.strip_prefix("comment ")).filter_map(|c| c.split_once(' ')).collect();
-    let get = |k: &str| kv.get(k).copied().ok_or_else(|| bad(&format!("no `{k}` comment")));
-    let header = MeshHeader {
+/// Parse the header at the start of `bytes`: the layout, its facts and
+/// where the body starts.
+fn parse_header(path: &Path, bytes: &[u8]) -> Result<(Header, MeshHeader, usize), PlyError> {
+    let bad = |reason: String| PlyError::format(path, FILE, reason);
+    let (header, body) = ply::parse_header(bytes).map_err(bad)?;
+    let get = |k: &str| header.comment(k).ok_or_else(|| bad(format!("no `{k}` comment")));
+    let facts = MeshHeader {
         version: get("froth")?.to_string(),
-        frame: get("frame")?.parse().map_err(|_| bad("bad frame"))?,
-        time: get("time")?.parse().map_err(|_| bad("bad time"))?,
+        frame: parse_value(path, "frame", get("frame")?)?,
+        time: parse_value(path, "time", get("time")?)?,
         name: get("mesh")?.to_string(),
         surface_hash: get("surface_hash")?.to_string(),
     };
-    Ok((header, end + 11))
+    Ok((header, facts, body))
+}
+
+fn parse_value<T: std::str::FromStr>(path: &Path, key: &str, v: &str) -> Result<T, PlyError> {
+    v.parse().map_err(|_| PlyError::format(path, FILE, format!("bad `{key}` value {v:?}")))
 }
 
 /// Header comments of a mesh PLY, reading only the header (the surface
 /// stage asks it of every mesh to decide whether a frame is up to date).
-pub fn read_mesh_header(path: &Path) -> Result<MeshHeader, MeshFileError> {
+pub fn read_mesh_header(path: &Path) -> Result<MeshHeader, PlyError> {
     use std::io::BufRead;
     let file = fs::File::open(path).map_err(io(path))?;
     let mut r = std::io::BufReader::new(file);
@@ -231,58 +182,72 @@ pub fn read_mesh_header(path: &Path) -> Result<MeshHeader, MeshFileError> {
             break;
         }
     }
-    parse_header(path, &head).map(|h| h.0)
+    parse_header(path, &head).map(|h| h.1)
+}
+
+/// The triangles of the `face` element, each of vertex indices below `nv`.
+fn triangles(path: &Path, face: &mut ElementData, nv: usize) -> Result<Vec<[u32; 3]>, PlyError> {
+    let Some(ply::PropertyData { values: Data::UInt(items), lens: Some(lens), .. }) = face.take("vertex_indices")
+    else {
+        return Err(PlyError::format(path, FILE, "face property `vertex_indices` missing or not a list of uint"));
+    };
+    let mut tris = Vec::with_capacity(lens.len());
+    let mut at = 0;
+    for (i, n) in lens.into_iter().enumerate() {
+        match items.get(at..at + n).unwrap_or_default() {
+            &[a, b, c] if [a, b, c].iter().all(|&v| (v as usize) < nv) => tris.push([a, b, c]),
+            l => {
+                let why = format!("vertex_indices {l:?} is not a triangle of the {nv} vertices");
+                return Err(PlyError::row(path, FILE, "face", i, why));
+            }
+        }
+        at += n;
+    }
+    Ok(tris)
+}
+
+/// froth's mesh layout: a `vertex` element of float properties `x y z nx
+/// ny nz vx vy vz` and `c_<fluid>`, a `face` element with `vertex_indices`
+/// (a list of uint).
+fn check_layout(header: &Header) -> Result<(), String> {
+    let (Some(vertex), Some(face)) = (header.element("vertex"), header.element("face")) else {
+        return Err("no `vertex` and `face` elements".into());
+    };
+    let float = PropType::Scalar(Scalar::Float);
+    for name in ["x", "y", "z", "nx", "ny", "nz", "vx", "vy", "vz"] {
+        if vertex.prop(name).is_none_or(|p| p.ty != float) {
+            return Err(format!("vertex property `{name}` missing or not float"));
+        }
+    }
+    if let Some(p) = vertex.props.iter().find(|p| p.ty != float) {
+        return Err(format!("vertex property `{}` is not float", p.name));
+    }
+    match face.prop("vertex_indices").map(|p| p.ty) {
+        Some(PropType::List { item: Scalar::UInt, .. }) => Ok(()),
+        _ => Err("face property `vertex_indices` missing or not a list of uint".into()),
+    }
 }
 
 /// Read a mesh PLY back (positions, normals, velocity, fractions, faces).
-pub fn read_mesh_ply(path: &Path) -> Result<(MeshHeader, Mesh), MeshFileError> {
-    let bytes = fs::read(path).map_err(io(path))?;
-    let (header, end) = parse_header(path, &bytes)?;
-    let bad = |reason: String| MeshFileError::Format { path: path.to_path_buf(), reason };
-    // froth's own layout has a fixed size; checking it first keeps ply-rs
-    // away from truncated or over-counted files (it panics on some).
-    let text = String::from_utf8_lossy(&bytes[..end]);
-    let count = |el: &str| -> Option<usize> {
-        text.lines().find_map(|l| l.strip_prefix(&format!("element {el} ")).and_then(|n| n.trim().parse().ok()))
+pub fn read_mesh_ply(path: &Path) -> Result<(MeshHeader, Mesh), PlyError> {
+    let bytes = ply::read_file(path)?;
+    let (header, facts, body) = parse_header(path, &bytes)?;
+    let bad = |reason: String| PlyError::format(path, FILE, reason);
+    check_layout(&header).map_err(bad)?;
+    let mut elements = ply::decode(&header, &bytes[body..]).map_err(bad)?;
+    drop(bytes);
+    let mut element = |name: &str| {
+        let k = elements.iter().position(|e| e.name == name).ok_or_else(|| bad(format!("no {name} element")))?;
+        Ok::<_, PlyError>(elements.swap_remove(k))
     };
-    let nprops = text.lines().filter(|l| l.starts_with("property float ")).count();
-    let (nv, nf) = (count("vertex"), count("face"));
-    match (nv, nf) {
-        (Some(nv), Some(nf))
-            if text.contains("format binary_little_endian 1.0")
-                && nv.checked_mul(4 * nprops).zip(nf.checked_mul(13)).and_then(|(a, b)| a.checked_add(b))
-                    == Some(bytes.len() - end) => {}
-        _ => return Err(bad("truncated, or not froth's mesh layout (binary vertex floats, triangle faces)".into())),
-    }
-    let ply = Parser::<DefaultElement>::new().read_ply(&mut &bytes[..]).map_err(|e| bad(format!("ply-rs: {e}")))?;
-    let verts = ply.payload.get("vertex").ok_or_else(|| bad("no vertex element".into()))?;
-    let faces = ply.payload.get("face").ok_or_else(|| bad("no face element".into()))?;
-    let f = |e: &DefaultElement, k: &str| match e.get(k) {
-        Some(Property::Float(v)) => Ok(*v),
-        _ => Err(bad(format!("vertex property `{k}` missing or not float"))),
-    };
-    let mut mesh = Mesh::default();
-    let fluids: Vec<String> = ply.header.elements["vertex"]
-        .properties
-        .keys()
-        .filter_map(|k| k.strip_prefix("c_").map(String::from))
-        .collect();
-    mesh.fractions = fluids.iter().map(|n| (n.clone(), Vec::with_capacity(verts.len()))).collect();
-    for e in verts {
-        mesh.pos.push([f(e, "x")? as f64, f(e, "y")? as f64, f(e, "z")? as f64]);
-        mesh.normal.push([f(e, "nx")?, f(e, "ny")?, f(e, "nz")?]);
-        mesh.velocity.push([f(e, "vx")?, f(e, "vy")?, f(e, "vz")?]);
-        for (n, c) in mesh.fractions.iter_mut() {
-            c.push(f(e, &format!("c_{n}"))?);
-        }
-    }
-    for e in faces {
-        match e.get("vertex_indices") {
-            Some(Property::ListUInt(l)) if l.len() == 3 && l.iter().all(|&v| (v as usize) < verts.len()) => {
-                mesh.tris.push([l[0], l[1], l[2]])
-            }
-            _ => return Err(bad("a face is not a triangle of valid vertex indices".into())),
-        }
-    }
-    Ok((header, mesh))
+    let (mut vertex, mut face) = (element("vertex")?, element("face")?);
+    let fluids: Vec<String> = vertex.props.iter().filter_map(|p| p.name.strip_prefix("c_").map(String::from)).collect();
+    let mut f = |k: &str| vertex.take_floats(k).map_err(bad);
+    let pos = zip3(f("x")?, f("y")?, f("z")?).into_iter().map(|p| p.map(|c| c as f64)).collect();
+    let normal = zip3(f("nx")?, f("ny")?, f("nz")?);
+    let velocity = zip3(f("vx")?, f("vy")?, f("vz")?);
+    let fractions =
+        fluids.into_iter().map(|n| Ok((n.clone(), f(&format!("c_{n}"))?))).collect::<Result<_, PlyError>>()?;
+    let tris = triangles(path, &mut face, vertex.count)?;
+    Ok((facts, Mesh { pos, normal, velocity, fractions, tris }))
 }

@@ -1,11 +1,13 @@
-//! File formats: the particle cache (PLY), the resume state, mesh frames
-//! (OBJ and PLY), OpenVDB volumes (`.vdb`, the adaptor to `crates/vdb`),
-//! atomic writes.
+//! File formats: the particle and bubble caches (PLY), the resume state,
+//! mesh frames (OBJ and PLY), OBJ solids, OpenVDB volumes (`.vdb`, the
+//! adaptor to `crates/vdb`), atomic writes. `ply` is the PLY header and body
+//! code and the error the three PLY formats share.
 
 pub mod atomic;
 pub mod bubbles;
 pub mod mesh;
 pub mod obj_mesh;
 pub mod particles;
+pub mod ply;
 pub mod state;
 pub mod vdb;

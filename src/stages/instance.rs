@@ -181,7 +181,7 @@ pub fn instance(loaded: &Loaded, opts: &InstanceOptions) -> Result<InstanceSumma
             summary.frames_skipped += 1;
             continue;
         }
-        let bf = read(&src).map_err(|e| StageError::Stale { file: src.clone(), what: e })?;
+        let bf = read(&src)?;
         if bf.scene_hash != scene.sim_hash() {
             return Err(StageError::Stale { file: src, what: "a different scene; run `froth simulate` again".into() });
         }

@@ -20,11 +20,9 @@ pub enum StageError {
     #[error("{file}: {source}")]
     Sim { file: String, source: crate::sph::SimError },
     #[error(transparent)]
-    Ply(#[from] crate::formats::particles::PlyError),
+    Ply(#[from] crate::formats::ply::PlyError),
     #[error(transparent)]
     State(#[from] crate::formats::state::StateError),
-    #[error(transparent)]
-    Mesh(#[from] crate::formats::mesh::MeshFileError),
     #[error("{}: missing; {what}", .file.display())]
     Missing { file: PathBuf, what: String },
     #[error("{path}: {source}")]
