@@ -199,6 +199,7 @@ impl<'a> Reader<'a> {
     }
 }
 
+/// One grid's body at `grid_pos` and its leaf buffers at `block_pos`.
 pub(crate) fn read_grid<T: Value>(
     bytes: &[u8],
     name: &str,
@@ -206,7 +207,6 @@ pub(crate) fn read_grid<T: Value>(
     [grid_pos, block_pos]: [usize; 2],
     keep_inactive: bool,
 ) -> Result<Grid<T>, VdbError> {
-    let corrupt = |what: String| VdbError::Corrupt(format!("grid `{name}`: {what}"));
     let unsupported = |what: String| VdbError::Unsupported { grid: name.to_string(), what };
     let mut c = Reader { b: bytes, pos: grid_pos };
     let flags = c.u32()?;
@@ -220,7 +220,22 @@ pub(crate) fn read_grid<T: Value>(
     let class_name = meta.class.unwrap_or_else(|| "unknown".into());
     let class =
         GridClass::from_vdb_name(&class_name).ok_or_else(|| unsupported(format!("grid class `{class_name}`")))?;
+    let (voxel_size, translation) = read_transform(&mut c, name)?;
+    let (background, children) = read_root::<T>(&mut c, name)?;
+    let mut arrays =
+        ArrayReader { grid: name, flags, half, background, inflate: Decompress::new(true), inflated: Vec::new() };
+    let leaves = read_topology(&mut c, name, children, &mut arrays)?;
+    let mut grid = Grid::new(meta.name.unwrap_or_else(|| name.to_string()), class, voxel_size, background);
+    grid.translation = translation;
+    c.pos = block_pos;
+    read_leaf_buffers(&mut c, name, leaves, &mut arrays, keep_inactive, &mut grid)?;
+    Ok(grid)
+}
 
+/// The transform: a uniform scale, translated or not. Returns the voxel
+/// size and the translation.
+fn read_transform(c: &mut Reader, name: &str) -> Result<(f64, [f64; 3]), VdbError> {
+    let unsupported = |what: String| VdbError::Unsupported { grid: name.to_string(), what };
     let map = c.string()?;
     let translation = match map.as_str() {
         "UniformScaleMap" | "ScaleMap" => [0.0; 3],
@@ -235,7 +250,13 @@ pub(crate) fn read_grid<T: Value>(
     if !(scale[1] == s && scale[2] == s && s.is_finite() && s > 0.0) {
         return Err(unsupported(format!("a non-uniform or invalid scale {scale:?}")));
     }
+    Ok((s, translation))
+}
 
+/// The root: buffer count (one), background, its inactive tiles (read
+/// past); returns the background and the number of node5 children.
+fn read_root<T: Value>(c: &mut Reader, name: &str) -> Result<(T, u32), VdbError> {
+    let unsupported = |what: String| VdbError::Unsupported { grid: name.to_string(), what };
     if c.i32()? != 1 {
         return Err(unsupported("several buffers per node".into()));
     }
@@ -249,34 +270,56 @@ pub(crate) fn read_grid<T: Value>(
             return Err(unsupported(format!("an active root tile at {origin:?}")));
         }
     }
-    let mut arrays =
-        ArrayReader { grid: name, flags, half, background, inflate: Decompress::new(true), inflated: Vec::new() };
-    let mut scratch: Vec<T> = Vec::new();
-    // Leaves in file order: origin and topology mask.
-    let mut leaves: Vec<([i32; 3], [u64; 8])> = Vec::new();
+    Ok((background, children))
+}
+
+/// The masks of an internal node (`level` 5 or 4), read and checked: a
+/// child slot, never an active tile. Its tile values are read past.
+fn read_internal<T: Value>(
+    c: &mut Reader,
+    name: &str,
+    level: u32,
+    arrays: &mut ArrayReader<T>,
+) -> Result<Vec<u64>, VdbError> {
+    let slots = if level == 5 { NODE5_SLOTS } else { NODE4_SLOTS };
+    let child = c.words(slots / 64)?;
+    let value = c.words(slots / 64)?;
+    check_internal_masks(&child, &value).map_err(|e| match e {
+        MaskIssue::ActiveTile => VdbError::Unsupported {
+            grid: name.to_string(),
+            what: format!("active {}³ tiles", if level == 5 { 128 } else { 8 }),
+        },
+        MaskIssue::ActiveChild => {
+            VdbError::Corrupt(format!("grid `{name}`: a node{level} child slot is marked active"))
+        }
+    })?;
+    arrays.read(c, slots, &value, None)?;
+    Ok(child)
+}
+
+/// A leaf as the topology gives it: its origin and active mask.
+type LeafTopology = ([i32; 3], [u64; 8]);
+
+/// The tree topology below the root: the leaves in file order.
+fn read_topology<T: Value>(
+    c: &mut Reader,
+    name: &str,
+    children: u32,
+    arrays: &mut ArrayReader<T>,
+) -> Result<Vec<LeafTopology>, VdbError> {
+    let mut leaves: Vec<LeafTopology> = Vec::new();
     let mut node5_origins = std::collections::BTreeSet::new();
     for _ in 0..children {
         let o5 = c.vec3i()?;
         if o5.iter().any(|v| v & 4095 != 0) || !node5_origins.insert(o5) {
-            return Err(corrupt(format!("root child origin {o5:?} is unaligned or repeated")));
+            let what = format!("root child origin {o5:?} is unaligned or repeated");
+            return Err(VdbError::Corrupt(format!("grid `{name}`: {what}")));
         }
-        let child5 = c.words(NODE5_SLOTS / 64)?;
-        let value5 = c.words(NODE5_SLOTS / 64)?;
-        check_internal_masks(&child5, &value5).map_err(|e| match e {
-            MaskIssue::ActiveTile => unsupported("active 128³ tiles".into()),
-            MaskIssue::ActiveChild => corrupt("a node5 child slot is marked active".into()),
-        })?;
-        arrays.read(&mut c, NODE5_SLOTS, &value5, None)?;
+        let child5 = read_internal(c, name, 5, arrays)?;
         for s5 in (0..NODE5_SLOTS).filter(|&s| bit(&child5, s)) {
             let d = slot_offset(s5, 5, 7);
             let o4 = [o5[0] + d[0], o5[1] + d[1], o5[2] + d[2]];
-            let child4 = c.words(NODE4_SLOTS / 64)?;
-            let value4 = c.words(NODE4_SLOTS / 64)?;
-            check_internal_masks(&child4, &value4).map_err(|e| match e {
-                MaskIssue::ActiveTile => unsupported("active 8³ tiles".into()),
-                MaskIssue::ActiveChild => corrupt("a node4 child slot is marked active".into()),
-            })?;
-            arrays.read(&mut c, NODE4_SLOTS, &value4, None)?;
+            let child4 = read_internal(c, name, 4, arrays)?;
             for s4 in (0..NODE4_SLOTS).filter(|&s| bit(&child4, s)) {
                 let d = slot_offset(s4, 4, 3);
                 let mut mask = [0u64; 8];
@@ -285,19 +328,31 @@ pub(crate) fn read_grid<T: Value>(
             }
         }
     }
+    Ok(leaves)
+}
 
-    let mut grid = Grid::new(meta.name.unwrap_or_else(|| name.to_string()), class, s, background);
-    grid.translation = translation;
-    c.pos = block_pos;
+/// The leaf buffers, in topology order, into `grid`: each leaf's mask
+/// (checked against the topology's) and values. A leaf with no active
+/// voxel is dropped unless `keep_inactive`.
+fn read_leaf_buffers<T: Value>(
+    c: &mut Reader,
+    name: &str,
+    leaves: Vec<LeafTopology>,
+    arrays: &mut ArrayReader<T>,
+    keep_inactive: bool,
+    grid: &mut Grid<T>,
+) -> Result<(), VdbError> {
+    let mut scratch: Vec<T> = Vec::new();
     for (origin, mask) in leaves {
         if c.words(8)? != mask {
-            return Err(corrupt(format!("the leaf at {origin:?} has different masks in topology and buffers")));
+            let what = format!("the leaf at {origin:?} has different masks in topology and buffers");
+            return Err(VdbError::Corrupt(format!("grid `{name}`: {what}")));
         }
-        arrays.read(&mut c, LEAF_SLOTS, &mask, Some(&mut scratch))?;
+        arrays.read(c, LEAF_SLOTS, &mask, Some(&mut scratch))?;
         if mask == [0; 8] && !keep_inactive {
             continue;
         }
-        let mut leaf = Leaf::new(background);
+        let mut leaf = Leaf::new(grid.background);
         leaf.mask = mask;
         for (s, (dst, &v)) in leaf.values.iter_mut().zip(scratch.iter()).enumerate() {
             if keep_inactive || bit(&mask, s) {
@@ -306,7 +361,7 @@ pub(crate) fn read_grid<T: Value>(
         }
         grid.leaves.insert(origin, leaf);
     }
-    Ok(grid)
+    Ok(())
 }
 
 pub(crate) enum MaskIssue {

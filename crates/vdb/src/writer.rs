@@ -297,6 +297,8 @@ pub(crate) fn mem_bytes_estimate<T: Value>(layout: &Layout<T>) -> i64 {
         + layout.node5s.len() as i64 * (node5 + 48)
 }
 
+/// One grid: its descriptor, body (flags, metadata, transform, topology)
+/// and leaf buffers, then the descriptor's three offsets patched in.
 pub(crate) fn write_grid<T: Value, W: Write + Seek>(
     out: &mut Out<W>,
     base: u64,
@@ -306,24 +308,49 @@ pub(crate) fn write_grid<T: Value, W: Write + Seek>(
 ) -> io::Result<()> {
     let layout = Layout::new(g);
     let bg = effective_background(g, opts);
-    let level_set = g.class == GridClass::LevelSet;
-    let (inside, outside) = (neg(bg), bg);
-    let fill = level_set.then(|| SignFill::new(&layout, inside, outside));
+    let fill = (g.class == GridClass::LevelSet).then(|| SignFill::new(&layout, neg(bg), bg));
     let tile_count = fill.as_ref().map_or(0, |f| f.root_tiles(&layout, |_| {}));
     let tile_count = u32::try_from(tile_count)
         .map_err(|_| invalid(format!("grid `{}`: {tile_count} interior root tiles", g.name)))?;
 
-    // Descriptor, with the offsets patched below.
+    let offsets_at = write_descriptor(out, g, opts)?;
+    let grid_pos = out.pos;
+    out.u32(if opts.zip { FLAG_ZIP } else { 0 })?;
+    write_grid_metadata(out, g, opts, &layout)?;
+    write_transform(out, g)?;
+    write_topology(out, &layout, fill.as_ref(), bg, tile_count, arrays)?;
+    let block_pos = out.pos;
+    write_leaf_buffers(out, &layout, g.class, bg, opts)?;
+    let end_pos = out.pos;
+
+    out.w.seek(SeekFrom::Start(base + offsets_at))?;
+    for p in [grid_pos, block_pos, end_pos] {
+        out.w.write_all(&(p as i64).to_le_bytes())?;
+    }
+    out.w.seek(SeekFrom::Start(base + end_pos))?;
+    Ok(())
+}
+
+/// The grid descriptor: name, tree type, instance parent (none) and three
+/// zero offsets; returns where the offsets are, for patching.
+fn write_descriptor<T: Value, W: Write>(out: &mut Out<W>, g: &Grid<T>, opts: &WriteOptions) -> io::Result<u64> {
     let half_suffix = if opts.half { "_HalfFloat" } else { "" };
     out.string(&g.name)?;
     out.string(&format!("{}{half_suffix}", T::TREE_TYPE))?;
     out.string("")?; // instance parent
     let offsets_at = out.pos;
     out.bytes(&[0; 24])?;
-    let grid_pos = out.pos;
+    Ok(offsets_at)
+}
 
-    let flags = if opts.zip { FLAG_ZIP } else { 0 };
-    out.u32(flags)?;
+/// The grid metadata OpenVDB writes: class, name, bounding box, voxel
+/// count, memory estimate, storage; and the vector type of a vector grid.
+fn write_grid_metadata<T: Value, W: Write>(
+    out: &mut Out<W>,
+    g: &Grid<T>,
+    opts: &WriteOptions,
+    layout: &Layout<T>,
+) -> io::Result<()> {
     let (lo, hi) = g.bbox().unwrap_or(([i32::MAX; 3], [i32::MIN; 3])); // OpenVDB's empty bbox
     let mut meta = vec![
         ("class", Meta::Str(g.class.vdb_name().into())),
@@ -331,7 +358,7 @@ pub(crate) fn write_grid<T: Value, W: Write + Seek>(
         ("file_bbox_min", Meta::Vec3i(lo)),
         ("file_bbox_max", Meta::Vec3i(hi)),
         ("file_voxel_count", Meta::I64(g.active_voxels() as i64)),
-        ("file_mem_bytes", Meta::I64(mem_bytes_estimate(&layout))),
+        ("file_mem_bytes", Meta::I64(mem_bytes_estimate(layout))),
         ("is_saved_as_half_float", Meta::Bool(opts.half)),
         ("file_compression", Meta::Str(if opts.zip { "zip" } else { "none" }.into())),
     ];
@@ -339,11 +366,13 @@ pub(crate) fn write_grid<T: Value, W: Write + Seek>(
         // What OpenVDB writes for a vector grid whose vector type is set.
         meta.push(("vector_type", Meta::Str("invariant".into())));
     }
-    write_metadata(out, meta)?;
+    write_metadata(out, meta)
+}
 
-    // Transform: index to world = voxel_size * ijk (+ translation). The
-    // derived fields are stored, not recomputed by readers; computed as
-    // OpenVDB's ScaleMap computes them.
+/// The transform: index to world = voxel_size * ijk (+ translation). The
+/// derived fields are stored, not recomputed by readers; computed as
+/// OpenVDB's ScaleMap computes them.
+fn write_transform<T: Value, W: Write>(out: &mut Out<W>, g: &Grid<T>) -> io::Result<()> {
     let s = g.voxel_size;
     if g.translation == [0.0; 3] {
         out.string("UniformScaleMap")?;
@@ -355,15 +384,28 @@ pub(crate) fn write_grid<T: Value, W: Write + Seek>(
     for v in [s, s.abs(), inv, inv * inv, inv * 0.5] {
         out.vec3d([v; 3])?;
     }
+    Ok(())
+}
 
-    // Topology.
+/// The topology: background, the root's interior tiles (a level set's) and
+/// node5 children, each with its masks and tile values, then its node4s
+/// with theirs and their leaves' active masks, depth first.
+fn write_topology<T: Value, W: Write>(
+    out: &mut Out<W>,
+    layout: &Layout<T>,
+    fill: Option<&SignFill>,
+    bg: T,
+    tile_count: u32,
+    arrays: &mut ValueArrays,
+) -> io::Result<()> {
+    let (inside, outside) = (neg(bg), bg);
     out.i32(1)?; // buffer count
     out.value(bg)?;
     out.u32(tile_count)?;
     out.u32(layout.node5s.len() as u32)?;
-    if let Some(fill) = &fill {
+    if let Some(fill) = fill {
         let mut res = Ok(());
-        fill.root_tiles(&layout, |o| {
+        fill.root_tiles(layout, |o| {
             if res.is_ok() {
                 res = out.vec3i(o).and_then(|()| out.value(inside)).and_then(|()| out.u8(0));
             }
@@ -384,7 +426,7 @@ pub(crate) fn write_grid<T: Value, W: Write + Seek>(
         }
         out.words(&child_mask5)?;
         out.bytes(&[0; NODE5_SLOTS / 8])?; // value mask: no active tiles
-        let neg5 = fill.as_ref().map(|f| &f.node5_neg[i5]);
+        let neg5 = fill.map(|f| &f.node5_neg[i5]);
         arrays.write(out, (0..NODE5_SLOTS).map(|s| if bit(&child_mask5, s) { T::ZERO } else { tile(neg5, s) }))?;
         for i4 in n5.node4s.clone() {
             let n4 = &layout.node4s[i4];
@@ -394,24 +436,33 @@ pub(crate) fn write_grid<T: Value, W: Write + Seek>(
             }
             out.words(&child_mask4)?;
             out.bytes(&[0; NODE4_SLOTS / 8])?;
-            let neg4 = fill.as_ref().map(|f| &f.node4_neg[i4]);
+            let neg4 = fill.map(|f| &f.node4_neg[i4]);
             arrays.write(out, (0..NODE4_SLOTS).map(|s| if bit(&child_mask4, s) { T::ZERO } else { tile(neg4, s) }))?;
             for (_, leaf) in &layout.leaves[n4.leaves.clone()] {
                 out.words(&leaf.mask)?;
             }
         }
     }
+    Ok(())
+}
 
-    // Leaf buffers, in the same order: encoded (and compressed) in
-    // parallel a chunk of leaves at a time, written in order, so memory
-    // stays one chunk's buffers above the grid's own.
-    let block_pos = out.pos;
+/// The leaf buffers, in topology order: encoded (and compressed) in
+/// parallel a chunk of leaves at a time, written in order, so memory
+/// stays one chunk's buffers above the grid's own.
+fn write_leaf_buffers<T: Value, W: Write>(
+    out: &mut Out<W>,
+    layout: &Layout<T>,
+    class: GridClass,
+    bg: T,
+    opts: &WriteOptions,
+) -> io::Result<()> {
+    let (inside, outside) = (neg(bg), bg);
     let encode = |arrays: &mut ValueArrays, leaf: &Leaf<T>| -> io::Result<Vec<u8>> {
         let mut buf = Vec::new();
         let mut o = Out { w: &mut buf, pos: 0 };
         o.words(&leaf.mask)?;
         let mut values = [outside; LEAF_SLOTS];
-        if level_set {
+        if class == GridClass::LevelSet {
             fill_leaf(leaf, inside, outside, &mut values);
         } else {
             for (s, v) in values.iter_mut().enumerate() {
@@ -434,12 +485,5 @@ pub(crate) fn write_grid<T: Value, W: Write + Seek>(
             out.bytes(&b?)?;
         }
     }
-    let end_pos = out.pos;
-
-    out.w.seek(SeekFrom::Start(base + offsets_at))?;
-    for p in [grid_pos, block_pos, end_pos] {
-        out.w.write_all(&(p as i64).to_le_bytes())?;
-    }
-    out.w.seek(SeekFrom::Start(base + end_pos))?;
     Ok(())
 }
