@@ -253,7 +253,9 @@ fn bubble_cache_reader() {
     let valid = std::fs::read(cache::bubbles_path(fixture(), 2)).unwrap();
     let n = bubbles::read(&cache::bubbles_path(fixture(), 2)).unwrap().x.len();
     assert!(n > 0, "the valid bubble frame holds bubbles");
-    feed(&scratch("bubbles"), "bubbles.0002.ply", (&valid, valid.len()), 3, bubbles::read);
+    feed(&scratch("bubbles"), "bubbles.0002.ply", (&valid, valid.len()), 3, |p| {
+        bubbles::read(p).map_err(|e| e.to_string())
+    });
 }
 
 #[test]
@@ -347,10 +349,10 @@ fn obj_reader() {
     // Only the last newline can go: every line before it is a vertex or
     // a face the closed surface needs.
     let cup = glass_obj();
-    feed(&dir, "cup.obj", (&cup, cup.len() - 1), 8, obj_mesh::read_obj);
+    feed(&dir, "cup.obj", (&cup, cup.len() - 1), 8, froth::geometry::obj::read_obj);
     // The surface stage's OBJ, normals and all, read as a solid.
     let valid = std::fs::read(fixture().join("surface").join("soda.0002.obj")).unwrap();
-    feed(&dir, "soda.0002.obj", (&valid, valid.len() - 1), 9, obj_mesh::read_obj);
+    feed(&dir, "soda.0002.obj", (&valid, valid.len() - 1), 9, froth::geometry::obj::read_obj);
 }
 
 /// A damaged OBJ behind a scene's mesh solid: the loader's error names the

@@ -7,12 +7,14 @@
 //! the closed triangle meshes of solids (and the boxes and lathed profiles
 //! they are built from), `mesh` the attributed meshes the surface stage
 //! makes and the formats write, and the enclosed volume of a triangle mesh,
-//! `noise` a deterministic hash noise.
+//! `noise` a deterministic hash noise, `obj` the solids' OBJ files read into
+//! triangle meshes.
 
 pub mod blocks;
 pub mod distance;
 pub mod mesh;
 pub mod noise;
+pub mod obj;
 pub mod triangle;
 pub mod trimesh;
 
