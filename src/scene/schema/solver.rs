@@ -66,7 +66,7 @@ pub struct Solver {
     pub dfsph: Option<Dfsph>,
 }
 
-/// Pressure solver (`sph::solver`, `sph::dfsph`).
+/// Pressure solver (`solver`, `pressure::dfsph`).
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
@@ -148,7 +148,7 @@ fn default_max_iterations() -> u32 {
     100
 }
 
-/// Curvature model of the colour-field tension force (`sph::tension`).
+/// Curvature model of the colour-field tension force (`forces::tension`).
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum TensionModel {
