@@ -12,7 +12,7 @@ mod suggest;
 pub use load::{load, load_str};
 pub use origin::Loaded;
 pub use schema::*;
-pub use shared::{DEFAULT_FOAM_LIQUID, LAYERS, MATERIALS, SOLVER_SKIN};
+pub use shared::{DEFAULT_FOAM_LIQUID, LAYERS, MATERIALS, MIXTURE, SOLVER_SKIN};
 pub use suggest::nearest;
 
 use sha2::{Digest, Sha256};
@@ -39,11 +39,13 @@ impl Scene {
             #[serde(skip_serializing_if = "Option::is_none")]
             bubbles: &'a Option<BubbleSettings>,
         }
+        // A fluid's look renders; it does not simulate.
+        let fluids: Vec<Fluid> = self.fluids.iter().map(|f| Fluid { look: Look::default(), ..f.clone() }).collect();
         let key = Key {
             fps: self.scene.fps,
             gravity: self.scene.gravity,
             solver: &self.solver,
-            fluid: &self.fluids,
+            fluid: &fluids,
             solid: &self.solids,
             bubbles: &self.bubbles,
         };

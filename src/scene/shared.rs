@@ -10,6 +10,10 @@ pub const LAYERS: &[&str] = &["liquid", "bubbles", "glass"];
 /// The templates' materials (`templates/materials.inc`, `M_<Name>`).
 pub const MATERIALS: &[&str] = &["water", "ink", "oil", "ale", "stout", "glass", "bubble_wet", "bubble_dry", "matte"];
 
+/// The material of a liquid mesh coloured by its mass fractions: each
+/// vertex's texture blended from the fluids' looks (`[fluid.look]`).
+pub const MIXTURE: &str = "mixture";
+
 /// Verlet skin of the solver's neighbour lists as a fraction of the
 /// support radius (measured in docs/design/neighbour-lists.md: the lists
 /// are then rebuilt every few steps).

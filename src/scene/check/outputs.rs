@@ -4,7 +4,7 @@
 use super::{err, positive, Checked};
 use crate::scene::origin::Loaded;
 use crate::scene::schema::*;
-use crate::scene::shared::{LAYERS, MATERIALS};
+use crate::scene::shared::{LAYERS, MATERIALS, MIXTURE};
 use crate::scene::suggest::nearest;
 
 /// The names `[render.materials]` may set: the liquid meshes of either
@@ -129,7 +129,7 @@ pub(super) fn render_materials(l: &Loaded) -> Checked {
             let message = format!("no mesh, solid or bubble kind named `{key}`{hint} (have: {})", names.join(", "));
             return Err(err(l, &format!("render.materials.{key}"), message));
         }
-        if !MATERIALS.contains(&m.as_str()) {
+        if !(MATERIALS.contains(&m.as_str()) || m == MIXTURE) {
             let hint = nearest(m, MATERIALS).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
             return Err(err(l, &format!("render.materials.{key}"), format!("unknown material `{m}`{hint}")));
         }

@@ -4,6 +4,7 @@
 use super::{err, finite3, is_identifier, positive, Checked};
 use crate::scene::origin::Loaded;
 use crate::scene::schema::*;
+use crate::scene::suggest::nearest;
 use crate::scene::SceneError;
 
 /// `[[fluid]]`: one to 255 fluids with unique identifiers, each with valid
@@ -30,7 +31,35 @@ pub(super) fn fluids(l: &Loaded) -> Checked {
             return Err(err(l, &format!("{p}.name"), format!("a second fluid named `{}`", f.name)));
         }
         fluid_properties(l, &p, f)?;
+        fluid_look(l, &p, &f.look)?;
         fluid_volumes(l, &p, f)?;
+    }
+    Ok(())
+}
+
+/// `[fluid.look]`: a known preset, colours in 0-1, a filter in 0-1, a
+/// positive absorption distance and an index of refraction of at least 1.
+fn fluid_look(l: &Loaded, p: &str, look: &Look) -> Checked {
+    if let Some(name) = &look.preset {
+        if look_preset(name).is_none() {
+            let hint = nearest(name, LOOK_PRESETS).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+            let message = format!("unknown look `{name}`{hint} (have: {})", LOOK_PRESETS.join(", "));
+            return Err(err(l, &format!("{p}.look.preset"), message));
+        }
+    }
+    for (key, c) in [("color", look.color), ("absorption", look.absorption)] {
+        if let Some(c) = c.filter(|c| !c.iter().all(|v| (0.0..=1.0).contains(v))) {
+            return Err(err(l, &format!("{p}.look.{key}"), format!("each of RGB must be in [0, 1], got {c:?}")));
+        }
+    }
+    if let Some(f) = look.filter.filter(|f| !(0.0..=1.0).contains(f)) {
+        return Err(err(l, &format!("{p}.look.filter"), format!("must be in [0, 1], got {f}")));
+    }
+    if let Some(d) = look.distance {
+        positive(l, &format!("{p}.look.distance"), d)?;
+    }
+    if let Some(i) = look.ior.filter(|i| !(*i >= 1.0 && i.is_finite())) {
+        return Err(err(l, &format!("{p}.look.ior"), format!("must be at least 1, got {i}")));
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `[[fluid]]`: each fluid's properties and the volumes and emitters it
 //! starts in; `[interface]`, the tension between the polarity groups.
 
+use super::look::{Look, Resolved as ResolvedLook};
 use serde::{Deserialize, Serialize};
 
 /// Properties of the polar / non-polar interface.
@@ -76,6 +77,16 @@ pub struct Fluid {
     pub cylinders: Vec<CylinderVolume>,
     #[serde(default, rename = "emitter", skip_serializing_if = "Vec::is_empty")]
     pub emitters: Vec<Emitter>,
+    /// How the fluid renders (`[fluid.look]`); not part of the simulation.
+    #[serde(default, skip_serializing_if = "Look::is_default")]
+    pub look: Look,
+}
+
+impl Fluid {
+    /// The fluid's look with every value resolved.
+    pub fn resolved_look(&self) -> ResolvedLook {
+        self.look.resolve(&self.name, self.polarity).unwrap_or_else(|| super::look::preset("water").expect("water"))
+    }
 }
 
 fn is_zero(v: &f64) -> bool {

@@ -13,12 +13,14 @@
 
 mod bubbles;
 mod fluids;
+mod look;
 mod outputs;
 mod solids;
 mod solver;
 
 pub use bubbles::*;
 pub use fluids::*;
+pub use look::{preset as look_preset, Look, Resolved as ResolvedLook, LOOK_PRESETS};
 pub use outputs::*;
 pub use solids::*;
 pub use solver::*;
