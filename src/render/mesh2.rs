@@ -26,6 +26,7 @@
 //! renders nothing but warns "Should have at least 2 objects in csg" on
 //! every frame.) `NAME_Triangles = 0` lets a template skip it outright.
 
+use super::looks::Palette;
 use std::fmt::Write;
 use std::path::Path;
 
@@ -120,6 +121,20 @@ fn vertex_normals(pos: &[[f64; 3]], normals: &[[f32; 3]], tris: &[[u32; 3]]) -> 
 /// triangles the declared object is the degenerate mesh2 of the module
 /// documentation, which renders nothing.
 pub fn mesh2(name: &str, pos: &[[f64; 3]], normals: Option<&[[f32; 3]]>, tris: &[[u32; 3]]) -> String {
+    mesh2_textured(name, pos, normals, tris, None)
+}
+
+/// [`mesh2`] with a texture per vertex from `palette` (a mixture): a
+/// `texture_list` and three texture indices per face, which POV-Ray
+/// interpolates across the face. A palette of the wrong length is ignored.
+pub fn mesh2_textured(
+    name: &str,
+    pos: &[[f64; 3]],
+    normals: Option<&[[f32; 3]]>,
+    tris: &[[u32; 3]],
+    palette: Option<&Palette>,
+) -> String {
+    let palette = palette.filter(|p| p.index.len() == pos.len() && !p.textures.is_empty());
     let name = pov_identifier(name);
     let finite: Vec<bool> = pos.iter().map(|p| p.iter().all(|c| c.is_finite())).collect();
     let tris: Vec<[u32; 3]> =
@@ -157,9 +172,21 @@ pub fn mesh2(name: &str, pos: &[[f64; 3]], normals: Option<&[[f32; 3]]>, tris: &
         }
         s.push_str("\n  }\n");
     }
+    if let Some(p) = palette {
+        let _ = write!(s, "  texture_list {{\n    {}", p.textures.len());
+        for t in &p.textures {
+            s.push_str(",\n    ");
+            s.push_str(t);
+        }
+        s.push_str("\n  }\n");
+    }
     let _ = write!(s, "  face_indices {{\n    {}", tris.len());
     for t in &tris {
         let _ = write!(s, ",\n    <{},{},{}>", t[0], t[1], t[2]);
+        if let Some(p) = palette {
+            let [a, b, c] = t.map(|v| p.index[v as usize]);
+            let _ = write!(s, ", {a}, {b}, {c}");
+        }
     }
     s.push_str("\n  }\n  inside_vector <0, 0, 1>\n}\n");
     s
@@ -175,6 +202,12 @@ pub fn write_mesh2(
     tris: &[[u32; 3]],
 ) -> std::io::Result<()> {
     crate::formats::atomic::write_atomic(path, mesh2(name, pos, normals, tris).as_bytes())
+}
+
+/// Write `text` (a [`mesh2_textured`] and what a template needs beside it)
+/// to `path` atomically.
+pub fn write_include(path: &Path, text: &str) -> std::io::Result<()> {
+    crate::formats::atomic::write_atomic(path, text.as_bytes())
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 //! materials and layers, and the compositing of the rendered layers.
 
 pub mod composite;
+pub mod looks;
 pub mod mesh2;
 pub mod solids;
 

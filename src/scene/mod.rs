@@ -73,6 +73,42 @@ impl Scene {
         }
     }
 
+    /// The fluids (indices in scene order) whose mass fractions a liquid
+    /// mesh's vertices carry: its polarity group, or with `surface.groups =
+    /// "fluid"` the fluid and those it mixes with; a group's fluids mix when
+    /// it holds two of them and one diffuses (as the solver's mixing runs).
+    pub fn mesh_fluids(&self, mesh: &str) -> Vec<usize> {
+        let group =
+            |pol: i8| -> Vec<usize> { (0..self.fluids.len()).filter(|&k| self.fluids[k].polarity == pol).collect() };
+        let mixes = |g: &[usize]| g.len() >= 2 && g.iter().any(|&k| self.fluids[k].diffusion > 0.0);
+        match (self.surface.groups, mesh) {
+            (SurfaceGroups::Polarity, "polar") => group(1),
+            (SurfaceGroups::Polarity, "nonpolar") => group(-1),
+            (SurfaceGroups::Fluid, name) => match self.fluids.iter().position(|f| f.name == name) {
+                Some(k) => {
+                    let g = group(self.fluids[k].polarity);
+                    if mixes(&g) {
+                        g
+                    } else {
+                        vec![k]
+                    }
+                }
+                None => Vec::new(),
+            },
+            _ => Vec::new(),
+        }
+    }
+
+    /// The material of liquid mesh `mesh`: the one `[render.materials]`
+    /// gives it, else `mixture` when it carries two or more fluids,
+    /// else `None` (the look of its one fluid, [`Scene::mesh_fluids`]).
+    pub fn mesh_material(&self, mesh: &str) -> Option<String> {
+        if let Some(m) = self.render.materials.get(mesh) {
+            return Some(m.clone());
+        }
+        (self.mesh_fluids(mesh).len() >= 2).then(|| MIXTURE.to_string())
+    }
+
     /// The resolved scene as TOML, as `froth check` prints it.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_default()

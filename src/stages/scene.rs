@@ -94,12 +94,18 @@ fn material(scene: &Scene, key: &str, default: &str) -> String {
     name
 }
 
-/// Default material of a surface mesh: `oil` for the non-polar group, a
-/// fluid's own name when it is a material (`ink`, `ale`), else `water`.
-fn mesh_default(name: &str) -> &str {
-    match name {
-        "nonpolar" => "oil",
-        n => crate::render::MATERIALS.iter().copied().find(|m| *m == n).unwrap_or("water"),
+/// What a liquid mesh (POV-Ray identifier `id`) wears: a `mixture`'s own
+/// per-vertex textures and its dominant fluid's interior (both in its
+/// include), a template material `[render.materials]` names, or the look of
+/// its one fluid (`looks.inc`); the interface mesh, water.
+fn mesh_appearance(scene: &Scene, mesh: &str, id: &str) -> String {
+    match scene.mesh_material(mesh) {
+        Some(m) if m == crate::scene::MIXTURE => format!("interior {{ {id}_Interior }}"),
+        Some(_) => format!("material {{ {} }}", material(scene, mesh, "water")),
+        None => match scene.mesh_fluids(mesh).first() {
+            Some(&k) => format!("material {{ M_Fluid_{} }}", mesh2::pov_identifier(&scene.fluids[k].name)),
+            None => format!("material {{ {} }}", material(scene, mesh, "water")),
+        },
     }
 }
 
@@ -140,7 +146,10 @@ pub fn scene(loaded: &Loaded, opts: &SceneOptions) -> Result<SceneSummary, Stage
     let dir = out.join("povray");
     std::fs::create_dir_all(dir.join("solids")).map_err(io(&dir))?;
     let layers = layers(scene);
-    for (file, text) in [("froth.inc", FROTH_INC), ("materials.inc", MATERIALS_INC)] {
+    let looks: Vec<_> = scene.fluids.iter().map(|f| (f.name.clone(), f.resolved_look())).collect();
+    let looks_inc = crate::render::looks::declarations(&looks);
+    for (file, text) in [("froth.inc", FROTH_INC), ("materials.inc", MATERIALS_INC), ("looks.inc", looks_inc.as_str())]
+    {
         let p = dir.join(file);
         write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
     }
@@ -242,7 +251,7 @@ fn frame_objects(
             let id = ident("Surface", m);
             objects.push(minijinja::context! {
                 object => id.clone(), count => format!("{id}_Triangles"),
-                material => material(scene, m, mesh_default(m)), id => 1, translate => None::<String>,
+                appearance => mesh_appearance(scene, m, &id), id => 1, translate => None::<String>,
             });
         }
     }
@@ -252,7 +261,8 @@ fn frame_objects(
             [("Bubbles_Wet", "bubbles_wet", "bubble_wet"), ("Bubbles_Dry", "bubbles_dry", "bubble_dry")]
         {
             objects.push(minijinja::context! {
-                object => obj, count => format!("{obj}_Count"), material => material(scene, key, default), id => 2,
+                object => obj, count => format!("{obj}_Count"),
+                appearance => format!("material {{ {} }}", material(scene, key, default)), id => 2,
                 translate => None::<String>,
             });
         }
@@ -262,8 +272,9 @@ fn frame_objects(
             includes.push(inc.clone());
             let translate = s.motion.as_ref().map(|m| pov(m.at(time).0));
             objects.push(minijinja::context! {
-                object => id, count => format!("{id}_Triangles"), material => material(scene, &s.name, "glass"),
-                id => 3, translate => translate,
+                object => id, count => format!("{id}_Triangles"),
+                appearance => format!("material {{ {} }}", material(scene, &s.name, "glass")), id => 3,
+                translate => translate,
             });
         }
     }

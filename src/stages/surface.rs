@@ -12,7 +12,8 @@ use super::cache::{mesh_names, read_cached_frame, surface_input};
 use super::frames::{frame_path, Progress};
 use super::StageError;
 use crate::formats::mesh::{read_mesh_header, write_mesh, MeshHeader};
-use crate::render::mesh2::write_mesh2;
+use crate::render::looks;
+use crate::render::mesh2::{mesh2, mesh2_textured, write_include};
 use crate::scene::{Loaded, Scene};
 use crate::surface::{self, MeshReport, Params};
 use rayon::prelude::*;
@@ -53,8 +54,73 @@ fn surface_hash(scene: &Scene) -> String {
     if scene.surface.walls {
         h.update(b"walls");
     }
+    // A mixture mesh's include holds its fluids' looks.
+    for n in scene.liquid_meshes() {
+        if scene.mesh_material(&n).as_deref() == Some(crate::scene::MIXTURE) {
+            let looks: Vec<_> = scene.mesh_fluids(&n).iter().map(|&k| scene.fluids[k].resolved_look()).collect();
+            h.update(format!("{n}: {looks:?}").as_bytes());
+        }
+    }
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// For a `mixture` mesh (its index `m` in the input's materials), the
+/// fluid with the most liquid in it: the largest sum over the particles of
+/// their share of the mesh times their fraction of the fluid (a particle's
+/// volume is about `spacing^3` whatever its fluid, so this is by volume).
+fn dominant(scene: &Scene, inp: &surface::Input, m: usize, mesh: &str) -> Option<usize> {
+    if scene.mesh_material(mesh).as_deref() != Some(crate::scene::MIXTURE) {
+        return None;
+    }
+    let (nm, nf) = (inp.materials.len(), inp.fluids.len());
+    let fluids = scene.mesh_fluids(mesh);
+    if fluids.is_empty() || m >= nm {
+        return None;
+    }
+    let mut sums = vec![0.0f64; fluids.len()];
+    for i in 0..inp.x.len() {
+        let share = inp.share[i * nm + m] as f64;
+        if share > 0.0 {
+            for (s, &k) in sums.iter_mut().zip(&fluids) {
+                *s += share * inp.fractions[i * nf + k] as f64;
+            }
+        }
+    }
+    let best = (0..fluids.len()).fold(None, |b: Option<usize>, k| match b {
+        Some(j) if sums[j] >= sums[k] => Some(j),
+        _ => Some(k),
+    });
+    best.map(|k| fluids[k])
+}
+
+/// The include of mesh `name`: its `mesh2`, and for a `mixture` mesh a
+/// texture per vertex blended by its fractions from the fluids' looks and
+/// `<Id>_Interior`, the interior of the mesh's dominant fluid `dominant`.
+fn include_text(scene: &Scene, name: &str, m: &surface::Mesh, dominant: Option<usize>) -> String {
+    let id = pov_name(name);
+    let Some(dom) = dominant else {
+        return mesh2(&id, &m.pos, Some(&m.normal), &m.tris);
+    };
+    let fluids = scene.mesh_fluids(name);
+    let looks: Vec<_> = fluids.iter().map(|&k| scene.fluids[k].resolved_look()).collect();
+    let empty = vec![0.0f32; m.pos.len()];
+    let cols: Vec<&[f32]> = fluids
+        .iter()
+        .map(|&k| {
+            let fname = &scene.fluids[k].name;
+            m.fractions.iter().find(|(n, _)| n == fname).map_or(&empty[..], |(_, c)| &c[..])
+        })
+        .collect();
+    let palette = looks::palette(&cols, &looks);
+    let mut text = mesh2_textured(&id, &m.pos, Some(&m.normal), &m.tris, Some(&palette));
+    let dominant_look = scene.fluids[dom].resolved_look();
+    text.push_str(&format!(
+        "// The interior of the mesh's dominant fluid, `{}`.\n#declare {id}_Interior = {}\n",
+        scene.fluids[dom].name,
+        looks::interior(&dominant_look)
+    ));
+    text
 }
 
 fn paths(out: &Path, name: &str, f: u32) -> (PathBuf, PathBuf) {
@@ -113,6 +179,7 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
         let inp = surface_input(scene, &pf, &pp)?;
         drop(pf);
         let surf = surface::reconstruct(&inp, &p);
+        let dominant: Vec<Option<usize>> = names.iter().enumerate().map(|(m, n)| dominant(scene, &inp, m, n)).collect();
         drop(inp);
         let mut meshes: Vec<(&str, &surface::Mesh)> = surf.meshes.iter().map(|(n, m)| (n.as_str(), m)).collect();
         if iface {
@@ -150,7 +217,8 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
             // The include first, the PLY last: the PLY's hash then vouches
             // for both files beside it (see `up_to_date`).
             let inc = inc_path(out, n, f);
-            write_mesh2(&inc, &pov_name(n), &m.pos, Some(&m.normal), &m.tris)
+            let dom = names.iter().position(|x| x == n).and_then(|k| dominant[k]);
+            write_include(&inc, &include_text(scene, n, m, dom))
                 .map_err(|source| StageError::Io { path: inc.clone(), source })?;
             write_mesh(&obj, &ply, &h, m)?;
             summary.triangles += m.tris.len();

@@ -129,6 +129,10 @@ pub(super) fn render_materials(l: &Loaded) -> Checked {
             let message = format!("no mesh, solid or bubble kind named `{key}`{hint} (have: {})", names.join(", "));
             return Err(err(l, &format!("render.materials.{key}"), message));
         }
+        if m == MIXTURE && !l.scene.liquid_meshes().contains(key) {
+            let message = format!("`mixture` colours a liquid mesh by its fractions; `{key}` is not one");
+            return Err(err(l, &format!("render.materials.{key}"), message));
+        }
         if !(MATERIALS.contains(&m.as_str()) || m == MIXTURE) {
             let hint = nearest(m, MATERIALS).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
             return Err(err(l, &format!("render.materials.{key}"), format!("unknown material `{m}`{hint}")));
