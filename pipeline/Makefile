@@ -92,17 +92,21 @@ $(SCENES): %: $(OUT)/%/composite.stamp
 $(SCENES): %: $(OUT)/%/surface.stamp
 	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)$(if $(filter $@,$(VOLUME_SCENES)), volume/), povray/, render/); pictures in $(OUT)/$@/composite/; resolved settings in $(OUT)/$@/check.txt"
 
-# The pictures of README.md and docs/: one composited frame of six shipped
-# scenes, from their preview (the beers from their first 0.6 s, the `demo`
-# variant), copied with its contact sheet to docs/pictures/<scene>.png and
-# <scene>.sheet.png (docs/rendering.md#pictures).
-PICTURES := ink:preview:20 three_fluids:preview:20 oil_spill:preview:20 bubble_tank:preview:26 beer_ale:demo:15 beer_stout:demo:15
+# The pictures of README.md and docs/: a telling late frame of each of the
+# seven seed scenes at 1280x720 with antialiasing, from their preview (the
+# beers from their first 0.6 s, the `demo` variant), copied with its contact
+# sheet to docs/pictures/<scene>.png and <scene>.sheet.png
+# (docs/rendering.md#pictures).
+PICTURES := ink:preview:20 immiscible:preview:20 three_fluids:preview:20 oil_spill:preview:20 bubble_tank:preview:26 beer_ale:demo:15 beer_stout:demo:15
+PICTURE_SET := render.width=1280 render.height=720 render.antialias=0.3
 .PHONY: pictures
 pictures:
 	@mkdir -p ../docs/pictures
 	@set -e; for p in $(PICTURES); do \
 		s=$${p%%:*}; rest=$${p#*:}; v=$${rest%%:*}; f=$${rest#*:}; \
-		$(MAKE) $$s VARIANT=$$v RENDER_FRAMES=$$f-$$f; \
+		start=$$(date +%s); \
+		$(MAKE) $$s VARIANT=$$v SET="$(PICTURE_SET)" RENDER_FRAMES=$$f-$$f; \
 		cp $(OUT)/$$s/composite/$$s.$$(printf %04d $$f).png ../docs/pictures/$$s.png; \
 		cp $(OUT)/$$s/composite/$$s.$$(printf %04d $$f).sheet.png ../docs/pictures/$$s.sheet.png; \
+		echo "pictures: $$s frame $$f in $$(( $$(date +%s) - start )) s"; \
 	done

@@ -2,6 +2,14 @@
 //! per fluid, and the palette of a mixture mesh, whose every vertex takes
 //! the texture its mass fractions blend (docs/rendering.md#looks).
 //!
+//! One texture per triangle, not one per vertex: POV-Ray interpolates a
+//! mesh's vertex textures by tracing each of the three, so a transparent,
+//! refracting liquid spawns three transmitted rays at every such face, and
+//! the cost grows as `3^n` with the faces a ray crosses (measured: a
+//! 120x68 frame of the ink pour took over 100 s with vertex textures, 1 s
+//! with one texture a face). On a surface of a few spacings' triangles the
+//! colour is as smooth.
+//!
 //! A mixture's surface blends the looks of the fluids that are not media
 //! (a dye is seen inside the liquid, not on its surface), weighted by the
 //! vertex's fractions of them renormalised; a vertex of dye alone takes the
@@ -11,6 +19,7 @@
 //! blends a frame uses are written: a few hundred textures at most, however
 //! many vertices.
 
+use super::mesh2::{pov_identifier, Palette};
 use crate::scene::ResolvedLook;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -57,7 +66,7 @@ pub fn interior(l: &ResolvedLook) -> String {
 pub fn declarations(fluids: &[(String, ResolvedLook)]) -> String {
     let mut s = String::from("// froth: the fluids' looks ([fluid.look]), from the scene file.\n");
     for (name, l) in fluids {
-        let id = crate::render::mesh2::pov_identifier(name);
+        let id = pov_identifier(name);
         let _ = writeln!(s, "#declare T_Fluid_{id} = {}", texture(l.color, l.filter));
         let _ = writeln!(s, "#declare I_Fluid_{id} = {}", interior(l));
         let _ = writeln!(
@@ -104,29 +113,27 @@ pub fn quantise(w: &[f64], q: u32) -> Vec<u32> {
     out
 }
 
-/// A mixture mesh's textures and each vertex's index into them.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Palette {
-    pub textures: Vec<String>,
-    pub index: Vec<u32>,
-}
-
 /// The palette of a mesh whose vertices carry `fractions[k][v]` of the
-/// fluids of `looks` (the same order).
-pub fn palette(fractions: &[&[f32]], looks: &[ResolvedLook]) -> Palette {
-    let n = fractions.first().map_or(0, |f| f.len());
+/// fluids of `looks` (the same order): a texture per triangle of `tris`,
+/// blending the mean of its three vertices' fractions.
+pub fn palette(fractions: &[&[f32]], looks: &[ResolvedLook], tris: &[[u32; 3]]) -> Palette {
+    let n = tris.len();
+    let nv = fractions.first().map_or(0, |f| f.len());
+    let at = |k: usize, t: &[u32; 3]| -> f32 {
+        t.iter().map(|&v| fractions[k].get(v as usize).copied().unwrap_or(0.0)).sum::<f32>() / 3.0
+    };
     let q = step_count(looks.len());
     let surface: Vec<bool> = looks.iter().map(|l| !l.media).collect();
     let mut keys: BTreeMap<Vec<u32>, u32> = BTreeMap::new();
-    let mut per_vertex = Vec::with_capacity(n);
-    for v in 0..n {
-        let raw: Vec<f64> = fractions.iter().map(|f| f[v].max(0.0) as f64).collect();
+    let mut per_face = Vec::with_capacity(n);
+    for t in tris.iter().filter(|t| t.iter().all(|&v| (v as usize) < nv)) {
+        let raw: Vec<f64> = (0..fractions.len()).map(|k| at(k, t).max(0.0) as f64).collect();
         let seen: f64 = raw.iter().zip(&surface).filter(|(_, s)| **s).map(|(w, _)| w).sum();
         let w: Vec<f64> =
             if seen > 0.0 { raw.iter().zip(&surface).map(|(w, s)| if *s { *w } else { 0.0 }).collect() } else { raw };
         let key = quantise(&w, q);
         keys.entry(key.clone()).or_insert(0);
-        per_vertex.push(key);
+        per_face.push(key);
     }
     for (i, v) in keys.values_mut().enumerate() {
         *v = i as u32;
@@ -145,7 +152,7 @@ pub fn palette(fractions: &[&[f32]], looks: &[ResolvedLook]) -> Palette {
             texture(c, f)
         })
         .collect();
-    let index = per_vertex.iter().map(|k| keys[k]).collect();
+    let index = per_face.iter().map(|k| keys[k]).collect();
     Palette { textures, index }
 }
 
@@ -171,16 +178,17 @@ mod tests {
     fn a_mixture_blends_the_surface_looks_and_leaves_the_dye_inside() {
         let (water, ink, oil) =
             (look_preset("water").unwrap(), look_preset("ink").unwrap(), look_preset("oil").unwrap());
-        // Water and oil half and half, then all oil: two textures.
-        let (a, b) = ([0.5f32, 0.0, 0.5], [0.5f32, 1.0, 0.5]);
-        let p = palette(&[&a, &b], &[water, oil]);
+        // Faces of water and oil half and half, then all oil: two textures.
+        let (a, b) = ([0.5f32, 0.5, 0.5, 0.0], [0.5f32, 0.5, 0.5, 1.0]);
+        let tris = [[0, 1, 2], [3, 3, 3], [0, 1, 2]];
+        let p = palette(&[&a, &b], &[water, oil], &tris);
         assert_eq!(p.index, vec![1, 0, 1]);
         assert_eq!(p.textures.len(), 2);
         assert!(p.textures[0].contains("rgbf <1, 0.95, 0.7, 0.92>"), "{}", p.textures[0]);
         // Ink is media: a vertex of water and ink looks like water; one of
         // ink alone takes ink's own look.
         let (w, i) = ([1.0f32, 0.4, 0.0], [0.0f32, 0.6, 1.0]);
-        let p = palette(&[&w, &i], &[water, ink]);
+        let p = palette(&[&w, &i], &[water, ink], &[[0, 0, 0], [1, 1, 1], [2, 2, 2]]);
         assert_eq!(p.index[0], p.index[1]);
         assert_ne!(p.index[0], p.index[2]);
         assert!(p.textures[p.index[2] as usize].contains("rgbf <0.55, 0.65, 1, 0.9>"));

@@ -26,9 +26,15 @@
 //! renders nothing but warns "Should have at least 2 objects in csg" on
 //! every frame.) `NAME_Triangles = 0` lets a template skip it outright.
 
-use super::looks::Palette;
 use std::fmt::Write;
 use std::path::Path;
+
+/// A mixture mesh's textures and each triangle's index into them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Palette {
+    pub textures: Vec<String>,
+    pub index: Vec<u32>,
+}
 
 /// Decimals of positions (m) and of normals.
 const POS_DECIMALS: usize = 8;
@@ -124,9 +130,9 @@ pub fn mesh2(name: &str, pos: &[[f64; 3]], normals: Option<&[[f32; 3]]>, tris: &
     mesh2_textured(name, pos, normals, tris, None)
 }
 
-/// [`mesh2`] with a texture per vertex from `palette` (a mixture): a
-/// `texture_list` and three texture indices per face, which POV-Ray
-/// interpolates across the face. A palette of the wrong length is ignored.
+/// [`mesh2`] with a texture per triangle from `palette` (a mixture): a
+/// `texture_list` and a texture index per face (`palette.index[k]` for the
+/// `k`-th of the triangles written; triangles left out are not counted).
 pub fn mesh2_textured(
     name: &str,
     pos: &[[f64; 3]],
@@ -134,7 +140,7 @@ pub fn mesh2_textured(
     tris: &[[u32; 3]],
     palette: Option<&Palette>,
 ) -> String {
-    let palette = palette.filter(|p| p.index.len() == pos.len() && !p.textures.is_empty());
+    let palette = palette.filter(|p| !p.textures.is_empty());
     let name = pov_identifier(name);
     let finite: Vec<bool> = pos.iter().map(|p| p.iter().all(|c| c.is_finite())).collect();
     let tris: Vec<[u32; 3]> =
@@ -181,11 +187,10 @@ pub fn mesh2_textured(
         s.push_str("\n  }\n");
     }
     let _ = write!(s, "  face_indices {{\n    {}", tris.len());
-    for t in &tris {
+    for (k, t) in tris.iter().enumerate() {
         let _ = write!(s, ",\n    <{},{},{}>", t[0], t[1], t[2]);
         if let Some(p) = palette {
-            let [a, b, c] = t.map(|v| p.index[v as usize]);
-            let _ = write!(s, ", {a}, {b}, {c}");
+            let _ = write!(s, ", {}", p.index.get(k).copied().unwrap_or(0));
         }
     }
     s.push_str("\n  }\n  inside_vector <0, 0, 1>\n}\n");

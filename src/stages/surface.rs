@@ -65,6 +65,15 @@ fn surface_hash(scene: &Scene) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// Each mesh's closure and manifold report (none for the interface, which
+/// is open where it meets the air).
+fn check_meshes(meshes: &[(&str, &surface::Mesh)], min_area: f64) -> Vec<MeshReport> {
+    meshes
+        .par_iter()
+        .map(|(n, m)| if *n == "interface" { MeshReport::default() } else { surface::check(&m.pos, &m.tris, min_area) })
+        .collect()
+}
+
 /// For a `mixture` mesh (its index `m` in the input's materials), the
 /// fluid with the most liquid in it: the largest sum over the particles of
 /// their share of the mesh times their fraction of the fluid (a particle's
@@ -112,7 +121,7 @@ fn include_text(scene: &Scene, name: &str, m: &surface::Mesh, dominant: Option<u
             m.fractions.iter().find(|(n, _)| n == fname).map_or(&empty[..], |(_, c)| &c[..])
         })
         .collect();
-    let palette = looks::palette(&cols, &looks);
+    let palette = looks::palette(&cols, &looks, &valid_tris(m));
     let mut text = mesh2_textured(&id, &m.pos, Some(&m.normal), &m.tris, Some(&palette));
     let dominant_look = scene.fluids[dom].resolved_look();
     text.push_str(&format!(
@@ -121,6 +130,12 @@ fn include_text(scene: &Scene, name: &str, m: &surface::Mesh, dominant: Option<u
         looks::interior(&dominant_look)
     ));
     text
+}
+
+/// The triangles `mesh2` writes: those whose vertices exist and are finite.
+fn valid_tris(m: &surface::Mesh) -> Vec<[u32; 3]> {
+    let ok = |v: u32| m.pos.get(v as usize).is_some_and(|p| p.iter().all(|c| c.is_finite()));
+    m.tris.iter().filter(|t| t.iter().all(|&v| ok(v))).copied().collect()
 }
 
 fn paths(out: &Path, name: &str, f: u32) -> (PathBuf, PathBuf) {
@@ -185,19 +200,7 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
         if iface {
             meshes.push(("interface", &surf.interface));
         }
-        let min_area = 1e-6 * p.cube * p.cube;
-        let reports: Vec<MeshReport> = meshes
-            .par_iter()
-            .map(
-                |(n, m)| {
-                    if *n == "interface" {
-                        MeshReport::default()
-                    } else {
-                        surface::check(&m.pos, &m.tris, min_area)
-                    }
-                },
-            )
-            .collect();
+        let reports = check_meshes(&meshes, 1e-6 * p.cube * p.cube);
         for ((n, m), r) in meshes.iter().zip(reports) {
             if !r.is_closed_manifold() {
                 let line = format!("warning: frame {f}: mesh `{n}` is not closed and manifold: {r}");
@@ -217,7 +220,7 @@ pub fn surface(loaded: &Loaded, opts: &SurfaceOptions) -> Result<SurfaceSummary,
             // The include first, the PLY last: the PLY's hash then vouches
             // for both files beside it (see `up_to_date`).
             let inc = inc_path(out, n, f);
-            let dom = names.iter().position(|x| x == n).and_then(|k| dominant[k]);
+            let dom = dominant.get(names.iter().position(|x| x == n).unwrap_or(usize::MAX)).copied().flatten();
             write_include(&inc, &include_text(scene, n, m, dom))
                 .map_err(|source| StageError::Io { path: inc.clone(), source })?;
             write_mesh(&obj, &ply, &h, m)?;
