@@ -15,11 +15,15 @@
 //! - `velocity` is the Shepard mean `sum_j V W v_j / L` where `L` exceeds the
 //!   cutoff.
 //!
+//! `media` turns a dye's density into POV-Ray media (a dense `df3` grid
+//! and the include that reads it).
+//!
 //! Voxel `(i, j, k)` is centred at `(i, j, k) * voxel` (no translation), the
 //! nodes of the surface stage's grid, so the fields here are the ones the
 //! meshes are cut from.
 
 pub mod levelset;
+pub mod media;
 
 use crate::formats::vdb::{AnyGrid, Grid, GridClass};
 use crate::geometry::blocks::{split, vertex, BV};
