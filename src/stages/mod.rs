@@ -23,6 +23,8 @@ pub enum StageError {
     Ply(#[from] crate::formats::ply::PlyError),
     #[error(transparent)]
     State(#[from] crate::formats::state::StateError),
+    #[error(transparent)]
+    Df3(#[from] crate::formats::df3::Df3Error),
     #[error("{}: missing; {what}", .file.display())]
     Missing { file: PathBuf, what: String },
     #[error("{path}: {source}")]
