@@ -10,6 +10,7 @@ pub mod formats;
 pub mod geometry;
 pub mod mixing;
 pub mod pressure;
+pub mod preview;
 pub mod render;
 pub mod scene;
 pub mod solver;

@@ -2,8 +2,8 @@
 
 use clap::{Parser, Subcommand};
 use froth::stages::{
-    self, composite::CompositeOptions, instance::InstanceOptions, scene::SceneOptions, simulate::SimulateOptions,
-    surface::SurfaceOptions, volume::VolumeOptions,
+    self, composite::CompositeOptions, instance::InstanceOptions, preview::PreviewOptions, scene::SceneOptions,
+    simulate::SimulateOptions, surface::SurfaceOptions, volume::VolumeOptions,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -100,6 +100,16 @@ enum Cmd {
         #[command(flatten)]
         frames: FrameArgs,
     },
+    /// Draw a quick-look flipbook of the particle cache (PNG per frame, GIF, MP4) without a renderer.
+    Preview {
+        #[command(flatten)]
+        scene: SceneArgs,
+        #[command(flatten)]
+        frames: FrameArgs,
+        /// No line per frame, only the summary.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Run validation cases at several resolutions and write a report.
     Validate {
         /// Cases: dambreak, dambreak-dfsph, hydrostatic, momentum, diffusion, slabs, tension, bubbles, surfacing (default: all).
@@ -146,6 +156,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Instance { scene, frames } => instance(&scene, &frames)?,
         Cmd::Scene { scene, frames } => povray_scene(&scene, &frames)?,
         Cmd::Composite { scene, frames } => composite(&scene, &frames)?,
+        Cmd::Preview { scene, frames, quiet } => preview(&scene, &frames, quiet)?,
         Cmd::Validate { cases, report, quick, doc } => {
             froth::validate::run(&cases, &report, quick, doc.as_deref())?;
         }
@@ -255,6 +266,30 @@ fn composite(scene: &SceneArgs, fa: &FrameArgs) -> anyhow::Result<()> {
     );
     if let Some(w) = s.worst {
         eprintln!("composite: largest difference from the beauty pass at frame {}: {:?}", w.frame, w.difference);
+    }
+    Ok(())
+}
+
+/// `froth preview`, then its summary on stderr.
+fn preview(scene: &SceneArgs, fa: &FrameArgs, quiet: bool) -> anyhow::Result<()> {
+    let (loaded, frames, out) = frame_stage(scene, fa)?;
+    let opts = PreviewOptions { out: out.clone(), frames, force: fa.force, quiet };
+    let s = stages::preview::preview(&loaded, &opts)?;
+    let per_frame = if s.frames_written > 0 { 1e3 * s.frame_seconds / s.frames_written as f64 } else { 0.0 };
+    eprintln!(
+        "preview: wrote {} frames to {} ({} up to date, {} particles, {} bubbles, {:.1} s, {per_frame:.0} ms a frame)",
+        s.frames_written,
+        out.join("preview").display(),
+        s.frames_skipped,
+        s.particles,
+        s.bubbles,
+        s.seconds
+    );
+    for m in &s.movies {
+        eprintln!("preview: wrote {}", m.display());
+    }
+    for n in &s.notes {
+        eprintln!("preview: {n}");
     }
     Ok(())
 }

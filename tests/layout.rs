@@ -32,6 +32,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("volume", 7),
     ("formats", 7),
     ("render", 7),
+    ("preview", 7),
     ("stages", 8),
     ("validate", 9),
 ];

@@ -3,7 +3,8 @@
 //! `preview` variant) and surfaces them: the frames are there, the caches
 //! hold finite values, the particle counts are those the scene's shapes
 //! and emitters hold. And every layer of a bubble scene, the bubbles' too,
-//! renders in POV-Ray from what `froth scene` writes.
+//! renders in POV-Ray from what `froth scene` writes. `froth preview`
+//! draws the first frames of each scene's `preview` variant.
 
 mod common;
 
@@ -191,18 +192,51 @@ fn every_shipped_scene_simulates_and_surfaces() {
         };
         check(&base, &out);
         if !has_preview(&base) {
+            check_preview(&base, &out);
             continue;
         }
         let preview = load(file, Some("preview"), dx);
         // A preview that differs in its spacing alone makes the same frames.
         if preview.scene.sim_hash() == base.scene.sim_hash() {
             eprintln!("{name}: the preview at {dx} is the scene itself");
+            check_preview(&preview, &out);
         } else {
             let out = root.path().join(format!("{name}-preview"));
             run(&preview, &out);
             check(&preview, &out);
+            check_preview(&preview, &out);
         }
     }
+}
+
+/// Frames previewed of each scene.
+const PREVIEWED: u32 = 2;
+
+/// `froth preview` of `l`'s first frames from the cache in `out`: pictures
+/// of the picture size showing the fluids' colours wherever the frame has
+/// particles, and a GIF of as many frames.
+fn check_preview(l: &Loaded, out: &Path) {
+    let po =
+        stages::preview::PreviewOptions { out: out.into(), frames: Some((1, PREVIEWED)), force: false, quiet: true };
+    let s = stages::preview::preview(l, &po).unwrap_or_else(|e| panic!("{}: {e}", l.file));
+    assert_eq!(s.frames_written, PREVIEWED);
+    let size = (l.scene.preview.width, l.scene.preview.height);
+    for f in 1..=PREVIEWED {
+        let img = image::open(stages::preview::png_path(out, f)).unwrap().into_rgb8();
+        assert_eq!(img.dimensions(), size, "{}: frame {f}", l.file);
+        let n = particles::read_particle_ply(&cache::particles_path(out, f)).unwrap().len();
+        let shown: usize = (0..l.scene.fluids.len())
+            .map(|k| common::shaded_pixels(&img, froth::preview::color::PALETTE[k % 8], size.0.min(size.1) / 3))
+            .sum();
+        assert!(n == 0 || shown > 10, "{}: frame {f}: {n} particles, {shown} pixels of their colours", l.file);
+    }
+    let gif = stages::preview::movie_path(out, "gif");
+    let mut d = gif::DecodeOptions::new().read_info(std::fs::File::open(&gif).unwrap()).unwrap();
+    let mut frames = 0;
+    while d.read_next_frame().unwrap().is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, PREVIEWED, "{}", gif.display());
 }
 
 /// Distinct pixel values of a PNG, after checking its size.

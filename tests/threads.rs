@@ -1,6 +1,6 @@
 //! Every stage writes the same bytes at 1, 2, 3, 4 and 8 threads
-//! (`froth --threads N`): simulate, surface, volume, instance, scene and
-//! composite, on one small scene with two liquids that mix, surface tension
+//! (`froth --threads N`): simulate, surface, volume, instance, scene,
+//! preview and composite, on one small scene with two liquids that mix, surface tension
 //! and bubbles. Composite runs on layer renders the test paints itself, as
 //! it needs no POV-Ray to put them together.
 
@@ -26,12 +26,12 @@ fn scene_text() -> String {
         syrup_gas: true,
         wall: 0.03,
     }
-    .toml("walls = true\n\n[volume]\nvelocity = true\n\n[instance]\nobj = true\n\n[render]\nwidth = 32\nheight = 24\n")
+    .toml("walls = true\n\n[volume]\nvelocity = true\n\n[instance]\nobj = true\n\n[render]\nwidth = 32\nheight = 24\n\n[preview]\nwidth = 64\nheight = 48\nmp4 = false\n")
 }
 
 const FRAMES: u32 = 3;
 const THREADS: [usize; 5] = [1, 2, 3, 4, 8];
-const STAGES: [&str; 5] = ["simulate", "surface", "volume", "instance", "scene"];
+const STAGES: [&str; 6] = ["simulate", "surface", "volume", "instance", "scene", "preview"];
 
 fn froth(threads: usize, stage: &str, scene: &Path, out: &Path) {
     let o = Command::new(env!("CARGO_BIN_EXE_froth"))
@@ -132,7 +132,7 @@ fn every_stage_writes_the_same_bytes_at_any_thread_count() {
     }
     assert_the_scene_mixes_and_bubbles(&outs[0]);
     let reference = files(&outs[0]);
-    for kind in ["particles", "state", "bubbles", "surface", "volume", "instance", "povray", "composite"] {
+    for kind in ["particles", "state", "bubbles", "surface", "volume", "instance", "povray", "preview", "composite"] {
         let n = reference.iter().filter(|p| p.starts_with(kind)).count();
         assert!(n >= FRAMES as usize, "{kind}: {n} files");
     }

@@ -1,6 +1,7 @@
 //! File formats: the particle and bubble caches (PLY), the resume state,
 //! mesh frames (OBJ and PLY), OBJ solids, OpenVDB volumes (`.vdb`, the
-//! adaptor to `crates/vdb`), atomic writes. `ply` is the PLY header and body
+//! adaptor to `crates/vdb`), preview pictures (PNG with text chunks, GIF),
+//! atomic writes. `ply` is the PLY header and body
 //! code and the error the three PLY formats share.
 
 pub mod atomic;
@@ -8,6 +9,7 @@ pub mod bubbles;
 pub mod mesh;
 pub mod obj_mesh;
 pub mod particles;
+pub mod picture;
 pub mod ply;
 pub mod state;
 pub mod vdb;

@@ -6,6 +6,7 @@ pub mod check;
 pub mod composite;
 pub mod frames;
 pub mod instance;
+pub mod preview;
 pub mod scene;
 pub mod simulate;
 pub mod surface;

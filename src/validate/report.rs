@@ -10,17 +10,8 @@ use std::sync::OnceLock;
 pub const ERROR_FLOOR: f64 = 1e-9;
 /// Wall times that are zero or negative are drawn at this value (seconds).
 pub const WALL_FLOOR: f64 = 1e-6;
-/// Fonts tried, in order, for the plot's text.
-pub const FONT_CANDIDATES: &[&str] = &[
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/liberation-sans/LiberationSans-Regular.ttf",
-    "/System/Library/Fonts/Supplemental/Arial.ttf",
-    "/Library/Fonts/Arial.ttf",
-    "C:\\Windows\\Fonts\\arial.ttf",
-];
+/// Fonts tried, in order, for the plot's text: the preview's.
+pub use crate::preview::text::FONT_CANDIDATES;
 const PLOT_SIZE: (u32, u32) = (1024, 768);
 const SERIES_COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),

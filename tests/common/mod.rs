@@ -137,3 +137,19 @@ impl TwoLiquids {
         )
     }
 }
+
+/// Pixels of a preview picture showing the colour `rgb` shaded (a multiple
+/// of it from 0.15 to 1.05, each channel within 10 levels), outside its
+/// top-left `corner` x `corner` pixels, where the legend's swatches stand.
+pub fn shaded_pixels(img: &image::RgbImage, rgb: [u8; 3], corner: u32) -> usize {
+    let c = rgb.map(|v| v as f64);
+    let cc: f64 = c.iter().map(|v| v * v).sum();
+    img.enumerate_pixels()
+        .filter(|(x, y, _)| *x >= corner || *y >= corner)
+        .filter(|(_, _, p)| {
+            let p = p.0.map(|v| v as f64);
+            let s = (0..3).map(|k| p[k] * c[k]).sum::<f64>() / cc;
+            (0.15..=1.05).contains(&s) && (0..3).all(|k| (p[k] - s * c[k]).abs() <= 10.0)
+        })
+        .count()
+}

@@ -4,6 +4,7 @@
 //! scene's several problems the same one is always reported.
 
 mod outputs;
+mod preview;
 mod volumes;
 
 use super::origin::Loaded;
@@ -11,6 +12,7 @@ use super::schema::*;
 use super::shared::SOLVER_SKIN;
 use super::SceneError;
 use outputs::{render, render_materials, surface, volume_field, volume_voxel};
+use preview::preview;
 use volumes::{fluids, solids};
 
 /// A check's outcome: the first problem found, if any.
@@ -57,6 +59,7 @@ pub fn check(l: &Loaded) -> Checked {
     volume_voxel(l)?;
     render(l)?;
     render_materials(l)?;
+    preview(l)?;
     volume_field(l)?;
     solver_domain(l)?;
     fluids(l)?;

@@ -8,18 +8,20 @@
 //! `mod.rs` holds the whole scene and its `[scene]` table; the sections are
 //! grouped by what they drive: `solver` (`[solver]`), `fluids` (`[[fluid]]`
 //! and its volumes, `[interface]`), `solids` (`[[solid]]`, motions),
-//! `bubbles` (`[bubbles]`, `[instance]`) and `outputs` (`[surface]`,
-//! `[volume]`, `[render]`).
+//! `bubbles` (`[bubbles]`, `[instance]`), `outputs` (`[surface]`,
+//! `[volume]`, `[render]`) and `preview` (`[preview]`).
 
 mod bubbles;
 mod fluids;
 mod outputs;
+mod preview;
 mod solids;
 mod solver;
 
 pub use bubbles::*;
 pub use fluids::*;
 pub use outputs::*;
+pub use preview::*;
 pub use solids::*;
 pub use solver::*;
 
@@ -54,6 +56,9 @@ pub struct Scene {
     /// Settings of `froth scene` (POV-Ray).
     #[serde(default, skip_serializing_if = "RenderSettings::is_default")]
     pub render: RenderSettings,
+    /// Settings of `froth preview` (the quick-look flipbook).
+    #[serde(default, skip_serializing_if = "PreviewSettings::is_default")]
+    pub preview: PreviewSettings,
     /// Named override tables, applied by `--variant NAME`; kept raw here and
     /// emptied once applied.
     #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
