@@ -8,7 +8,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 # and POV-Ray, which renders the bubble includes in the tests.
 DEB_PACKAGES := fonts-dejavu-core python3-meshio povray libopenvdb-tools python3-openvdb
 
-.PHONY: all build demo test test-all deps bench bench-scenes validate validate-docs clean
+.PHONY: all build demo test test-all deps bench bench-scenes bench-preview validate validate-docs clean
 
 all: build
 
@@ -56,6 +56,12 @@ bench: deps
 # docs/performance.md#scenes (benches/scenes.py).
 bench-scenes: deps build
 	python3 benches/scenes.py docs/performance.md --froth target/dist/froth --out out/bench_scenes
+
+# froth preview against POV-Ray's render of the same frame at the same size,
+# every shipped scene's preview at frame 3, into docs/performance.md#preview
+# (benches/preview.py; a few minutes on 2 cores, most of it POV-Ray).
+bench-preview: deps build
+	python3 benches/preview.py docs/performance.md --froth target/dist/froth --out out/bench_preview
 
 validate: deps build
 	target/dist/froth validate --report out/validate

@@ -10,6 +10,7 @@
 #   make -C pipeline dambreak SET="solver.spacing=0.01 scene.frames=10"
 #   make -C pipeline dambreak THREADS=2 FRAMES=1-12
 #   make -C pipeline beer_ale VARIANT=demo RENDER_FRAMES=15-15   # render one frame
+#   make -C pipeline dambreak-preview            # simulate, then the flipbook only
 
 FROTH ?= ../target/dist/froth
 OUT ?= ../out
@@ -30,7 +31,7 @@ RUN := $(if $(THREADS),--threads $(THREADS)) $(if $(FRAMES),--frames $(FRAMES))
 # Frames rendered and composited (default: FRAMES): renders are the slow part.
 RENDER_FRAMES ?= $(FRAMES)
 RENDER_RUN := $(if $(THREADS),--threads $(THREADS)) $(if $(RENDER_FRAMES),--frames $(RENDER_FRAMES))
-.PHONY: all $(SCENES) $(FROTH) FORCE
+.PHONY: all preview $(SCENES) $(SCENES:%=%-preview) $(FROTH) FORCE
 # Stamps and settings files are kept, not treated as intermediate.
 .SECONDARY:
 all: $(SCENES)
@@ -66,6 +67,12 @@ $(OUT)/%/volume.stamp: $(OUT)/%/simulate.stamp
 	$(FROTH) volume $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
 	touch $@
 
+# preview: <out>/<scene>/preview/preview.<f>.png, preview.gif and, with
+# ffmpeg, preview.mp4: the particle cache drawn without a renderer.
+$(OUT)/%/preview.stamp: $(OUT)/%/simulate.stamp
+	$(FROTH) preview $*/scene.toml $(ARGS) $(RUN) --out $(OUT)/$*
+	touch $@
+
 # scene: <out>/<scene>/povray/<scene>.<f>.pov, .ini, the includes and
 # <scene>.mk, the rules that render each frame's layers; it needs the
 # surfaces (and the bubble includes).
@@ -88,6 +95,11 @@ $(OUT)/%/composite.stamp: $(OUT)/%/render.stamp
 $(BUBBLE_SCENES): %: $(OUT)/%/instance.stamp
 $(VOLUME_SCENES): %: $(OUT)/%/volume.stamp
 $(SCENES): %: $(OUT)/%/composite.stamp
+
+# <scene>-preview: simulate and preview one scene; preview: every scene.
+$(SCENES:%=%-preview): %-preview: $(OUT)/%/preview.stamp
+	@echo "$*: pictures of the cache in $(OUT)/$*/preview/"
+preview: $(SCENES:%=%-preview)
 
 $(SCENES): %: $(OUT)/%/surface.stamp
 	@echo "$@: cache in $(OUT)/$@ (particles/, state/, surface/$(if $(filter $@,$(BUBBLE_SCENES)), bubbles/ instance/)$(if $(filter $@,$(VOLUME_SCENES)), volume/), povray/, render/); pictures in $(OUT)/$@/composite/; resolved settings in $(OUT)/$@/check.txt"

@@ -243,6 +243,7 @@ axes = [false, false, false]
 [surface]
 [volume]
 [render.materials]
+[preview]
 [variant]
 [[fluid]]
 name = "water"
@@ -355,6 +356,7 @@ fn documented_words_are_the_schemas() {
     let strs = |l: &[&str]| l.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     lists.push(("render.layers".into(), strs(froth::render::LAYERS)));
     lists.push(("render.materials.NAME".into(), strs(froth::render::MATERIALS)));
+    lists.push(("preview.color_by".into(), strs(froth::scene::PREVIEW_COLORS)));
     let mut bad = Vec::new();
     for (key, list) in &lists {
         let Some(row) = by_key.get(key.as_str()) else {

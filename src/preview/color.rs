@@ -57,6 +57,14 @@ pub fn to_u8(c: [f32; 3]) -> [u8; 3] {
     c.map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
 }
 
+/// `c` over `p` with opacity `a` (0..1), rounded.
+pub fn over(p: &mut [u8; 3], c: [u8; 3], a: f32) {
+    let a = a.clamp(0.0, 1.0);
+    for (q, c) in p.iter_mut().zip(c) {
+        *q = (*q as f32 * (1.0 - a) + c as f32 * a + 0.5) as u8;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

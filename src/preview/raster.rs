@@ -15,7 +15,7 @@
 //! thread count. Rings are drawn in one pass.
 
 use super::camera::{Camera, Projected};
-use super::color::{to_u8, BACKGROUND};
+use super::color::{over, to_u8, BACKGROUND};
 use image::RgbImage;
 use rayon::prelude::*;
 
@@ -150,11 +150,7 @@ fn draw_rings(camera: &Camera, img: &mut RgbImage, depth: &[f64], rings: &[Ring]
                 }
                 let front = at.depth - r.radius <= depth[y * width + x];
                 let alpha = cover as f32 * if front { RING_ALPHA.0 } else { RING_ALPHA.1 };
-                let p = img.get_pixel_mut(x as u32, y as u32);
-                let c = to_u8(r.color);
-                for k in 0..3 {
-                    p.0[k] = (p.0[k] as f32 * (1.0 - alpha) + c[k] as f32 * alpha + 0.5) as u8;
-                }
+                over(&mut img.get_pixel_mut(x as u32, y as u32).0, to_u8(r.color), alpha);
             }
         }
     }

@@ -50,11 +50,7 @@ fn blend(img: &mut RgbImage, x: i64, y: i64, c: [u8; 3], a: f32) {
     if x < 0 || y < 0 || x >= img.width() as i64 || y >= img.height() as i64 || a <= 0.0 {
         return;
     }
-    let p = img.get_pixel_mut(x as u32, y as u32);
-    let a = a.min(1.0);
-    for k in 0..3 {
-        p.0[k] = (p.0[k] as f32 * (1.0 - a) + c[k] as f32 * a + 0.5) as u8;
-    }
+    super::color::over(&mut img.get_pixel_mut(x as u32, y as u32).0, c, a);
 }
 
 /// Width of `s` in pixels at size `px`.

@@ -4,7 +4,8 @@
 //! The default camera is `froth scene`'s: `[render] camera`, `look_at` and
 //! `angle`, with the missing ones framing the box of frame 1's liquid and
 //! the solids at rest from the front (+z), a little above, for the
-//! `[render]` picture's proportions. An axis view is orthographic down the
+//! `[render]` picture's proportions; a preview narrower than the render
+//! widens the view so all of the render's picture shows. An axis view is orthographic down the
 //! axis onto the same box, with 15% to spare. The default colour range is
 //! frame 1's range of the attribute; where that range is empty (a liquid
 //! at rest has speed 0 everywhere), speed takes `[0, max(sqrt(2 |g| H),
@@ -124,6 +125,16 @@ fn scene_camera(scene: &Scene, lo: [f64; 3], hi: [f64; 3]) -> ([f64; 3], [f64; 3
     (cam, look)
 }
 
+/// The horizontal field of view of the preview's camera: `[render]
+/// angle`, widened where the preview is narrower than the render so all
+/// of the render's picture shows, centred.
+fn preview_angle(scene: &Scene) -> f64 {
+    let (r, p) = (&scene.render, &scene.preview);
+    let half = (0.5 * r.angle.to_radians()).tan();
+    let tall = half * (r.height as f64 / r.width as f64) * (p.width as f64 / p.height as f64);
+    2.0 * half.max(tall).atan().to_degrees()
+}
+
 /// The range of `values` (finite ones), if it is not empty.
 fn range_of(values: &[f32]) -> Option<[f64; 2]> {
     let (lo, hi) = values
@@ -169,7 +180,7 @@ pub fn resolve(scene: &Scene, first: Option<&ParticleFrame>, sim_hash: &str) -> 
     let camera = match p.view {
         PreviewView::Camera => {
             let (eye, target) = scene_camera(scene, lo, hi);
-            Camera::look(eye, target, scene.render.angle, p.width, p.height)
+            Camera::look(eye, target, preview_angle(scene), p.width, p.height)
         }
         PreviewView::X => Camera::axis(0, lo, hi, AXIS_MARGIN, p.width, p.height),
         PreviewView::Y => Camera::axis(1, lo, hi, AXIS_MARGIN, p.width, p.height),
