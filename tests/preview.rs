@@ -106,14 +106,17 @@ fn pictures_and_a_gif_of_the_frames_made_once() {
     assert_eq!(gif_frames(&movie_path(&out, "gif")).0, 2, "the GIF holds the run's frames");
 }
 
+/// A pixel of a splat coloured through the map, left of the colour bar
+/// and above the caption: coloured, where the background and the solids'
+/// lines are grey.
+fn mapped(x: u32, y: u32, p: &image::Rgb<u8>) -> bool {
+    x < 400 && y < 320 && p.0.iter().max().unwrap() - p.0.iter().min().unwrap() >= 30
+}
+
 /// The mean colour of the liquid's pixels in rows `rows` of `img`.
 fn mean_colour(img: &RgbImage, rows: std::ops::Range<u32>) -> [f64; 3] {
-    let bg = froth::preview::color::BACKGROUND;
-    let px: Vec<[u8; 3]> = img
-        .enumerate_pixels()
-        .filter(|(x, y, p)| rows.contains(y) && *x < 400 && p.0 != bg)
-        .map(|(_, _, p)| p.0)
-        .collect();
+    let px: Vec<[u8; 3]> =
+        img.enumerate_pixels().filter(|(x, y, p)| rows.contains(y) && mapped(*x, *y, p)).map(|(_, _, p)| p.0).collect();
     assert!(px.len() > 50, "{} liquid pixels in rows {rows:?}", px.len());
     [0, 1, 2].map(|k| px.iter().map(|p| p[k] as f64).sum::<f64>() / px.len() as f64)
 }
@@ -126,11 +129,7 @@ fn colours_follow_the_attribute() {
     let (ok, err) = preview(&out, &["--frames", "1", "--set", "preview.color_by=pressure", "--set", "preview.view=z"]);
     assert!(ok, "{err}");
     let img = picture(&out, 1);
-    let liquid: Vec<u32> = img
-        .enumerate_pixels()
-        .filter(|(x, y, p)| *x < 400 && *y < 320 && p.0 != froth::preview::color::BACKGROUND)
-        .map(|(_, y, _)| y)
-        .collect();
+    let liquid: Vec<u32> = img.enumerate_pixels().filter(|(x, y, p)| mapped(*x, *y, p)).map(|(_, y, _)| y).collect();
     let (top, bottom) = (*liquid.iter().min().unwrap(), *liquid.iter().max().unwrap());
     let third = (bottom - top) / 3;
     let (high, low) = (mean_colour(&img, top..top + third), mean_colour(&img, bottom - third..bottom));

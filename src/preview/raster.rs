@@ -7,7 +7,7 @@
 //! neighbouring splats meet along their intersection. A ring is a bubble:
 //! a 1 px anti-aliased outline of its radius (a dot when smaller than
 //! 1.5 px), drawn over the splats far ones first, fainter where liquid is
-//! in front of it.
+//! in front of it. The solids' lines (`outline`) go between the two.
 //!
 //! The rows are drawn in bands of [`BAND`] rows in parallel, each band
 //! taking every splat that reaches it in input order and keeping the
@@ -16,6 +16,7 @@
 
 use super::camera::{Camera, Projected};
 use super::color::{over, to_u8, BACKGROUND};
+use super::outline::{draw_segments, Segment};
 use image::RgbImage;
 use rayon::prelude::*;
 
@@ -75,8 +76,13 @@ fn footprint(x: f64, y: f64, px: f64, width: usize, height: usize) -> (usize, us
     (x0, x1, y0, y1)
 }
 
-/// Draw the splats through a z-buffer over the background, then the rings.
-pub fn draw(camera: &Camera, splats: &[Splat], rings: &[Ring]) -> RgbImage {
+/// Colour of the solids' lines, and their opacity in front of the splats
+/// and behind them.
+const LINES: ([u8; 3], (f32, f32)) = ([200, 205, 215], (0.55, 0.2));
+
+/// Draw the splats through a z-buffer over the background, then the
+/// solids' `lines`, then the rings.
+pub fn draw(camera: &Camera, splats: &[Splat], rings: &[Ring], lines: &[Segment]) -> RgbImage {
     let (width, height) = (camera.width as usize, camera.height as usize);
     let discs = discs(camera, splats);
     let bands = height.div_ceil(BAND);
@@ -127,6 +133,7 @@ pub fn draw(camera: &Camera, splats: &[Splat], rings: &[Ring]) -> RgbImage {
             }
         },
     );
+    draw_segments(camera, &mut img, &depth, lines, LINES);
     draw_rings(camera, &mut img, &depth, rings);
     img
 }
@@ -168,8 +175,8 @@ mod tests {
     fn a_nearer_splat_hides_a_farther_one_in_any_order() {
         let red = Splat { pos: [0.0, 0.0, 0.0], radius: 0.1, color: [1.0, 0.0, 0.0] };
         let blue = Splat { pos: [0.0, 0.0, -0.5], radius: 0.1, color: [0.0, 0.0, 1.0] };
-        let a = draw(&camera(), &[red, blue], &[]);
-        let b = draw(&camera(), &[blue, red], &[]);
+        let a = draw(&camera(), &[red, blue], &[], &[]);
+        let b = draw(&camera(), &[blue, red], &[], &[]);
         assert_eq!(a, b);
         let centre = a.get_pixel(32, 20).0;
         assert!(centre[0] > 100 && centre[2] == 0, "{centre:?}");
@@ -179,10 +186,10 @@ mod tests {
     #[test]
     fn tiny_splats_cover_a_pixel_and_rings_show() {
         let dot = Splat { pos: [0.0, 0.0, 0.0], radius: 1e-6, color: [1.0, 1.0, 1.0] };
-        let img = draw(&camera(), &[dot], &[]);
+        let img = draw(&camera(), &[dot], &[], &[]);
         assert!(img.pixels().filter(|p| p.0 != BACKGROUND).count() >= 1);
         let ring = Ring { pos: [0.0, 0.0, 0.0], radius: 0.2, color: [1.0, 1.0, 1.0] };
-        let img = draw(&camera(), &[], &[ring]);
+        let img = draw(&camera(), &[], &[ring], &[]);
         assert_eq!(img.get_pixel(32, 20).0, BACKGROUND, "a ring is hollow");
         assert!(img.pixels().filter(|p| p.0 != BACKGROUND).count() > 20);
     }
@@ -203,12 +210,12 @@ mod tests {
             .num_threads(1)
             .build()
             .unwrap()
-            .install(|| draw(&camera(), &splats, &splats));
+            .install(|| draw(&camera(), &splats, &splats, &[]));
         let four = rayon::ThreadPoolBuilder::new()
             .num_threads(4)
             .build()
             .unwrap()
-            .install(|| draw(&camera(), &splats, &splats));
+            .install(|| draw(&camera(), &splats, &splats, &[]));
         assert_eq!(one, four);
     }
 }

@@ -16,7 +16,8 @@
 use super::super::cache::particles_path;
 use super::super::StageError;
 use crate::formats::particles::ParticleFrame;
-use crate::preview::Camera;
+use crate::geometry::trimesh::TriMesh;
+use crate::preview::{Camera, Outline};
 use crate::scene::{PreviewView, Scene};
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -71,7 +72,7 @@ impl Attr {
 }
 
 /// Everything a preview frame is drawn with.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Look {
     pub camera: Camera,
     pub coloring: Coloring,
@@ -79,6 +80,8 @@ pub struct Look {
     pub splat: f64,
     /// The scene's fluids, in order (the palette's entries).
     pub fluids: Vec<String>,
+    /// The solids' line drawings at rest, in the scene's order.
+    pub outlines: Vec<Outline>,
     /// The settings hash stored in each picture.
     pub hash: String,
 }
@@ -107,9 +110,9 @@ fn bounds(points: impl Iterator<Item = [f64; 3]>) -> Option<([f64; 3], [f64; 3])
 }
 
 /// The framed box: frame 1's liquid and the solids at rest.
-fn framing(scene: &Scene, first: Option<&ParticleFrame>) -> ([f64; 3], [f64; 3]) {
+fn framing(solids: &[TriMesh], first: Option<&ParticleFrame>) -> ([f64; 3], [f64; 3]) {
     let liquid = first.into_iter().flat_map(|pf| pf.x.iter().map(|p| p.map(|c| c as f64)));
-    let solids = scene.solids.iter().flat_map(|s| crate::render::solids::solid_mesh_in(scene, s, SEGMENTS).vertices);
+    let solids = solids.iter().flat_map(|m| m.vertices.iter().copied());
     bounds(liquid.chain(solids)).unwrap_or(([-0.5; 3], [0.5; 3]))
 }
 
@@ -176,7 +179,9 @@ pub fn needs_first_frame(scene: &Scene) -> bool {
 /// frame 1's particles, hashed with the cache's `sim_hash`.
 pub fn resolve(scene: &Scene, first: Option<&ParticleFrame>, sim_hash: &str) -> Look {
     let p = &scene.preview;
-    let (lo, hi) = framing(scene, first);
+    let solids: Vec<TriMesh> =
+        scene.solids.iter().map(|s| crate::render::solids::solid_mesh_in(scene, s, SEGMENTS)).collect();
+    let (lo, hi) = framing(&solids, first);
     let camera = match p.view {
         PreviewView::Camera => {
             let (eye, target) = scene_camera(scene, lo, hi);
@@ -197,7 +202,8 @@ pub fn resolve(scene: &Scene, first: Option<&ParticleFrame>, sim_hash: &str) -> 
     let fluids: Vec<String> = scene.fluids.iter().map(|f| f.name.clone()).collect();
     let key = format!("{:?}", (env!("CARGO_PKG_VERSION"), sim_hash, &camera, &coloring, p.splat, &fluids));
     let hash = Sha256::digest(key.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
-    Look { camera, coloring, splat: p.splat, fluids, hash }
+    let outlines = solids.iter().map(Outline::new).collect();
+    Look { camera, coloring, splat: p.splat, fluids, outlines, hash }
 }
 
 /// The error for a missing frame 1 the look needs.

@@ -2,7 +2,8 @@
 //! `<out>/bubbles/bubbles.<f>.ply`) -> `<out>/preview/preview.<f:04>.png`
 //! per frame, drawn without a renderer: each particle a shaded splat of
 //! `[preview] splat` spacings coloured by its fluids or an attribute, each
-//! bubble an outlined disc of its radius, from the scene's camera or down
+//! bubble an outlined disc of its radius, each solid a line drawing (its
+//! edges and silhouette, where it is at the frame's time), from the scene's camera or down
 //! an axis (`preview::look`), with a legend or a colour bar; then the
 //! run's frames as `preview.gif` and, where ffmpeg is on `PATH`,
 //! `preview.mp4` (`preview::movie`).
@@ -132,7 +133,10 @@ fn picture(scene: &Scene, look: &Look, pf: &ParticleFrame, bubbles: Option<&Bubb
         })
         .collect()
     });
-    let mut img = draw(&look.camera, &splats, &rings);
+    let lines: Vec<_> = (look.outlines.iter().zip(&scene.solids))
+        .flat_map(|(o, s)| o.segments(&look.camera, s.motion.as_ref().map_or([0.0; 3], |m| m.at(pf.time).0)))
+        .collect();
+    let mut img = draw(&look.camera, &splats, &rings, &lines);
     let font = text::font().ok();
     match &look.coloring {
         Coloring::Fluid => {
