@@ -80,6 +80,8 @@ $(OUT)/%/scene.stamp: $(OUT)/%/surface.stamp
 	$(FROTH) scene $*/scene.toml $(ARGS) $(RENDER_RUN) --out $(OUT)/$*
 	touch $@
 $(foreach s,$(BUBBLE_SCENES),$(OUT)/$(s)/scene.stamp): $(OUT)/%/scene.stamp: $(OUT)/%/instance.stamp
+# A dye's media (froth volume) goes into the liquid's interior.
+$(foreach s,$(VOLUME_SCENES),$(OUT)/$(s)/scene.stamp): $(OUT)/%/scene.stamp: $(OUT)/%/volume.stamp
 
 # render: every frame's layers with POV-Ray (<out>/<scene>/render/<layer>/),
 # through froth's make rules, so `-j N` renders N pictures at once.

@@ -91,7 +91,7 @@ pub fn step_count(n: usize) -> u32 {
 /// the floors, then the largest remainders (ties to the lower index).
 pub fn quantise(w: &[f64], q: u32) -> Vec<u32> {
     let total: f64 = w.iter().sum();
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         let mut v = vec![0; w.len()];
         if let Some(first) = v.first_mut() {
             *first = q;
@@ -144,8 +144,8 @@ pub fn palette(fractions: &[&[f32]], looks: &[ResolvedLook], tris: &[[u32; 3]]) 
             let (mut c, mut f) = ([0.0; 3], 0.0);
             for (k, &u) in key.iter().enumerate() {
                 let w = u as f64 / q as f64;
-                for a in 0..3 {
-                    c[a] += w * looks[k].color[a];
+                for (ca, la) in c.iter_mut().zip(looks[k].color) {
+                    *ca += w * la;
                 }
                 f += w * looks[k].filter;
             }

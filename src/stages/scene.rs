@@ -94,6 +94,23 @@ fn material(scene: &Scene, key: &str, default: &str) -> String {
     name
 }
 
+/// `appearance` (a `material { .. }` or `interior { .. }`) with the dyes'
+/// media `media` in its interior, the object `hollow` (POV-Ray samples
+/// media only along rays whose every interior is hollow); unchanged without
+/// dyes. Each dye is added only in a frame where it has voxels.
+fn with_media(appearance: &str, media: &[&str]) -> String {
+    if media.is_empty() {
+        return appearance.to_string();
+    }
+    let inner: String = media.iter().map(|m| format!(" #if ({m}_Voxels > 0) media {{ {m} }} #end")).collect();
+    let body = appearance.trim_end().trim_end_matches('}').trim_end();
+    if appearance.starts_with("interior") {
+        format!("hollow {body}{inner} }}")
+    } else {
+        format!("hollow {body} interior {{{inner} }} }}")
+    }
+}
+
 /// What a liquid mesh (POV-Ray identifier `id`) wears: a `mixture`'s own
 /// per-vertex textures and its dominant fluid's interior (both in its
 /// include), a template material `[render.materials]` names, or the look of
@@ -246,12 +263,23 @@ fn frame_objects(
         Ok(format!("../{kind}/{}", inc.file_name().and_then(|n| n.to_str()).unwrap_or_default()))
     };
     if layers.iter().any(|l| l == "liquid") {
+        // The dyes `froth volume` wrote media for this frame.
+        let mut dyes = Vec::new();
+        for (k, fl) in scene.fluids.iter().enumerate() {
+            let inc = frame_path(out, "volume", &fl.name, f, "inc");
+            if fl.resolved_look().media && inc.exists() {
+                includes.push(format!("../volume/{}", inc.file_name().and_then(|n| n.to_str()).unwrap_or_default()));
+                dyes.push((k, ident("Media", &fl.name)));
+            }
+        }
         for m in meshes {
             includes.push(include("surface", m, "surface")?);
             let id = ident("Surface", m);
+            let carried = scene.mesh_fluids(m);
+            let media: Vec<&str> = dyes.iter().filter(|(k, _)| carried.contains(k)).map(|(_, d)| d.as_str()).collect();
             objects.push(minijinja::context! {
                 object => id.clone(), count => format!("{id}_Triangles"),
-                appearance => mesh_appearance(scene, m, &id), id => 1, translate => None::<String>,
+                appearance => with_media(&mesh_appearance(scene, m, &id), &media), id => 1, translate => None::<String>,
             });
         }
     }
