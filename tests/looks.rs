@@ -20,13 +20,16 @@ fn load(file: &str, sets: &[String]) -> Loaded {
 }
 
 /// Simulate and surface frames 1 to `f` of `l` into `out`, write frame
-/// `f`'s POV-Ray scene and render its beauty layer; the PNG's pixels in
+/// `f`'s volumes (a dye's media) and POV-Ray scene and render its beauty layer; the PNG's pixels in
 /// 0-1, or `None` without POV-Ray (an error with FROTH_REQUIRE_TOOLS=1).
 fn beauty(l: &Loaded, out: &Path, f: u32) -> Option<Vec<[f64; 3]>> {
     let (povray, make) = (tools::povray()?, tools::program("make", "Debian's make")?);
     common::sim(l, &common::opts(out, Some((1, f))));
     let so = stages::surface::SurfaceOptions { out: out.into(), frames: Some((f, f)), force: true, quiet: true };
     stages::surface::surface(l, &so).unwrap();
+    // The volume stage writes a dye's media, which the scene puts inside.
+    let vo = stages::volume::VolumeOptions { out: out.into(), frames: Some((f, f)), force: true, quiet: true };
+    stages::volume::volume(l, &vo).unwrap();
     let sc = stages::scene::SceneOptions { out: out.into(), frames: Some((f, f)), quiet: true };
     stages::scene::scene(l, &sc).unwrap();
     let name = &l.scene.scene.name;
@@ -98,10 +101,12 @@ fn the_ink_plume_renders_unlike_the_water() {
         .map(|(i, (p, q))| (i, (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f64::max)))
         .filter(|(_, d)| *d > 0.1)
         .collect();
-    // Where they differ, the ink is bluer: blue over red, against the water's.
+    // Where they differ, the ink is bluer: the dye absorbs red most
+    // (its look's absorption colour is <0.02, 0.06, 0.45>), so blue over red
+    // rises against the water's on most changed pixels.
     let shift = |p: &[f64; 3]| p[2] - p[0];
-    let bluer = changed.iter().map(|&(i, _)| shift(&a[i]) - shift(&b[i])).sum::<f64>() / changed.len().max(1) as f64;
-    eprintln!("{} of {} pixels differ by more than 0.1; the ink bluer by {bluer:.3}", changed.len(), a.len());
-    assert!(changed.len() > a.len() / 200, "the ink changes {} pixels", changed.len());
-    assert!(bluer > 0.1, "the ink's pixels are bluer than the water's by {bluer:.3}");
+    let bluer = changed.iter().filter(|&&(i, _)| shift(&a[i]) > shift(&b[i])).count();
+    eprintln!("{} of {} pixels differ by more than 0.1, {bluer} of them bluer", changed.len(), a.len());
+    assert!(changed.len() > a.len() / 100, "the ink changes {} pixels", changed.len());
+    assert!(bluer * 4 >= changed.len() * 3, "{bluer} of the {} changed pixels are bluer", changed.len());
 }

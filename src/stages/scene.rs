@@ -137,13 +137,7 @@ fn bounds(points: impl Iterator<Item = [f64; 3]>) -> Option<([f64; 3], [f64; 3])
 /// The camera, its target and the two lights (froth's frame): the given
 /// ones, or framing `lo..hi` from the front (+z), a little above.
 fn rig(scene: &Scene, lo: [f64; 3], hi: [f64; 3]) -> ([f64; 3], [f64; 3], [f64; 3], [f64; 3]) {
-    let r = &scene.render;
-    let c = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
-    let half = [0, 1, 2].map(|a| 0.5 * (hi[a] - lo[a]));
-    let size = (half[0].max(half[2]).max(half[1] * r.width as f64 / r.height as f64)).max(1e-3);
-    let dist = 1.25 * size / (0.5 * r.angle.to_radians()).tan() + half[2];
-    let look = r.look_at.unwrap_or(c);
-    let cam = r.camera.unwrap_or([c[0], c[1] + 0.45 * dist, c[2] + dist]);
+    let (cam, look) = crate::render::camera(&scene.render, lo, hi);
     let d = [0, 1, 2].map(|a| cam[a] - look[a]);
     let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-6);
     let key = [look[0] - 0.8 * len, look[1] + 1.5 * len, look[2] + 0.6 * len];

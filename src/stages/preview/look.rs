@@ -118,14 +118,7 @@ fn framing(solids: &[TriMesh], first: Option<&ParticleFrame>) -> ([f64; 3], [f64
 
 /// `froth scene`'s camera and target for the box `lo..hi`.
 fn scene_camera(scene: &Scene, lo: [f64; 3], hi: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let r = &scene.render;
-    let c = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
-    let half = [0, 1, 2].map(|a| 0.5 * (hi[a] - lo[a]));
-    let size = (half[0].max(half[2]).max(half[1] * r.width as f64 / r.height as f64)).max(1e-3);
-    let dist = 1.25 * size / (0.5 * r.angle.to_radians()).tan() + half[2];
-    let look = r.look_at.unwrap_or(c);
-    let cam = r.camera.unwrap_or([c[0], c[1] + 0.45 * dist, c[2] + dist]);
-    (cam, look)
+    crate::render::camera(&scene.render, lo, hi)
 }
 
 /// The horizontal field of view of the preview's camera: `[render]
