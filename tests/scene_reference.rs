@@ -248,6 +248,7 @@ axes = [false, false, false]
 [[fluid]]
 name = "water"
 density = 1000.0
+[fluid.look]
 [[fluid.box]]
 min = [0.0, 0.0, 0.0]
 max = [0.1, 0.1, 0.1]
@@ -355,7 +356,10 @@ fn documented_words_are_the_schemas() {
     // Words the checks take from lists in the code rather than from enums.
     let strs = |l: &[&str]| l.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     lists.push(("render.layers".into(), strs(froth::render::LAYERS)));
-    lists.push(("render.materials.NAME".into(), strs(froth::render::MATERIALS)));
+    let mut materials = vec![froth::scene::MIXTURE];
+    materials.extend(froth::render::MATERIALS);
+    lists.push(("render.materials.NAME".into(), strs(&materials)));
+    lists.push(("fluid.look.preset".into(), strs(froth::scene::LOOK_PRESETS)));
     lists.push(("preview.color_by".into(), strs(froth::scene::PREVIEW_COLORS)));
     let mut bad = Vec::new();
     for (key, list) in &lists {

@@ -63,7 +63,7 @@ impl Block {
     }
 }
 
-/// The pair cache, by blocks of [`BLOCK`] particles.
+/// The pair cache, by blocks of `BLOCK` (1024) particles.
 #[derive(Debug, Clone, Default)]
 pub struct PairCache {
     blocks: Vec<Block>,
