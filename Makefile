@@ -5,8 +5,9 @@ CARGO ?= cargo
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 # Debian packages the tests use: the plot font of `froth validate`, and
 # meshio (read by /usr/bin/python3) to check the cache with a real reader,
-# and POV-Ray, which renders the bubble includes in the tests.
-DEB_PACKAGES := fonts-dejavu-core python3-meshio povray libopenvdb-tools python3-openvdb
+# and POV-Ray, which renders the bubble includes in the tests, OpenVDB's
+# tools, and ffmpeg, which makes froth preview's MP4.
+DEB_PACKAGES := fonts-dejavu-core python3-meshio povray libopenvdb-tools python3-openvdb ffmpeg
 
 .PHONY: all build demo test test-all deps bench bench-scenes bench-preview validate validate-docs clean
 

@@ -169,7 +169,8 @@ fn an_mp4_where_ffmpeg_is() {
     let mp4 = movie_path(&out, "mp4");
     if tools::on_path("ffmpeg").is_none() {
         assert!(!mp4.exists() && err.contains("ffmpeg is not on PATH"), "{err}");
-        eprintln!("skipped: ffmpeg not found (Debian's ffmpeg; froth preview writes no MP4 without it)");
+        // A failure with FROTH_REQUIRE_TOOLS=1 (`make test`), a note otherwise.
+        tools::missing("ffmpeg", "Debian's ffmpeg; froth preview writes no MP4 without it");
         return;
     }
     let bytes = std::fs::read(&mp4).unwrap();
