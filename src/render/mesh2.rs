@@ -130,6 +130,13 @@ pub fn mesh2(name: &str, pos: &[[f64; 3]], normals: Option<&[[f32; 3]]>, tris: &
     mesh2_textured(name, pos, normals, tris, None)
 }
 
+/// The triangles [`mesh2`] writes: those whose three vertices exist and
+/// have finite coordinates, in order.
+pub fn drawable_triangles(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    let finite: Vec<bool> = pos.iter().map(|p| p.iter().all(|c| c.is_finite())).collect();
+    tris.iter().filter(|t| t.iter().all(|&i| finite.get(i as usize).copied().unwrap_or(false))).copied().collect()
+}
+
 /// [`mesh2`] with a texture per triangle from `palette` (a mixture): a
 /// `texture_list` and a texture index per face (`palette.index[k]` for the
 /// `k`-th of the triangles written; triangles left out are not counted).
@@ -142,9 +149,7 @@ pub fn mesh2_textured(
 ) -> String {
     let palette = palette.filter(|p| !p.textures.is_empty());
     let name = pov_identifier(name);
-    let finite: Vec<bool> = pos.iter().map(|p| p.iter().all(|c| c.is_finite())).collect();
-    let tris: Vec<[u32; 3]> =
-        tris.iter().filter(|t| t.iter().all(|&i| finite.get(i as usize).copied().unwrap_or(false))).copied().collect();
+    let tris = drawable_triangles(pos, tris);
     let mut s = String::with_capacity(64 + 40 * pos.len() + 30 * tris.len());
     let nv = if tris.is_empty() { 0 } else { pos.len() };
     let _ = writeln!(

@@ -13,7 +13,7 @@ use super::frames::{frame_path, Progress};
 use super::StageError;
 use crate::formats::mesh::{read_mesh_header, write_mesh, MeshHeader};
 use crate::render::looks;
-use crate::render::mesh2::{mesh2, mesh2_textured, write_include};
+use crate::render::mesh2::{drawable_triangles, mesh2, mesh2_textured, write_include};
 use crate::scene::{Loaded, Scene};
 use crate::surface::{self, MeshReport, Params};
 use rayon::prelude::*;
@@ -121,7 +121,7 @@ fn include_text(scene: &Scene, name: &str, m: &surface::Mesh, dominant: Option<u
             m.fractions.iter().find(|(n, _)| n == fname).map_or(&empty[..], |(_, c)| &c[..])
         })
         .collect();
-    let palette = looks::palette(&cols, &looks, &valid_tris(m));
+    let palette = looks::palette(&cols, &looks, &drawable_triangles(&m.pos, &m.tris));
     let mut text = mesh2_textured(&id, &m.pos, Some(&m.normal), &m.tris, Some(&palette));
     let dominant_look = scene.fluids[dom].resolved_look();
     text.push_str(&format!(
@@ -130,12 +130,6 @@ fn include_text(scene: &Scene, name: &str, m: &surface::Mesh, dominant: Option<u
         looks::interior(&dominant_look)
     ));
     text
-}
-
-/// The triangles `mesh2` writes: those whose vertices exist and are finite.
-fn valid_tris(m: &surface::Mesh) -> Vec<[u32; 3]> {
-    let ok = |v: u32| m.pos.get(v as usize).is_some_and(|p| p.iter().all(|c| c.is_finite()));
-    m.tris.iter().filter(|t| t.iter().all(|&v| ok(v))).copied().collect()
 }
 
 fn paths(out: &Path, name: &str, f: u32) -> (PathBuf, PathBuf) {
